@@ -128,6 +128,7 @@ def _failed_run(spec: RunSpec, raw: Signal, cond: Signal, det: Any, i: int) -> R
             "run_id": spec.run_id,
             "speed_kmh": spec.speed_kmh,
             "speed_used_kmh": spec.speed_kmh,
+            "verdict": "not compared",
             "warnings": warning,
         }
     )
@@ -261,6 +262,7 @@ def make_run(
             "vdv_simulated": cs.vdv,
             "full_car_peak": full_peak,
             "passed": not failures,
+            "verdict": "fail" if failures else "pass",
             "warnings": "; ".join(warnings),
         }
     )

@@ -15,7 +15,7 @@ from html.parser import HTMLParser
 import pytest
 
 from _report_fixture import HOSTILE, default_specs, make_comparison
-from validate.campaign.results import CampaignComparison
+from validate.campaign.results import VERDICTS, CampaignComparison
 from validate.report import MISSING, SIGNIFICANT_DIGITS, format_number, render, run_anchor
 from validate.report.format import anchor_ids, format_value, verdict
 from validate.report.render import render_run
@@ -188,15 +188,16 @@ def test_failed_run_shows_dashes_and_warning(comparison: CampaignComparison, pag
         for col in ("measured_peak", "simulated_peak", "peak_error_rel", "iso18571"):
             assert row[col] == MISSING
         assert "no bump event found" in row["warnings"]
-        assert row["passed"] == "no criteria"
+        assert row["verdict"] == "not compared"
 
 
 def test_verdicts(comparison: CampaignComparison, page: Page) -> None:
     for row, run in zip(page.rows, comparison.runs, strict=True):
-        assert row["passed"] == verdict(run.passed)
-    assert verdict(None) == "no criteria"
-    assert verdict(True) == "pass"
-    assert verdict(False) == "fail"
+        assert row["verdict"] == run.verdict
+    assert {r.verdict for r in comparison.runs} >= {"pass", "not compared"}
+    assert verdict(None) == "not compared"
+    for name in VERDICTS:
+        assert verdict(name) == name
 
 
 def test_format_number() -> None:

@@ -147,6 +147,12 @@ def align(
             f"the onset {onset} (lag search ±{k} samples)"
         )
         raise ProcessingError(msg)
+    if np.ptp(c[:length]) == 0.0:
+        msg = (
+            f"align: the simulated window is constant over the {length} samples that fit in the "
+            "record, so it cannot be correlated"
+        )
+        raise ProcessingError(msg)
     cw = c[:length] - c[:length].mean()
     seg = m[onset + lag_lo : onset + lag_hi + length]
     num = _sps.correlate(seg, cw, mode="valid")  # Σ m[start+i] (c[i] - c̄), one per lag

@@ -1,16 +1,23 @@
 """The ``validate`` command line: argparse sub-commands.
 
-This is the only module that prints, exits or picks paths. Every :class:`ValidateError`
-becomes one line on stderr and exit code 2 (``--debug`` shows the traceback); other failures
-are bugs and keep their traceback.
+This is the only module that prints, exits or picks paths. Exit codes (:data:`EXIT_OK`,
+:data:`EXIT_FAILED`, :data:`EXIT_ERROR`): 0 when every run was compared and passed its criteria
+(or there are none), 1 when a run failed its criteria or could not be compared (``report``
+without ``--allow-fail``), 2 for bad input: every :class:`ValidateError` becomes one line on
+stderr (``--debug`` shows the traceback); other failures are bugs and keep their traceback.
+``validate demo`` exits 0 whenever the demo ran, whatever the example's verdicts.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import math
+import os
 import shlex
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
@@ -21,7 +28,47 @@ from validate.errors import ValidateError
 __all__ = ["main"]
 
 EXIT_OK = 0
+"""Every run compared and passed (or no criteria)."""
+EXIT_FAILED = 1
+"""A run failed its acceptance criteria or could not be compared."""
 EXIT_ERROR = 2
+"""Bad input: nothing was stored or changed."""
+EXIT_PIPE = 141
+"""The reader of standard output went away (``validate inspect FILE | head``), as 128 + SIGPIPE."""
+REPORT_FILES = ("index.html", "results.csv", "results.json")
+"""What ``validate report`` writes into its folder (besides the marker of
+:mod:`validate.campaign.outputs`)."""
+
+
+def _positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        msg = f"expected a whole number >= 1, found {text!r}"
+        raise argparse.ArgumentTypeError(msg) from None
+    if value < 1:
+        msg = f"expected a whole number >= 1, found {value}"
+        raise argparse.ArgumentTypeError(msg)
+    return value
+
+
+def _finite(value: Any) -> Any:
+    """``value`` with every non-finite float (NaN, inf) replaced by None, recursively, so
+    that ``--json`` output is strict JSON."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {str(k): _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    if hasattr(value, "tolist"):  # numpy scalars and arrays
+        return _finite(value.tolist())
+    return value
+
+
+def _print_json(doc: Any) -> None:
+    print(json.dumps(_finite(doc), indent=2, allow_nan=False, default=str))
 
 
 def _progress_bar(total: int, *, quiet: bool, desc: str) -> Any:
@@ -83,7 +130,7 @@ def _cmd_status(args: argparse.Namespace) -> int:
 
     runs = campaign_status(args.campaign)
     if args.json:
-        print(json.dumps([r.to_dict() for r in runs], indent=2))
+        _print_json([r.to_dict() for r in runs])
         return EXIT_OK
     rows = [
         [
@@ -144,7 +191,7 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
                 for s in signals
             ],
         }
-        print(json.dumps(doc, indent=2, default=str))
+        _print_json(doc)
         return EXIT_OK
     print(f"{args.file}: {fmt}, {len(signals)} channel(s)")
     rows = [
@@ -246,10 +293,16 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             "linear model is outside its assumptions at the speeds marked 'yes'"
         )
     if args.out:
+        import io
+
+        from validate.campaign.outputs import check_output_file, write_file
+
         suffix = args.out.suffix.lower()
         if suffix not in (".csv", ".parquet"):
             msg = f"{args.out}: --out must end in .csv or .parquet"
             raise CampaignError(msg)
+        campaigns = [manifest.root] if args.params else []
+        target = check_output_file(args.out, campaigns=campaigns)
         frames = []
         for speed in args.speed:
             frame = simulate(params, road, speed, **options)
@@ -257,14 +310,17 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         history = pd.concat(frames, ignore_index=True)
         history = history[["speed_kmh", *[c for c in history.columns if c != "speed_kmh"]]]
         if suffix == ".csv":
-            history.to_csv(args.out, index=False)
+            payload = history.to_csv(index=False).encode("utf-8")
         else:
-            history.to_parquet(args.out, index=False)
+            buffer = io.BytesIO()
+            history.to_parquet(buffer, index=False)
+            payload = buffer.getvalue()
+        write_file(target, payload)
         print(f"time histories of {len(args.speed)} speed(s) written to {args.out}")
     return EXIT_OK
 
 
-def _compare_with_progress(campaign: Path, *, quiet: bool, argv: list[str], jobs: int = 1) -> Any:
+def _compare_with_progress(campaign: Path, *, quiet: bool, argv: list[str], jobs: int) -> Any:
     from validate.campaign import ingest, load_manifest
     from validate.campaign.compare import compare
 
@@ -274,23 +330,33 @@ def _compare_with_progress(campaign: Path, *, quiet: bool, argv: list[str], jobs
     bar = _progress_bar(len(manifest.runs), quiet=quiet, desc="compare")
     try:
         return compare(
-            campaign, progress=(lambda _run: bar.update(1)) if bar else None, command=command
+            campaign,
+            progress=(lambda _run: bar.update(1)) if bar else None,
+            command=command,
+            jobs=jobs,
         )
     finally:
         if bar is not None:
             bar.close()
 
 
-def _write_report(comparison: Any, out: Path) -> Path:
-    from validate.campaign.compare import write_results
+def _check_report_dir(out: Path, campaign: Path) -> None:
+    """Refuse a report folder before anything is ingested or computed."""
+    from validate.campaign.outputs import check_report_dir
+
+    check_report_dir(out, campaigns=[campaign], names=REPORT_FILES)
+
+
+def _write_report(comparison: Any, out: Path, campaign: Path) -> Path:
+    from validate.campaign.compare import results_files
+    from validate.campaign.outputs import prepare_report_dir, write_file
     from validate.report import render
 
-    html = render(comparison)
-    out.mkdir(parents=True, exist_ok=True)
-    index = out / "index.html"
-    index.write_text(html, encoding="utf-8")
-    write_results(comparison, out)
-    return index
+    files = {"index.html": render(comparison).encode("utf-8"), **results_files(comparison)}
+    folder = prepare_report_dir(out, campaigns=[campaign], names=files)
+    for name, payload in files.items():
+        write_file(folder / name, payload)
+    return out / "index.html"
 
 
 def _summary(comparison: Any) -> None:
@@ -300,7 +366,7 @@ def _summary(comparison: Any) -> None:
         def num(value: Any, spec: str) -> str:
             return "-" if value is None or value != value else format(value, spec)
 
-        verdict = {True: "pass", False: "FAIL"}.get(row.passed, "no criteria")
+        verdict = "FAIL" if row.verdict == "fail" else str(row.verdict)
         rows.append(
             [
                 row.run_id,
@@ -331,15 +397,54 @@ def _summary(comparison: Any) -> None:
     )
 
 
+def _verdict_counts(comparison: Any) -> dict[str, int]:
+    from validate.campaign.results import VERDICTS
+
+    counts = dict.fromkeys(VERDICTS, 0)
+    for run in comparison.runs:
+        counts[run.verdict] += 1
+    return counts
+
+
+def _exit_code(comparison: Any) -> int:
+    """:data:`EXIT_OK` when every run's verdict is in ``EXIT_VERDICTS_OK``, else
+    :data:`EXIT_FAILED`."""
+    from validate.campaign.results import EXIT_VERDICTS_OK
+
+    ok = all(run.verdict in EXIT_VERDICTS_OK for run in comparison.runs)
+    return EXIT_OK if ok else EXIT_FAILED
+
+
+def _verdict_line(comparison: Any) -> str:
+    counts = _verdict_counts(comparison)
+    return (
+        ", ".join(f"{n} {name}" for name, n in counts.items() if n)
+        + f" of {len(comparison.runs)} runs"
+    )
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
+    out = args.out or Path("reports") / _campaign_name(args.campaign)
+    _check_report_dir(out, args.campaign)
     comparison = _compare_with_progress(
         args.campaign, quiet=args.quiet, argv=args.argv, jobs=args.jobs
     )
-    out = args.out or Path("reports") / comparison.name
-    index = _write_report(comparison, out)
+    index = _write_report(comparison, out, args.campaign)
     _summary(comparison)
     print(f"report: {index}")
-    return EXIT_OK
+    code = _exit_code(comparison)
+    line = f"verdicts: {_verdict_line(comparison)}"
+    if code != EXIT_OK and args.allow_fail:
+        print(f"{line} (exit 0: --allow-fail)")
+        return EXIT_OK
+    print(f"{line}{' (exit 1)' if code != EXIT_OK else ''}")
+    return code
+
+
+def _campaign_name(campaign: Path) -> str:
+    from validate.campaign import load_manifest
+
+    return load_manifest(campaign).name
 
 
 def _demo_dir() -> Path:
@@ -358,8 +463,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from validate.errors import CampaignError
 
     out = args.out or _demo_dir()
-    if out.exists() and any(out.iterdir()):
-        msg = f"{out}: exists and is not empty; give --out a new or empty folder"
+    if out.is_symlink() or (out.exists() and (not out.is_dir() or any(out.iterdir()))):
+        msg = f"{out}: exists and is not an empty folder; give --out a new or empty folder"
         raise CampaignError(msg)
     campaign = out / "campaign"
     with as_file(files("validate") / "examples" / "xuv500") as source:
@@ -368,9 +473,13 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         )
     print(f"example campaign (SYNTHETIC data) copied to {campaign}")
     comparison = _compare_with_progress(campaign, quiet=args.quiet, argv=args.argv, jobs=args.jobs)
-    index = _write_report(comparison, out / "report")
+    index = _write_report(comparison, out / "report", campaign)
     _summary(comparison)
     print(f"report: {index}")
+    print(
+        f"verdicts: {_verdict_line(comparison)} (the demo exits 0 whatever the example's "
+        "verdicts; `validate report` exits 1 when a run fails or is not compared)"
+    )
     return EXIT_OK
 
 
@@ -399,7 +508,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     if args.json:
         doc = result.to_json_dict()
         doc["written"] = None if written is None else str(written)
-        print(json.dumps(doc, indent=2, allow_nan=False))
+        _print_json(doc)
     else:
         for line in summary_lines(result):
             print(line)
@@ -471,10 +580,15 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--jobs",
         "-j",
-        type=int,
+        type=_positive_int,
         default=1,
         metavar="N",
         help="compare N runs at once in worker processes (same results)",
+    )
+    p.add_argument(
+        "--allow-fail",
+        action="store_true",
+        help="exit 0 even when a run fails its criteria or is not compared (default: exit 1)",
     )
     p.set_defaults(func=_cmd_report)
 
@@ -490,7 +604,12 @@ def _parser() -> argparse.ArgumentParser:
         help="new folder for the campaign copy and its report (default ./validate-demo, -2, ...)",
     )
     p.add_argument(
-        "--jobs", "-j", type=int, default=2, metavar="N", help="compare N runs at once (default 2)"
+        "--jobs",
+        "-j",
+        type=_positive_int,
+        default=2,
+        metavar="N",
+        help="compare N runs at once (default 2)",
     )
     p.set_defaults(func=_cmd_demo)
 
@@ -513,7 +632,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--max-nfev",
-        type=int,
+        type=_positive_int,
         default=100,
         metavar="N",
         help="most residual evaluations of the solver (default 100)",
@@ -521,7 +640,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--jobs",
         "-j",
-        type=int,
+        type=_positive_int,
         default=1,
         metavar="N",
         help="compare runs before/after the fit N at a time (same results)",
@@ -537,12 +656,24 @@ def _formats() -> list[str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit code (0 ok, 2 bad input)."""
+    """Run the command line; return the exit code (0 ok, 1 a run failed or was not compared,
+    2 bad input, 130 interrupted, 141 standard output closed early)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     args = _parser().parse_args(argv)
     args.argv = argv
     try:
-        return int(args.func(args))
+        if args.debug:
+            return int(args.func(args))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                code = int(args.func(args))
+            except ValidateError:
+                caught.clear()  # the one error line says what went wrong: no warnings first
+                raise
+        for warning in caught:
+            print(f"validate {args.command}: warning: {warning.message}", file=sys.stderr)
+        return code
     except ValidateError as exc:
         if args.debug:
             raise
@@ -552,3 +683,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"validate {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader went away (`| head`): stop quietly, and keep Python's exit-time flush of
+        # stdout from raising again
+        with contextlib.suppress(OSError):
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_PIPE

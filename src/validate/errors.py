@@ -14,6 +14,7 @@ __all__ = [
     "IngestError",
     "ManifestError",
     "ModelError",
+    "OutputError",
     "ProcessingError",
     "StoreError",
     "ValidateError",
@@ -50,3 +51,9 @@ class ProcessingError(ValidateError, ValueError):
 
 class ModelError(ValidateError, ValueError):
     """Model parameters or simulation settings are invalid."""
+
+
+class OutputError(ValidateError, OSError):
+    """An output (report folder, results, exported histories, ``calibrated.toml``) cannot be
+    written where asked: a raw folder or the store, a symlink, a folder not written by
+    ``validate``, a path under a file."""

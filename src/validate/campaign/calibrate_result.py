@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from validate.campaign.manifest import MANIFEST_NAME
+from validate.campaign.outputs import check_output_file, write_file
 from validate.errors import CampaignError
 
 __all__ = [
@@ -338,7 +339,10 @@ def write_calibrated_toml(
     Raises
     ------
     CampaignError
-        When the folder does not exist or the file cannot be written.
+        When the folder does not exist.
+    OutputError
+        When ``calibrated.toml`` is a symbolic link or a folder, or cannot be written (it is
+        written atomically: the old file stays whole until the new one replaces it).
     """
     given = Path(manifest_path) if manifest_path is not None else result.manifest_path
     folder = given.parent if given.name == MANIFEST_NAME or given.is_file() else given
@@ -368,10 +372,6 @@ def write_calibrated_toml(
     for key, value in result.vehicle.items():
         if key not in PARAMETER_UNITS:
             lines.append(f"{key} = {_toml_float(value)}")
-    path = folder / CALIBRATED_NAME
-    try:
-        path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    except OSError as exc:
-        msg = f"{path}: cannot write the calibrated parameters ({exc})"
-        raise CampaignError(msg) from None
+    path = check_output_file(folder / CALIBRATED_NAME, campaigns=[folder])
+    write_file(path, "\n".join(lines) + "\n")
     return path

@@ -25,8 +25,10 @@ import numpy as np
 import pandas as pd
 
 import validate
+from validate.campaign.calibrate_result import CALIBRATED_NAME
 from validate.campaign.compare_run import compare_run, simulated_signal
 from validate.campaign.manifest import Manifest, load_manifest
+from validate.campaign.outputs import write_file
 from validate.campaign.results import (
     RESULT_COLUMNS,
     CalibratedComparison,
@@ -42,7 +44,14 @@ from validate.errors import CampaignError, ValidateError
 from validate.metrics import corridor, validation_uncertainty
 from validate.model import QuarterCarParams
 
-__all__ = ["TREND_POINTS", "compare", "compare_runs", "ingested_runs", "write_results"]
+__all__ = [
+    "TREND_POINTS",
+    "compare",
+    "compare_runs",
+    "ingested_runs",
+    "results_files",
+    "write_results",
+]
 
 RunTask = tuple[str, str, RawFileInfo]
 """(run id, stored signal file, raw-file provenance): what a comparison of one run needs."""
@@ -121,12 +130,12 @@ def compare(
     )
 
 
-CALIBRATED_NAME = "calibrated.toml"
-
-
 def load_calibrated(manifest: Manifest) -> tuple[Path, dict[str, float]] | None:
     """The ``[vehicle]`` of ``calibrated.toml`` beside the manifest, checked, or None."""
     path = manifest.root / CALIBRATED_NAME
+    if path.is_symlink():
+        msg = f"{path}: is a symbolic link; calibrated parameters are read only from the campaign"
+        raise CampaignError(msg)
     if not path.is_file():
         return None
     try:
@@ -292,6 +301,7 @@ def _table(runs: list[RunComparison]) -> pd.DataFrame:
         )
         row.update(run.row)
         row["passed"] = run.passed
+        row["verdict"] = run.verdict
         row["warnings"] = "; ".join(run.warnings)
         rows.append(row)
     return pd.DataFrame(rows, columns=list(RESULT_COLUMNS))
@@ -409,17 +419,14 @@ def _records(table: pd.DataFrame) -> list[dict[str, Any]]:
     ]
 
 
-def write_results(comparison: CampaignComparison, out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write ``results.csv`` and ``results.json`` into ``out_dir``.
+def results_files(comparison: CampaignComparison) -> dict[str, bytes]:
+    """The contents of ``results.csv`` and ``results.json``, by file name.
 
     ``results.json`` is ``{"campaign", "title", "software_version", "created_at", "runs":
     [row, ...], "calibrated": null | {"source", "vehicle", "runs"}}``; everything but
     ``created_at`` is the same for the same inputs.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    csv_path, json_path = out / "results.csv", out / "results.json"
-    comparison.table.to_csv(csv_path, index=False, float_format="%.10g")
+    csv_text = comparison.table.to_csv(index=False, float_format="%.10g")
     calibrated = None
     if comparison.calibrated is not None:
         calibrated = {
@@ -435,5 +442,20 @@ def write_results(comparison: CampaignComparison, out_dir: str | os.PathLike[str
         "runs": _records(comparison.table),
         "calibrated": calibrated,
     }
-    json_path.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    return [csv_path, json_path]
+    return {
+        "results.csv": csv_text.encode("utf-8"),
+        "results.json": (json.dumps(doc, indent=2, allow_nan=False) + "\n").encode("utf-8"),
+    }
+
+
+def write_results(comparison: CampaignComparison, out_dir: str | os.PathLike[str]) -> list[Path]:
+    """Write :func:`results_files` into ``out_dir`` (created if need be), each file
+    atomically and without following a symlink (:func:`~validate.campaign.outputs.write_file`).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, payload in results_files(comparison).items():
+        write_file(out / name, payload)
+        paths.append(out / name)
+    return paths

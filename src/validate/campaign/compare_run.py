@@ -18,7 +18,7 @@ from validate.campaign.manifest import Manifest, RunSpec
 from validate.campaign.results import RawFileInfo, RunComparison
 from validate.chain import apply_chain
 from validate.comfort import evaluate
-from validate.errors import ValidateError
+from validate.errors import ProcessingError, ValidateError
 from validate.events import Event, detect_events, event_peaks
 from validate.metrics import (
     align,
@@ -82,6 +82,17 @@ def simulated_signal(
     return signal.with_step(signal.data, step), frame
 
 
+def _check_same_rate(simulated: Signal, measured: Signal) -> None:
+    """Both sides of a comparison must leave the chain at one rate (the chain is the same and
+    the simulation is sampled like the record, so only a defect can break this)."""
+    if not np.isclose(simulated.fs, measured.fs, rtol=1e-9, atol=0.0):
+        msg = (
+            f"the processing chain left the simulation at {simulated.fs:g} Hz and the record "
+            f"at {measured.fs:g} Hz; they must match"
+        )
+        raise ProcessingError(msg)
+
+
 def _main_event(events: tuple[Event, ...]) -> Event:
     return max(events, key=lambda e: e.peak)
 
@@ -123,7 +134,7 @@ def _full_car_speed(
     run: RunSpec,
     manifest: Manifest,
     conditioned: Signal,
-    fs: float,
+    fs_sim: float,
     *,
     pre: float,
     n_window: int,
@@ -141,7 +152,7 @@ def _full_car_speed(
             spec.params,
             manifest,
             speed,
-            fs,
+            fs_sim,
             pre=pre,
             duration=duration,
             sensor=spec.sensor,
@@ -151,7 +162,7 @@ def _full_car_speed(
         fit = align(
             conditioned.data,
             window,
-            fs,
+            conditioned.fs,
             onset_index=onset_index,
             max_lag_s=manifest.processing["max_lag_s"],
         )
@@ -249,7 +260,11 @@ def compare_run(
             f"low signal-to-noise: event peak {event.peak:.3g} m/s^2 is "
             f"{event.peak / detection.noise_floor:.1f}x the noise floor"
         )
-    fs = raw.fs
+    # The simulation is sampled like the raw record and goes through the same chain, so both
+    # conditioned signals share the conditioned rate (a resample step changes it): every
+    # window length and index below is in conditioned samples.
+    fs_sim = raw.fs
+    fs = conditioned.fs
     duration = post + proc["max_lag_s"] + 0.5
     n_window = round((pre + post) * fs)
     onset_index = round((event.onset - pre - conditioned.t0) * fs)
@@ -259,9 +274,10 @@ def compare_run(
         front + rear copy so the second hit does not pull the lag (metrics use the model's
         own one-axle response either way)."""
         sim_raw, frame = simulated_signal(
-            manifest.quarter_car, manifest, speed, fs, pre=pre, duration=duration
+            manifest.quarter_car, manifest, speed, fs_sim, pre=pre, duration=duration
         )
         sim_conditioned = apply_chain(sim_raw, chain)
+        _check_same_rate(sim_conditioned, conditioned)
         plain = sim_conditioned.data[:n_window]
         template = plain
         if rear is not None and rear.front_gain != 0:
@@ -283,7 +299,7 @@ def compare_run(
                 run,
                 manifest,
                 conditioned,
-                fs,
+                fs_sim,
                 pre=pre,
                 n_window=n_window,
                 onset_index=onset_index,
@@ -362,7 +378,7 @@ def compare_run(
             spec.params,
             manifest,
             speed_used,
-            fs,
+            fs_sim,
             pre=pre,
             duration=duration,
             sensor=spec.sensor,

@@ -1,10 +1,16 @@
 """``validate ingest``: read every run's raw file into the campaign store, all or nothing.
 
 An ingest never modifies a raw file and never changes what is stored unless every run of the
-manifest reads cleanly: signal files are written under temporary names and renamed into place,
-then one catalog transaction records them. A run whose raw file is unchanged (same SHA-256,
-channel and format as its newest version) is skipped; a changed raw file becomes a new
-version and the old version stays recorded.
+manifest reads cleanly: signal files are written under temporary names, read back and renamed
+into place, then one catalog transaction records them. A failing ingest removes exactly the
+files and folders it created itself, nothing else.
+
+A run is up to date when its newest version was read from the same bytes (SHA-256) with the
+same reader: format, reader version, reader options (:func:`reader_options`: everything
+passed to the reader) and channel. Anything else is a new version; the old versions stay
+recorded. A run that is up to date but whose stored signal file is missing or altered
+(``damaged`` in ``validate status``) is repaired: the file is re-created from the raw file, in
+place under the same name, and its new digest recorded; the version stays the same.
 """
 
 from __future__ import annotations
@@ -14,26 +20,45 @@ import datetime as dt
 import hashlib
 import json
 import os
-import shutil
+import re
+import sqlite3
+import stat
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import validate
 from validate.campaign.manifest import Manifest, RunSpec, load_manifest
-from validate.campaign.store import Store, StoreLock, VersionRecord, write_signal
+from validate.campaign.store import (
+    SIGNAL_NAME,
+    Store,
+    StoreLock,
+    VersionRecord,
+    read_back,
+    write_signal,
+)
 from validate.errors import CampaignError, IngestError, StoreError, ValidateError
 from validate.io import FORMATS, read, sniff
 from validate.signal import Signal
 
-__all__ = ["IngestResult", "IngestedRun", "file_sha256", "ingest"]
+__all__ = [
+    "IngestResult",
+    "IngestedRun",
+    "file_sha256",
+    "ingest",
+    "is_current",
+    "raw_file_kind",
+    "reader_options",
+]
 
 _CHUNK = 1 << 20
+_CATALOG_TEMP = re.compile(r"\.catalog-\d+\.sqlite(?:-journal|-wal|-shm)?")
+_SIGNAL_TEMP = re.compile(r"\.tmp-\d+-" + SIGNAL_NAME.pattern)
 
 
 @dataclass(frozen=True, kw_only=True)
 class IngestedRun:
-    """A run version written by an ingest."""
+    """A run version written (or repaired) by an ingest."""
 
     run_id: str
     version: int
@@ -46,26 +71,82 @@ class IngestedRun:
 
 @dataclass(frozen=True, kw_only=True)
 class IngestResult:
-    """What an ingest did: the versions it added and the runs it left as they were."""
+    """What an ingest did: the versions it added, the damaged signal files it re-created
+    (same version), and the runs it left as they were."""
 
     added: tuple[IngestedRun, ...]
     unchanged: tuple[str, ...]
     ingest_id: int | None
+    repaired: tuple[IngestedRun, ...] = ()
 
 
 @dataclass(frozen=True, kw_only=True)
 class _Pending:
+    """A run read and written under a temporary name: what the commit needs (no samples)."""
+
     run: RunSpec
     version: int
+    repair: bool
     sha256: str
     size: int
     mtime_ns: int
     format: str
-    channel: str
-    signals: tuple[Signal, ...]
-    selected: int
-    temps: tuple[Path, ...]
-    finals: tuple[Path, ...]
+    reader_version: str
+    reader_options: str
+    position: int
+    name: str
+    unit: str
+    quantity: str
+    fs: float
+    t0: float
+    npts: int
+    meta_json: str
+    temp: Path
+    final: Path
+    file_sha256: str
+    file_size: int
+
+    def result(self) -> IngestedRun:
+        return IngestedRun(
+            run_id=self.run.id,
+            version=self.version,
+            sha256=self.sha256,
+            format=self.format,
+            channel=self.name,
+            npts=self.npts,
+            fs=self.fs,
+        )
+
+
+@dataclass
+class _Undo:
+    """What this ingest created, so that a failure removes exactly that and nothing else."""
+
+    files: list[Path] = field(default_factory=list)
+    folders: list[Path] = field(default_factory=list)
+    catalog: Path | None = None
+    committed: bool = False
+
+    def mkdir(self, folder: Path) -> None:
+        try:
+            folder.mkdir()
+        except FileExistsError:
+            return
+        self.folders.append(folder)
+
+    def rollback(self) -> None:
+        if self.committed:
+            return
+        for path in reversed(self.files):
+            with contextlib.suppress(OSError):
+                path.unlink()
+        if self.catalog is not None:
+            for path in (self.catalog, self.catalog.with_name(self.catalog.name + "-journal")):
+                with contextlib.suppress(OSError):
+                    path.unlink()
+        for folder in reversed(self.folders):
+            with contextlib.suppress(OSError):
+                folder.rmdir()  # only when empty
 
 
 def file_sha256(path: str | os.PathLike[str]) -> str:
@@ -75,6 +156,46 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
         while chunk := fh.read(_CHUNK):
             digest.update(chunk)
     return digest.hexdigest()
+
+
+def raw_file_kind(path: Path) -> str:
+    """``"file"`` for a regular file (or a link to one), ``"missing"``, or what it is instead
+    (``"directory"``, ``"FIFO"``, ``"socket"``, ``"device"``); never opens it."""
+    try:
+        mode = os.stat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return "missing"
+    if stat.S_ISREG(mode):
+        return "file"
+    if stat.S_ISDIR(mode):
+        return "directory"
+    if stat.S_ISFIFO(mode):
+        return "FIFO"
+    return "socket" if stat.S_ISSOCK(mode) else "device"
+
+
+def reader_options(run: RunSpec) -> dict[str, object]:
+    """The options an ingest passes to the reader for ``run``: part of the ingest key, so a
+    change of any of them makes a new version."""
+    return {"unit": run.unit} if run.unit else {}
+
+
+def _options_json(options: dict[str, object]) -> str:
+    return json.dumps(options, sort_keys=True, separators=(",", ":"), ensure_ascii=False)
+
+
+def is_current(run: RunSpec, latest: VersionRecord | None, sha: str, fmt: str | None) -> bool:
+    """True when ``latest`` was read from the bytes ``sha`` exactly as ``run`` would read
+    them now (format ``fmt``, its reader version, the reader options, the channel)."""
+    return (
+        latest is not None
+        and fmt in FORMATS
+        and latest.sha256 == sha
+        and latest.format == fmt
+        and latest.reader_version == FORMATS[fmt].VERSION
+        and latest.reader_options == _options_json(reader_options(run))
+        and run.channel in (None, latest.channel)
+    )
 
 
 def _now() -> str:
@@ -103,13 +224,17 @@ def _select(run: RunSpec, signals: list[Signal]) -> int:
     return names.index(run.channel)
 
 
-def _unchanged(run: RunSpec, latest: VersionRecord | None, sha: str) -> bool:
-    return (
-        latest is not None
-        and latest.sha256 == sha
-        and run.channel in (None, latest.channel)
-        and run.format in (None, latest.format)
-    )
+def _check_raw_file(run: RunSpec) -> None:
+    kind = raw_file_kind(run.path)
+    if kind == "missing":
+        msg = f"{run.path}: raw file of run {run.id!r} not found (file = {run.file!r})"
+        raise CampaignError(msg)
+    if kind != "file":
+        msg = (
+            f"{run.path}: the raw file of run {run.id!r} is a {kind}, not a regular file "
+            f"(file = {run.file!r}); point file = ... at the exported file"
+        )
+        raise CampaignError(msg)
 
 
 def ingest(
@@ -132,34 +257,41 @@ def ingest(
     Returns
     -------
     IngestResult
-        The versions added (empty when nothing changed: then nothing is written at all).
+        The versions added and the signal files repaired (both empty when nothing changed:
+        then nothing is written at all).
 
     Raises
     ------
     ValidateError
-        ``ManifestError`` for a bad manifest, ``CampaignError`` for a missing raw file or an
-        unknown channel, ``FormatError`` for a malformed raw file, ``IngestError`` for a raw
-        file that changed while it was read, ``StoreError`` when the store cannot be written
-        (disk full) or is locked by another ingest. In every case the store is as it was.
+        ``ManifestError`` for a bad manifest, ``CampaignError`` for a missing raw file (or
+        one that is not a regular file) or an unknown channel, ``FormatError`` for a
+        malformed raw file, ``IngestError`` for a raw file that changed while it was read,
+        ``StoreError`` when the store cannot be written (disk full, metadata too large, a
+        symbolic link in the store, a damaged catalog) or is locked by another ingest. In
+        every case the store is as it was.
     """
     manifest = load_manifest(campaign_dir)
     for run in manifest.runs:
-        if not run.path.is_file():
-            msg = f"{run.path}: raw file of run {run.id!r} not found (file = {run.file!r})"
-            raise CampaignError(msg)
+        _check_raw_file(run)
     store = Store(manifest.root)
-    created = not store.dir.exists()
-    try:
-        with StoreLock(store):
-            return _ingest_locked(manifest, store, progress, command)
-    except BaseException:
-        if created and not store.catalog.exists():
-            shutil.rmtree(store.dir, ignore_errors=True)
-        raise
+    store.check()
+    undo = _Undo()
+    with StoreLock(store) as lock:
+        try:
+            return _ingest_locked(manifest, store, progress, command, undo)
+        except BaseException:
+            undo.rollback()
+            if lock.created_dir and not undo.committed:
+                lock.discard()  # a first ingest that failed leaves no store
+            raise
 
 
 def _ingest_locked(
-    manifest: Manifest, store: Store, progress: Callable[[str], None] | None, command: str
+    manifest: Manifest,
+    store: Store,
+    progress: Callable[[str], None] | None,
+    command: str,
+    undo: _Undo,
 ) -> IngestResult:
     latest: dict[str, VersionRecord] = {}
     referenced: set[Path] = set()
@@ -172,7 +304,7 @@ def _ingest_locked(
     unchanged: list[str] = []
     try:
         for run in manifest.runs:
-            item = _prepare(run, latest.get(run.id), store)
+            item = _prepare(run, latest.get(run.id), store, undo)
             if item is None:
                 unchanged.append(run.id)
             else:
@@ -182,57 +314,64 @@ def _ingest_locked(
         if not pending:
             return IngestResult(added=(), unchanged=tuple(unchanged), ingest_id=None)
         for item in pending:
-            for temp, final in zip(item.temps, item.finals, strict=True):
-                os.replace(temp, final)
-        ingest_id = _commit(manifest, store, pending, command)
-    except BaseException as exc:
-        for item in pending:
-            for path in (*item.temps, *item.finals):
-                with contextlib.suppress(OSError):
-                    path.unlink()
-            with contextlib.suppress(OSError):
-                item.finals[0].parent.rmdir()  # only when empty: the run had no version yet
-        if isinstance(exc, OSError) and not isinstance(exc, ValidateError):
-            msg = (
-                f"{store.dir}: cannot write the store ({exc.strerror or exc}); nothing was changed"
-            )
-            raise StoreError(msg) from exc
-        raise
-    added = tuple(
-        IngestedRun(
-            run_id=i.run.id,
-            version=i.version,
-            sha256=i.sha256,
-            format=i.format,
-            channel=i.channel,
-            npts=i.signals[i.selected].npts,
-            fs=i.signals[i.selected].fs,
-        )
-        for i in pending
+            if not item.repair:
+                if os.path.lexists(item.final):
+                    msg = f"{item.final}: exists already; nothing was changed"
+                    raise StoreError(msg)
+                undo.files.append(item.final)
+            os.replace(item.temp, item.final)
+        ingest_id = _commit(manifest, store, pending, command, undo)
+    except OSError as exc:
+        if isinstance(exc, ValidateError):
+            raise
+        msg = f"{store.dir}: cannot write the store ({exc.strerror or exc}); nothing was changed"
+        raise StoreError(msg) from exc
+    return IngestResult(
+        added=tuple(i.result() for i in pending if not i.repair),
+        repaired=tuple(i.result() for i in pending if i.repair),
+        unchanged=tuple(unchanged),
+        ingest_id=ingest_id,
     )
-    return IngestResult(added=added, unchanged=tuple(unchanged), ingest_id=ingest_id)
+
+
+def _scan(folder: Path) -> list[os.DirEntry[str]]:
+    try:
+        with os.scandir(folder) as entries:
+            return list(entries)
+    except (FileNotFoundError, NotADirectoryError):
+        return []
 
 
 def _remove_orphans(store: Store, referenced: set[Path]) -> None:
-    """Remove what killed ingests left behind: files that no catalog row names."""
-    for path in store.dir.glob(".catalog-*.sqlite*"):
-        with contextlib.suppress(OSError):
-            path.unlink()
-    if not store.signals_dir.is_dir():
-        return
-    for path in store.signals_dir.rglob("*.parquet"):
-        if path not in referenced:
+    """Remove what killed ingests left behind: temporary catalogs, temporary signal files and
+    signal files that no catalog row names. Only regular files named like the store's own, in
+    the store's own folders, are removed; a symbolic link is never followed nor removed."""
+    for entry in _scan(store.dir):
+        if _CATALOG_TEMP.fullmatch(entry.name) and entry.is_file(follow_symlinks=False):
             with contextlib.suppress(OSError):
-                path.unlink()
+                os.unlink(entry.path)
+    for folder in _scan(store.signals_dir):
+        if not folder.is_dir(follow_symlinks=False):
+            continue
+        for entry in _scan(Path(folder.path)):
+            if not entry.is_file(follow_symlinks=False):
+                continue
+            orphan = SIGNAL_NAME.fullmatch(entry.name) and Path(entry.path) not in referenced
+            if orphan or _SIGNAL_TEMP.fullmatch(entry.name):
+                with contextlib.suppress(OSError):
+                    os.unlink(entry.path)
 
 
-def _prepare(run: RunSpec, latest: VersionRecord | None, store: Store) -> _Pending | None:
+def _prepare(
+    run: RunSpec, latest: VersionRecord | None, store: Store, undo: _Undo
+) -> _Pending | None:
     before = run.path.stat()
     sha = file_sha256(run.path)
-    if _unchanged(run, latest, sha):
-        return None
     fmt = run.format or sniff(run.path)
-    options = {"unit": run.unit} if run.unit else {}
+    options = reader_options(run)
+    repair = is_current(run, latest, sha, fmt)
+    if repair and latest is not None and latest.selected.problem() is None:
+        return None
     signals = read(run.path, format=fmt, **options)
     after = run.path.stat()
     # the hash again: a rewrite within the mtime granularity keeps size and mtime
@@ -241,37 +380,63 @@ def _prepare(run: RunSpec, latest: VersionRecord | None, store: Store) -> _Pendi
     ):
         msg = f"{run.path}: the file changed while it was read (run {run.id!r}); ingest again"
         raise IngestError(msg)
-    selected = _select(run, signals)
-    version = (latest.version + 1) if latest is not None else 1
-    folder = store.signals_dir / run.id
-    folder.mkdir(parents=True, exist_ok=True)
-    temps, finals = [], []
-    for k, signal in enumerate(signals):
-        final = folder / f"v{version}-{sha[:12]}-{k}.parquet"
-        temp = folder / f".tmp-{os.getpid()}-{final.name}"
-        temps.append(temp)
-        finals.append(final)
-        write_signal(signal, temp)
+    position = _select(run, signals)
+    signal = signals[position]
+    del signals  # only the selected channel is stored
+    fmt = fmt or signal.meta.get("format", "")  # read() sniffed it when sniff() could not
+    if repair and latest is not None:
+        version, final = latest.version, latest.selected.file
+    else:
+        version = (latest.version + 1) if latest is not None else 1
+        final = store.run_folder(run.id) / f"v{version}-{sha[:12]}-{position}.parquet"
+    undo.mkdir(store.signals_dir)
+    undo.mkdir(final.parent)
+    temp = final.with_name(f".tmp-{os.getpid()}-{final.name}")
+    undo.files.append(temp)
+    write_signal(signal, temp)
+    try:
+        digest = read_back(temp)
+    except StoreError as exc:
+        msg = (
+            f"{run.path}: the stored signal of run {run.id!r} cannot be read back ({exc}); "
+            "nothing was changed"
+        )
+        raise StoreError(msg) from None
     return _Pending(
         run=run,
         version=version,
+        repair=repair,
         sha256=sha,
         size=before.st_size,
         mtime_ns=before.st_mtime_ns,
         format=str(fmt),
-        channel=signals[selected].name,
-        signals=tuple(signals),
-        selected=selected,
-        temps=tuple(temps),
-        finals=tuple(finals),
+        reader_version=FORMATS[fmt].VERSION,
+        reader_options=_options_json(options),
+        position=position,
+        name=signal.name,
+        unit=signal.unit,
+        quantity=signal.quantity,
+        fs=signal.fs,
+        t0=signal.t0,
+        npts=signal.npts,
+        meta_json=json.dumps(signal.meta, default=str),
+        temp=temp,
+        final=final,
+        file_sha256=digest.sha256,
+        file_size=digest.size,
     )
 
 
-def _commit(manifest: Manifest, store: Store, pending: list[_Pending], command: str) -> int:
+def _commit(
+    manifest: Manifest, store: Store, pending: list[_Pending], command: str, undo: _Undo
+) -> int:
     now = _now()
+    if not store.exists:
+        undo.catalog = store.catalog
     with store.connect(create=True) as con:
         con.execute("BEGIN IMMEDIATE")
         try:
+            store.migrate(con)
             con.execute(
                 "INSERT OR IGNORE INTO campaigns (name, title, created_at) VALUES (?,?,?)",
                 (manifest.name, manifest.title, now),
@@ -279,62 +444,95 @@ def _commit(manifest: Manifest, store: Store, pending: list[_Pending], command: 
             campaign_id = con.execute(
                 "SELECT id FROM campaigns WHERE name = ?", (manifest.name,)
             ).fetchone()[0]
+            added = sum(not item.repair for item in pending)
             cur = con.execute(
                 "INSERT INTO ingests (campaign_id, started_at, finished_at, tool_version, "
                 "command, versions_added) VALUES (?,?,?,?,?,?)",
-                (campaign_id, now, _now(), validate.__version__, command, len(pending)),
+                (campaign_id, now, _now(), validate.__version__, command, added),
             )
             ingest_id = int(cur.lastrowid)
             for item in pending:
-                con.execute(
-                    "INSERT OR IGNORE INTO runs (campaign_id, run_id) VALUES (?,?)",
-                    (campaign_id, item.run.id),
-                )
-                run_pk = con.execute(
-                    "SELECT id FROM runs WHERE campaign_id = ? AND run_id = ?",
-                    (campaign_id, item.run.id),
-                ).fetchone()[0]
-                cur = con.execute(
-                    "INSERT INTO versions (run_pk, version, raw_path, sha256, size, mtime_ns, "
-                    "format, reader_version, channel, speed_kmh, ingest_id, ingested_at) "
-                    "VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
-                    (
-                        run_pk,
-                        item.version,
-                        item.run.file,
-                        item.sha256,
-                        item.size,
-                        item.mtime_ns,
-                        item.format,
-                        FORMATS[item.format].VERSION,
-                        item.channel,
-                        item.run.speed_kmh,
-                        ingest_id,
-                        now,
-                    ),
-                )
-                version_id = int(cur.lastrowid)
-                for k, (signal, final) in enumerate(zip(item.signals, item.finals, strict=True)):
-                    con.execute(
-                        "INSERT INTO signals (version_id, position, name, selected, unit, "
-                        "quantity, fs, t0, npts, file, meta_json) VALUES (?,?,?,?,?,?,?,?,?,?,?)",
-                        (
-                            version_id,
-                            k,
-                            signal.name,
-                            int(k == item.selected),
-                            signal.unit,
-                            signal.quantity,
-                            signal.fs,
-                            signal.t0,
-                            signal.npts,
-                            final.relative_to(store.dir).as_posix(),
-                            json.dumps(signal.meta, default=str),
-                        ),
-                    )
+                if item.repair:
+                    _record_repair(con, store, item)
+                else:
+                    _record_version(con, store, item, campaign_id, ingest_id, now)
             con.execute("COMMIT")
+            undo.committed = True
         except BaseException:
             with contextlib.suppress(Exception):
                 con.execute("ROLLBACK")
             raise
     return ingest_id
+
+
+def _record_version(
+    con: sqlite3.Connection, store: Store, item: _Pending, campaign_id: int, ingest_id: int, now: str
+) -> None:
+    con.execute(
+        "INSERT OR IGNORE INTO runs (campaign_id, run_id) VALUES (?,?)",
+        (campaign_id, item.run.id),
+    )
+    run_pk = con.execute(
+        "SELECT id FROM runs WHERE campaign_id = ? AND run_id = ?",
+        (campaign_id, item.run.id),
+    ).fetchone()[0]
+    cur = con.execute(
+        "INSERT INTO versions (run_pk, version, raw_path, sha256, size, mtime_ns, format, "
+        "reader_version, reader_options, channel, speed_kmh, ingest_id, ingested_at) "
+        "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)",
+        (
+            run_pk,
+            item.version,
+            item.run.file,
+            item.sha256,
+            item.size,
+            item.mtime_ns,
+            item.format,
+            item.reader_version,
+            item.reader_options,
+            item.name,
+            item.run.speed_kmh,
+            ingest_id,
+            now,
+        ),
+    )
+    con.execute(
+        "INSERT INTO signals (version_id, position, name, selected, unit, quantity, fs, t0, "
+        "npts, file, meta_json, sha256, bytes) VALUES (?,?,?,1,?,?,?,?,?,?,?,?,?)",
+        (
+            int(cur.lastrowid),
+            item.position,
+            item.name,
+            item.unit,
+            item.quantity,
+            item.fs,
+            item.t0,
+            item.npts,
+            item.final.relative_to(store.dir).as_posix(),
+            item.meta_json,
+            item.file_sha256,
+            item.file_size,
+        ),
+    )
+
+
+def _record_repair(con: sqlite3.Connection, store: Store, item: _Pending) -> None:
+    cur = con.execute(
+        "UPDATE signals SET name = ?, unit = ?, quantity = ?, fs = ?, t0 = ?, npts = ?, "
+        "meta_json = ?, sha256 = ?, bytes = ? WHERE file = ?",
+        (
+            item.name,
+            item.unit,
+            item.quantity,
+            item.fs,
+            item.t0,
+            item.npts,
+            item.meta_json,
+            item.file_sha256,
+            item.file_size,
+            item.final.relative_to(store.dir).as_posix(),
+        ),
+    )
+    if cur.rowcount != 1:
+        msg = f"{item.final}: not in the catalog any more; ingest again"
+        raise StoreError(msg)

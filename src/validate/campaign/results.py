@@ -29,13 +29,16 @@ from validate.model import LiftOff
 from validate.signal import Signal
 
 __all__ = [
+    "EXIT_VERDICTS_OK",
     "RESULT_COLUMNS",
+    "VERDICTS",
     "CalibratedComparison",
     "CampaignComparison",
     "RawFileInfo",
     "Reference",
     "RunComparison",
     "SpeedGroup",
+    "run_verdict",
 ]
 
 RESULT_COLUMNS = (
@@ -71,6 +74,7 @@ RESULT_COLUMNS = (
     "vdv_simulated",
     "full_car_peak",
     "passed",
+    "verdict",
     "warnings",
 )
 """Columns of ``results.csv`` in order. Scripts rely on ``run_id``, ``speed_kmh``,
@@ -78,8 +82,27 @@ RESULT_COLUMNS = (
 ``iso18571_grade``, ``sprague_geers_c``, ``russell_c``, ``lag_s`` (alignment lag relative to
 the detected onset, s), ``bump_time_s`` (where in the raw record the bump is met, s),
 ``a_w_measured``,
-``a_w_simulated``, ``passed`` (True/False, empty without criteria) and ``warnings`` (``"; "``
-separated)."""
+``a_w_simulated``, ``passed`` (True/False, empty without criteria or when not compared),
+``verdict`` (one of :data:`VERDICTS`) and ``warnings`` (``"; "`` separated)."""
+
+VERDICTS = ("pass", "fail", "not compared", "no criteria")
+"""A run's verdict: ``pass``/``fail`` against the manifest's ``[acceptance]`` criteria;
+``not compared`` when no metric could be computed (no event, window outside the record, ...),
+whether or not there are criteria; ``no criteria`` when it was compared and the manifest has no
+``[acceptance]``."""
+
+EXIT_VERDICTS_OK = frozenset({"pass", "no criteria"})
+"""Verdicts that let ``validate report`` exit 0; any other verdict gives exit code 1."""
+
+
+def run_verdict(*, compared: bool, passed: bool | None) -> str:
+    """The verdict of :data:`VERDICTS` for a run that was ``compared`` (or not) and ``passed``
+    its criteria (None: no criteria)."""
+    if not compared:
+        return "not compared"
+    if passed is None:
+        return "no criteria"
+    return "pass" if passed else "fail"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -149,7 +172,12 @@ class RunComparison:
     failures: tuple[str, ...] = ()
     """The acceptance criteria this run fails, in words."""
     row: dict[str, Any] = field(default_factory=dict)
-    """This run's row of the results table."""
+    """This run's row of the results table (empty when the run could not be compared)."""
+
+    @property
+    def verdict(self) -> str:
+        """One of :data:`VERDICTS`."""
+        return run_verdict(compared=self.measured is not None, passed=self.passed)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

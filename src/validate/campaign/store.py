@@ -1,17 +1,26 @@
-"""The campaign store: an SQLite catalog and one Parquet file per signal.
+"""The campaign store: an SQLite catalog and one Parquet file per stored signal.
 
 Layout inside a campaign folder::
 
     .validate/
       catalog.sqlite          campaigns, runs, versions (raw file SHA-256, size, format,
-                              reader version, ingest time), signals, ingests
-      signals/<run>/v<N>-<sha12>-<k>.parquet
-      lock                    held by a running ingest (holds its pid)
+                              reader version and options, ingest time), signals (each
+                              Parquet file's SHA-256 and size), ingests
+      signals/<run>/v<N>-<sha12>-<k>.parquet    the channel the run selects (k: its
+                              position in the raw file); the other channels are not stored
+      lock                    locked by a running ingest (see :mod:`validate.campaign.lock`)
 
-The catalog is the single source of truth: a Parquet file that no catalog row names (left by
-an ingest that was killed before its commit) is ignored and removed by the next ingest. Signal
-files are written under temporary names, fsynced and renamed into place before the catalog
-transaction that names them commits, so a catalog row always points at a complete file.
+The catalog is the single source of truth: a file in ``signals/`` named like a signal file that
+no catalog row names (left by an ingest that was killed before its commit) is ignored and
+removed by the next ingest; nothing else is ever removed. Signal files are written under
+temporary names, fsynced, read back and renamed into place before the catalog transaction
+that names them commits, so a catalog row always points at a complete, readable file.
+
+The store proves its content: every load checks the file's size and SHA-256 against the
+catalog, so a missing, altered or swapped file raises :class:`StoreError` instead of giving
+values (``validate status`` shows the run as ``damaged``; ``validate ingest`` re-creates the
+file from the raw file). Nothing inside the store may be a symbolic link: the store never
+reads or writes outside the campaign folder.
 """
 
 from __future__ import annotations
@@ -20,33 +29,48 @@ import contextlib
 import json
 import os
 import sqlite3
+import stat
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
-
+from validate.campaign.lock import StoreLock
+from validate.campaign.signal_files import (
+    MAX_METADATA_BYTES,
+    SIGNAL_NAME,
+    FileDigest,
+    SignalRecord,
+    load_signal,
+    read_back,
+    write_signal,
+)
 from validate.errors import StoreError
-from validate.signal import Signal, Step
 
 __all__ = [
+    "MAX_METADATA_BYTES",
+    "SIGNAL_NAME",
     "STORE_DIR",
+    "FileDigest",
     "SignalRecord",
     "Store",
     "StoreLock",
     "VersionRecord",
     "load_signal",
+    "read_back",
     "write_signal",
 ]
 
 STORE_DIR = ".validate"
-SCHEMA_VERSION = 1
-_META_KEY = b"validate.signal"
-ROW_GROUP = 1 << 20
-"""Samples per Parquet row group (8 MiB of float64)."""
+SCHEMA_VERSION = 2
+"""2: ``versions.reader_options``, ``signals.sha256`` and ``signals.bytes`` (schema 1 catalogs
+are migrated by the next ingest; their versions count as read with unknown options)."""
+_ADDED_COLUMNS = (  # schema 1 -> 2; NULL means "not known": never up to date, never verified
+    ("versions", "reader_options", "TEXT"),
+    ("signals", "sha256", "TEXT"),
+    ("signals", "bytes", "INTEGER"),
+)
+_CORRUPT = (11, 26)  # SQLITE_CORRUPT, SQLITE_NOTADB
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -85,6 +109,7 @@ CREATE TABLE IF NOT EXISTS versions (
     speed_kmh REAL NOT NULL,
     ingest_id INTEGER NOT NULL REFERENCES ingests(id),
     ingested_at TEXT NOT NULL,
+    reader_options TEXT,
     UNIQUE (run_pk, version)
 );
 CREATE TABLE IF NOT EXISTS signals (
@@ -100,29 +125,11 @@ CREATE TABLE IF NOT EXISTS signals (
     npts INTEGER NOT NULL,
     file TEXT NOT NULL UNIQUE,
     meta_json TEXT NOT NULL,
+    sha256 TEXT,
+    bytes INTEGER,
     UNIQUE (version_id, position)
 );
 """
-
-
-@dataclass(frozen=True, kw_only=True)
-class SignalRecord:
-    """One stored signal as the catalog describes it."""
-
-    name: str
-    selected: bool
-    unit: str
-    quantity: str
-    fs: float
-    t0: float
-    npts: int
-    file: Path
-    meta: dict[str, Any]
-
-    @property
-    def duration(self) -> float:
-        """Duration in seconds, ``npts / fs``."""
-        return self.npts / self.fs
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -137,6 +144,8 @@ class VersionRecord:
     mtime_ns: int
     format: str
     reader_version: str
+    reader_options: str | None
+    """The reader options as canonical JSON; None when unknown (a schema 1 catalog)."""
     channel: str
     speed_kmh: float
     ingested_at: str
@@ -152,69 +161,17 @@ class VersionRecord:
         raise StoreError(msg)
 
 
-def write_signal(signal: Signal, path: Path) -> None:
-    """Write ``signal`` to a Parquet file (column ``value``, the rest as schema metadata)
-    and fsync it."""
-    info = {
-        "name": signal.name,
-        "unit": signal.unit,
-        "quantity": signal.quantity,
-        "fs": signal.fs,
-        "t0": signal.t0,
-        "source": signal.source,
-        "meta": signal.meta,
-        "history": [step.to_dict() for step in signal.history],
-    }
-    schema = pa.schema(
-        [("value", pa.float64())], metadata={_META_KEY: json.dumps(info, default=_jsonable)}
-    )
-    # one row group per slice: memory stays at one slice, whatever the recording's length
-    with pq.ParquetWriter(path, schema, compression="zstd") as writer:
-        for start in range(0, max(signal.npts, 1), ROW_GROUP):
-            chunk = signal.data[start : start + ROW_GROUP]
-            writer.write_table(
-                pa.table({"value": pa.array(chunk, type=pa.float64())}, schema=schema)
-            )
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def load_signal(path: str | os.PathLike[str]) -> Signal:
-    """Read a signal written by :func:`write_signal`."""
-    path = Path(path)
-    try:
-        table = pq.read_table(path)
-        info = json.loads(table.schema.metadata[_META_KEY])
-    except (OSError, KeyError, ValueError, pa.ArrowException) as exc:
-        msg = f"{path}: not a readable validate signal file ({exc})"
-        raise StoreError(msg) from None
-    data = table.column("value").to_numpy()
-    history = tuple(Step(name=s["name"], params=s["params"]) for s in info.get("history", []))
-    return Signal(
-        data=data,
-        fs=info["fs"],
-        t0=info["t0"],
-        name=info["name"],
-        unit=info["unit"],
-        quantity=info["quantity"],
-        source=info["source"],
-        meta=info["meta"],
-        history=history,
-    )
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, Path):
-        return str(value)
-    msg = f"cannot store {type(value).__name__} in signal metadata"
-    raise TypeError(msg)
+def _kind(mode: int) -> str:
+    for test, name in (
+        (stat.S_ISLNK, "a symbolic link"),
+        (stat.S_ISDIR, "a folder"),
+        (stat.S_ISREG, "a file"),
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return name
+    return "a device"
 
 
 class Store:
@@ -227,7 +184,8 @@ class Store:
 
     Notes
     -----
-    Opening never creates anything; :meth:`connect` with ``create=True`` does.
+    Opening never creates anything; :meth:`connect` with ``create=True`` does. Every access
+    first checks the store path (:meth:`check`).
     """
 
     def __init__(self, root: str | os.PathLike[str]) -> None:
@@ -239,36 +197,165 @@ class Store:
 
     @property
     def exists(self) -> bool:
-        """True when a catalog has been written."""
+        """True when a catalog has been written (after :meth:`check`, which may raise)."""
+        self.check()
         return self.catalog.is_file()
+
+    def check(self) -> None:
+        """Refuse a store path that is unsafe or unusable.
+
+        Raises
+        ------
+        StoreError
+            When ``.validate``, ``signals``, a run folder, the catalog or the lock is a
+            symbolic link, ``.validate`` or ``signals`` is not a folder, or the catalog or
+            the lock is not a regular file.
+        """
+        for path, folder in (
+            (self.dir, True),
+            (self.signals_dir, True),
+            (self.catalog, False),
+            (self.lock_path, False),
+        ):
+            try:
+                mode = os.lstat(path).st_mode
+            except (FileNotFoundError, NotADirectoryError):
+                continue
+            except OSError as exc:
+                msg = f"{path}: cannot be examined ({exc.strerror or exc})"
+                raise StoreError(msg) from None
+            if stat.S_ISLNK(mode):
+                msg = (
+                    f"{path}: is a symbolic link; the campaign store must lie inside the "
+                    f"campaign folder: replace the link by the {'folder' if folder else 'file'} "
+                    "itself"
+                )
+                raise StoreError(msg)
+            if folder and not stat.S_ISDIR(mode):
+                msg = (
+                    f"{path}: is {_kind(mode)}, not a folder, but the campaign store needs a "
+                    f"folder here; move it aside and run `validate ingest {self.root}` again"
+                )
+                raise StoreError(msg)
+            if not folder and not stat.S_ISREG(mode):
+                msg = f"{path}: is {_kind(mode)}, not a regular file; remove it and run again"
+                raise StoreError(msg)
+        with contextlib.suppress(FileNotFoundError), os.scandir(self.signals_dir) as entries:
+            for entry in entries:
+                if entry.is_symlink():
+                    msg = (
+                        f"{entry.path}: is a symbolic link; the campaign store must lie inside "
+                        "the campaign folder: replace the link by the folder itself"
+                    )
+                    raise StoreError(msg)
+
+    def run_folder(self, run_id: str) -> Path:
+        """The folder of a run's signal files, a direct child of ``signals/``.
+
+        Raises
+        ------
+        StoreError
+            When ``run_id`` would place it anywhere else (``.``, ``..``, a ``/``).
+        """
+        folder = self.signals_dir / run_id
+        if (
+            run_id in ("", ".", "..")
+            or Path(run_id).name != run_id
+            or "/" in run_id
+            or "\\" in run_id
+            or folder.resolve().parent != self.signals_dir.resolve()
+        ):
+            msg = (
+                f"{folder}: the folder of run {run_id!r} is not a direct child of "
+                f"{self.signals_dir}; give the run an id that is a plain name"
+            )
+            raise StoreError(msg)
+        return folder
 
     @contextlib.contextmanager
     def connect(self, *, create: bool = False) -> Iterator[sqlite3.Connection]:
-        """Open the catalog (autocommit mode: the caller runs explicit transactions)."""
-        if not create and not self.exists:
-            msg = f"{self.catalog}: no catalog (run `validate ingest {self.root}` first)"
-            raise StoreError(msg)
-        try:
-            if create and not self.exists:
+        """Open the catalog (autocommit mode: the caller runs explicit transactions).
+
+        Raises
+        ------
+        StoreError
+            When there is no catalog (and not ``create``), the catalog is damaged (the
+            message says how to recover) or was written by a newer validate.
+        """
+        if not self.exists:
+            if not create:
+                msg = f"{self.catalog}: no catalog (run `validate ingest {self.root}` first)"
+                raise StoreError(msg)
+            try:
                 self._create_catalog()
+            except (OSError, sqlite3.Error) as exc:
+                msg = f"{self.catalog}: cannot create the catalog ({exc})"
+                raise StoreError(msg) from None
+        try:
             con = sqlite3.connect(self.catalog, isolation_level=None, timeout=30.0)
-        except (OSError, sqlite3.Error) as exc:
+        except sqlite3.Error as exc:
             msg = f"{self.catalog}: cannot open the catalog ({exc})"
             raise StoreError(msg) from None
         try:
             con.execute("PRAGMA foreign_keys = ON")
             con.execute("PRAGMA synchronous = FULL")
+            self._check_schema(con)
             yield con
         except sqlite3.DatabaseError as exc:
-            msg = f"{self.catalog}: catalog error ({exc})"
-            raise StoreError(msg) from None
+            raise self._error(exc) from None
         finally:
             con.close()
+
+    def _error(self, exc: sqlite3.DatabaseError) -> StoreError:
+        code = getattr(exc, "sqlite_errorcode", 0) & 0xFF
+        text = str(exc)
+        if code in _CORRUPT or text.startswith(("no such table", "no such column")):
+            return self._damaged(text)
+        return StoreError(f"{self.catalog}: catalog error ({text})")
+
+    def _damaged(self, why: str) -> StoreError:
+        msg = (
+            f"{self.catalog}: the catalog is damaged ({why}): move {self.dir} aside and run "
+            f"`validate ingest {self.root}` again; the raw files are untouched"
+        )
+        return StoreError(msg)
+
+    def _check_schema(self, con: sqlite3.Connection) -> int:
+        row = con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+        if row is None or not str(row[0]).isdigit() or int(row[0]) < 1:
+            raise self._damaged("no schema version")
+        version = int(row[0])
+        if version > SCHEMA_VERSION:
+            msg = (
+                f"{self.catalog}: written by a newer validate (catalog schema {version}; this "
+                f"validate reads schema {SCHEMA_VERSION} and older); upgrade validate"
+            )
+            raise StoreError(msg)
+        return version
+
+    def migrate(self, con: sqlite3.Connection) -> None:
+        """Bring an older catalog to :data:`SCHEMA_VERSION`, inside the caller's transaction
+        (ingest does, when it commits)."""
+        if self._check_schema(con) >= SCHEMA_VERSION:
+            return
+        columns = self._columns(con)
+        for table, column, declaration in _ADDED_COLUMNS:
+            if column not in columns[table]:
+                con.execute(f"ALTER TABLE {table} ADD COLUMN {column} {declaration}")
+        con.execute(
+            "UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),)
+        )
+
+    @staticmethod
+    def _columns(con: sqlite3.Connection) -> dict[str, set[str]]:
+        return {
+            table: {row[1] for row in con.execute(f"PRAGMA table_info({table})")}
+            for table in ("versions", "signals")
+        }
 
     def _create_catalog(self) -> None:
         """Write an empty catalog under a temporary name and rename it into place, so that a
         catalog file, once it exists, always holds the whole schema."""
-        self.signals_dir.mkdir(parents=True, exist_ok=True)
         temp = self.dir / f".catalog-{os.getpid()}.sqlite"
         with contextlib.suppress(FileNotFoundError):
             temp.unlink()
@@ -287,9 +374,12 @@ class Store:
 
     def versions(self, con: sqlite3.Connection, run_id: str | None = None) -> list[VersionRecord]:
         """Every stored version (of one run, or all), oldest first."""
+        columns = self._columns(con)
+        options = "v.reader_options" if "reader_options" in columns["versions"] else "NULL"
+        digest = "sha256, bytes" if "sha256" in columns["signals"] else "NULL, NULL"
         query = (
             "SELECT v.id, r.run_id, v.version, v.raw_path, v.sha256, v.size, v.mtime_ns, "
-            "v.format, v.reader_version, v.channel, v.speed_kmh, v.ingested_at "
+            f"v.format, v.reader_version, {options}, v.channel, v.speed_kmh, v.ingested_at "
             "FROM versions v JOIN runs r ON r.id = v.run_pk"
         )
         args: tuple[Any, ...] = ()
@@ -301,19 +391,24 @@ class Store:
         for row in con.execute(query, args).fetchall():
             signals = tuple(
                 SignalRecord(
+                    run_id=row[1],
+                    campaign=self.root,
                     name=s[0],
                     selected=bool(s[1]),
-                    unit=s[2],
-                    quantity=s[3],
-                    fs=s[4],
-                    t0=s[5],
-                    npts=s[6],
-                    file=self.dir / s[7],
-                    meta=json.loads(s[8]),
+                    position=s[2],
+                    unit=s[3],
+                    quantity=s[4],
+                    fs=s[5],
+                    t0=s[6],
+                    npts=s[7],
+                    file=self._signal_path(row[1], s[8]),
+                    meta=json.loads(s[9]),
+                    sha256=s[10],
+                    size=s[11],
                 )
                 for s in con.execute(
-                    "SELECT name, selected, unit, quantity, fs, t0, npts, file, meta_json "
-                    "FROM signals WHERE version_id = ? ORDER BY position",
+                    "SELECT name, selected, position, unit, quantity, fs, t0, npts, file, "
+                    f"meta_json, {digest} FROM signals WHERE version_id = ? ORDER BY position",
                     (row[0],),
                 )
             )
@@ -327,13 +422,21 @@ class Store:
                     mtime_ns=row[6],
                     format=row[7],
                     reader_version=row[8],
-                    channel=row[9],
-                    speed_kmh=row[10],
-                    ingested_at=row[11],
+                    reader_options=row[9],
+                    channel=row[10],
+                    speed_kmh=row[11],
+                    ingested_at=row[12],
                     signals=signals,
                 )
             )
         return records
+
+    def _signal_path(self, run_id: str, file: str) -> Path:
+        """The catalog's relative file name as a path, which must be ``signals/<run>/<name>``."""
+        name = file.rsplit("/", 1)[-1]
+        if file != f"signals/{run_id}/{name}" or not SIGNAL_NAME.fullmatch(name):
+            raise self._damaged(f"run {run_id!r} names the signal file {file[:80]!r}")
+        return self.run_folder(run_id) / name
 
     def latest(self, con: sqlite3.Connection) -> dict[str, VersionRecord]:
         """The newest version of every run, by run id."""
@@ -345,62 +448,3 @@ class Store:
     def referenced_files(self, con: sqlite3.Connection) -> set[Path]:
         """Every signal file the catalog names."""
         return {self.dir / row[0] for row in con.execute("SELECT file FROM signals")}
-
-
-class StoreLock:
-    """An exclusive lock on a store: the file ``.validate/lock`` holding the holder's pid.
-
-    A lock whose holder is no longer running (killed) is stale and taken over.
-    """
-
-    def __init__(self, store: Store) -> None:
-        self.path = store.lock_path
-        self._held = False
-
-    def __enter__(self) -> StoreLock:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        for _ in range(3):
-            try:
-                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
-                holder = _lock_holder(self.path)
-                if holder is not None and _alive(holder):
-                    msg = (
-                        f"{self.path}: the store is locked by another validate process "
-                        f"(pid {holder}); wait for it to finish"
-                    )
-                    raise StoreError(msg) from None
-                with contextlib.suppress(FileNotFoundError):
-                    self.path.unlink()
-                continue
-            with os.fdopen(fd, "w") as fh:
-                fh.write(f"{os.getpid()}\n")
-            self._held = True
-            return self
-        msg = f"{self.path}: could not take the store lock"
-        raise StoreError(msg)
-
-    def __exit__(self, *exc: object) -> None:
-        if self._held:
-            with contextlib.suppress(FileNotFoundError):
-                self.path.unlink()
-            self._held = False
-
-
-def _lock_holder(path: Path) -> int | None:
-    try:
-        return int(path.read_text().strip() or "0") or None
-    except (OSError, ValueError):
-        return None
-
-
-def _alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True

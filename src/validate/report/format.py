@@ -17,11 +17,13 @@ __all__ = [
     "MISSING",
     "SIGNIFICANT_DIGITS",
     "anchor_ids",
+    "clean_text",
     "format_number",
     "format_value",
     "is_missing",
     "run_anchor",
     "verdict",
+    "verdict_class",
 ]
 
 SIGNIFICANT_DIGITS = 4
@@ -124,8 +126,28 @@ def anchor_ids(run_ids: Iterable[str]) -> list[str]:
     return out
 
 
-def verdict(passed: bool | None) -> str:
-    """``"pass"``, ``"fail"`` or ``"no criteria"`` (``passed`` is None or missing)."""
-    if is_missing(passed):
-        return "no criteria"
-    return "pass" if bool(passed) else "fail"
+_UNSAFE = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+"""Control characters (C0 but tab and line ends, DEL) and the bidirectional overrides and
+isolates (U+202A-U+202E, U+2066-U+2069, LRM/RLM) that could hide or reorder text."""
+
+
+def clean_text(text: str) -> str:
+    """``text`` with :data:`_UNSAFE` characters replaced by U+FFFD. Applied to every value the
+    report's templates print, so a title or file name from a manifest cannot reorder or hide
+    text."""
+    return _UNSAFE.sub("\ufffd", text)
+
+
+def verdict(value: str | None) -> str:
+    """A run's verdict as shown: one of ``VERDICTS`` (``"not compared"`` when missing)."""
+    if is_missing(value):
+        return "not compared"
+    return str(value)
+
+
+def verdict_class(value: str | None) -> str:
+    """CSS class of a verdict: ``pass``, ``fail`` (failed or not compared) or ``none``."""
+    shown = verdict(value)
+    if shown == "pass":
+        return "pass"
+    return "none" if shown == "no criteria" else "fail"

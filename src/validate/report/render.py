@@ -24,10 +24,12 @@ from validate.report import campaign_figures, run_figures, views
 from validate.report.format import (
     SIGNIFICANT_DIGITS,
     anchor_ids,
+    clean_text,
     format_number,
     format_value,
     is_missing,
     verdict,
+    verdict_class,
 )
 
 __all__ = ["environment", "render"]
@@ -43,11 +45,23 @@ def environment() -> jinja2.Environment:
         trim_blocks=True,
         lstrip_blocks=True,
         keep_trailing_newline=True,
+        finalize=_finalize,
     )
-    env.filters.update(num=format_number, value=format_value, verdict=verdict)
+    env.filters.update(
+        num=format_number, value=format_value, verdict=verdict, verdict_class=verdict_class
+    )
     env.tests["missing"] = is_missing
     env.globals.update(DIGITS=SIGNIFICANT_DIGITS)
     return env
+
+
+def _finalize(value: Any) -> Any:
+    """Every printed value goes through :func:`clean_text` (markup stays markup)."""
+    if isinstance(value, Markup):
+        return Markup(clean_text(str(value)))
+    if isinstance(value, str):
+        return clean_text(value)
+    return value
 
 
 def _template(name: str, **context: Any) -> Markup:
@@ -98,8 +112,8 @@ def render_calibration(comparison: CampaignComparison, anchors: dict[str, str]) 
                 else other.get("iso18571_grade"),
                 "sg_nominal": before["sprague_geers_c"],
                 "sg_calibrated": other.get("sprague_geers_c"),
-                "passed_nominal": None if is_missing(before["passed"]) else before["passed"],
-                "passed_calibrated": None if is_missing(other.get("passed")) else other["passed"],
+                "verdict_nominal": before.get("verdict"),
+                "verdict_calibrated": other.get("verdict"),
             }
         )
     return _template("calibration.html.j2", source=calibrated.source, params=params, rows=rows)
@@ -227,7 +241,7 @@ def render(comparison: CampaignComparison) -> str:
         group_links=[(f"group-{i}", g.speed_kmh) for i, g in enumerate(groups, 1)],
         runs=[render_run(r, a) for r, a in zip(comparison.runs, anchors_list, strict=True)],
         run_links=[
-            (a, r.run_id, r.passed) for r, a in zip(comparison.runs, anchors_list, strict=True)
+            (a, r.run_id, r.verdict) for r, a in zip(comparison.runs, anchors_list, strict=True)
         ],
         method=render_method(comparison),
     )

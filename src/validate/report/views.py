@@ -109,7 +109,7 @@ def summary_rows(comparison: CampaignComparison, anchors: Mapping[str, str]) -> 
             {
                 "run_id": run_id,
                 "anchor": anchors.get(run_id),
-                "passed": _cell(record, "passed"),
+                "verdict": _cell(record, "verdict"),
                 "cells": [(col, _cell(record, col)) for col, _ in SUMMARY_COLUMNS],
                 "full_car_peak": _cell(record, "full_car_peak"),
                 "warnings": _warnings(record.get("warnings")),

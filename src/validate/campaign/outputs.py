@@ -1,0 +1,251 @@
+"""Where outputs may be written, and writing them without following a symlink.
+
+Every file ``validate`` writes outside its store goes through :func:`write_file`: the bytes go
+to a temporary file in the target folder, are fsynced and renamed over the target, so a
+symlink at the target is replaced, never followed, and a reader never sees half a file. The
+folders are checked first:
+
+- a report folder (:func:`prepare_report_dir`) must be new, empty, or one that ``validate``
+  wrote earlier (it holds :data:`REPORT_MARKER`); never a symlink, never inside a campaign's
+  ``raw/`` folder or its store ``.validate/``;
+- a single output file (:func:`check_output_file`: ``simulate --out``, ``calibrated.toml``) must
+  not be a symlink, a folder, a campaign's manifest or a file that a manifest names (a raw
+  file, a road profile), nor lie inside ``raw/`` or ``.validate/``.
+
+Campaign folders are found by walking up from the output to the nearest ``campaign.toml``,
+so a report written anywhere inside any campaign is checked, not only the one reported.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tomllib
+from collections.abc import Iterable
+from pathlib import Path
+
+from validate.errors import OutputError
+
+__all__ = [
+    "PROTECTED_DIRS",
+    "REPORT_MARKER",
+    "check_output_file",
+    "check_report_dir",
+    "prepare_report_dir",
+    "protected_files",
+    "write_file",
+]
+
+REPORT_MARKER = ".validate-report"
+"""Written into every report folder; a non-empty folder without it is never written into."""
+
+PROTECTED_DIRS = ("raw", ".validate")
+"""Folders of a campaign that outputs never go into: the raw exports and the store."""
+
+_MANIFEST = "campaign.toml"
+
+
+def _campaign_roots(path: Path, extra: Iterable[Path] = ()) -> list[Path]:
+    """Resolved campaign folders holding ``path`` (walking up), plus ``extra``."""
+    roots = [Path(p).resolve() for p in extra]
+    for parent in (path, *path.parents):
+        with contextlib.suppress(OSError):
+            if (parent / _MANIFEST).is_file() and parent not in roots:
+                roots.append(parent)
+    return roots
+
+
+def protected_files(root: Path) -> set[Path]:
+    """The resolved files of the campaign at ``root`` that no output may replace: the
+    manifest, every ``[[runs]] file`` and a ``[road] file``. A manifest that cannot be parsed
+    protects itself only (its raw folder and store are protected as folders anyway)."""
+    manifest = root / _MANIFEST
+    files = {manifest.resolve()}
+    try:
+        doc = tomllib.loads(manifest.read_bytes().decode("utf-8-sig"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
+        return files
+    named: list[object] = []
+    runs = doc.get("runs")
+    if isinstance(runs, list):
+        named += [r.get("file") for r in runs if isinstance(r, dict)]
+    road = doc.get("road")
+    if isinstance(road, dict):
+        named.append(road.get("file"))
+    for name in named:
+        if isinstance(name, str) and name and "\x00" not in name:
+            with contextlib.suppress(OSError, RuntimeError, ValueError):
+                files.add((root / name).resolve())
+    return files
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    return path == folder or folder in path.parents
+
+
+def _check_not_protected(target: Path, roots: Iterable[Path], what: str) -> None:
+    for root in roots:
+        for name in PROTECTED_DIRS:
+            if _inside(target, root / name):
+                msg = (
+                    f"{target}: {what} would be written inside {root / name} (a campaign's "
+                    f"{'raw files' if name == 'raw' else 'store'}); give a folder outside it"
+                )
+                raise OutputError(msg)
+        if target in protected_files(root):
+            msg = f"{target}: {what} would replace a file of the campaign {root}; refused"
+            raise OutputError(msg)
+
+
+def _resolve(path: Path, what: str) -> Path:
+    if path.is_symlink():
+        msg = f"{path}: {what} is a symbolic link; give a real path (links are never followed)"
+        raise OutputError(msg)
+    try:
+        return path.resolve()
+    except (OSError, RuntimeError) as exc:
+        msg = f"{path}: {what} cannot be resolved ({exc})"
+        raise OutputError(msg) from None
+
+
+def _check_parents(path: Path, what: str) -> None:
+    for parent in path.parents:
+        if parent.exists() and not parent.is_dir():
+            msg = f"{path}: {what} lies under {parent}, which is a file, not a folder"
+            raise OutputError(msg)
+
+
+def check_report_dir(
+    out: str | os.PathLike[str], *, campaigns: Iterable[Path] = (), names: Iterable[str] = ()
+) -> Path:
+    """Check ``out`` as a report folder without writing anything; return it resolved.
+
+    Parameters
+    ----------
+    out : path-like
+        The folder asked for.
+    campaigns : iterable of paths
+        Campaign folders whose ``raw/`` and store are off limits besides those found above
+        ``out`` (the campaign being reported).
+    names : iterable of str
+        File names that will be written into the folder: none may be a symlink or a folder.
+
+    Raises
+    ------
+    OutputError
+        When ``out`` is a symlink or a file, lies under a file, is a campaign folder or inside
+        a campaign's ``raw/`` or ``.validate/``, is not empty and holds no
+        :data:`REPORT_MARKER`, or holds a symlink or folder under one of ``names``.
+    """
+    out = Path(out)
+    what = "the report folder"
+    resolved = _resolve(out, what)
+    _check_parents(resolved, what)
+    if resolved.exists() and not resolved.is_dir():
+        msg = f"{out}: {what} exists and is not a folder"
+        raise OutputError(msg)
+    roots = _campaign_roots(resolved, campaigns)
+    _check_not_protected(resolved, roots, what)
+    for root in roots:
+        if resolved == root:
+            msg = f"{out}: {what} is the campaign folder itself; give a folder of its own"
+            raise OutputError(msg)
+    if resolved.is_dir():
+        entries = [p.name for p in resolved.iterdir()]
+        if entries and REPORT_MARKER not in entries:
+            msg = (
+                f"{out}: exists, is not empty and was not written by validate (no "
+                f"{REPORT_MARKER}); give a new or empty folder"
+            )
+            raise OutputError(msg)
+        for name in (REPORT_MARKER, *names):
+            target = resolved / name
+            if target.is_symlink() or target.is_dir():
+                kind = "a symbolic link" if target.is_symlink() else "a folder"
+                msg = f"{target}: is {kind}; refused (the report never writes through one)"
+                raise OutputError(msg)
+            _check_not_protected(target, roots, what)
+    return resolved
+
+
+def prepare_report_dir(
+    out: str | os.PathLike[str], *, campaigns: Iterable[Path] = (), names: Iterable[str] = ()
+) -> Path:
+    """:func:`check_report_dir`, then create the folder and mark it as written by ``validate``
+    (:data:`REPORT_MARKER`); return it resolved.
+
+    Raises
+    ------
+    OutputError
+        As :func:`check_report_dir`, or when the folder cannot be created.
+    """
+    resolved = check_report_dir(out, campaigns=campaigns, names=names)
+    try:
+        resolved.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        msg = f"{out}: cannot create the report folder ({exc.strerror or exc})"
+        raise OutputError(msg) from None
+    write_file(
+        resolved / REPORT_MARKER,
+        b"Written by `validate report`; validate may overwrite this folder's report files.\n",
+    )
+    return resolved
+
+
+def check_output_file(path: str | os.PathLike[str], *, campaigns: Iterable[Path] = ()) -> Path:
+    """Check that one output file may be written at ``path`` and return it resolved.
+
+    Raises
+    ------
+    OutputError
+        When ``path`` is a symlink or a folder, lies under a file or in a missing folder, is a
+        campaign's manifest or a file it names, or lies inside ``raw/`` or ``.validate/``.
+    """
+    path = Path(path)
+    what = "the output file"
+    resolved = _resolve(path, what)
+    _check_parents(resolved, what)
+    if resolved.is_dir():
+        msg = f"{path}: {what} is a folder"
+        raise OutputError(msg)
+    if not resolved.parent.is_dir():
+        msg = f"{path}: the folder {resolved.parent} does not exist"
+        raise OutputError(msg)
+    _check_not_protected(resolved, _campaign_roots(resolved.parent, campaigns), what)
+    return resolved
+
+
+def write_file(path: Path, data: bytes | str) -> None:
+    """Write ``data`` to ``path`` atomically: a temporary file beside it, fsync, rename.
+
+    The rename replaces a symlink at ``path`` instead of writing through it.
+
+    Raises
+    ------
+    OutputError
+        When the file cannot be written (the target is then unchanged).
+    """
+    payload = data.encode("utf-8") if isinstance(data, str) else data
+    temp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        with contextlib.suppress(FileNotFoundError):
+            temp.unlink()
+        fd = os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW, 0o644)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(payload)
+                fh.flush()
+                os.fsync(fh.fileno())
+        except BaseException:
+            with contextlib.suppress(OSError):
+                temp.unlink()
+            raise
+        os.replace(temp, path)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            temp.unlink()
+        msg = f"{path}: cannot write ({exc.strerror or exc}); nothing was changed"
+        raise OutputError(msg) from None
+
+
+_NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
