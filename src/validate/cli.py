@@ -464,7 +464,9 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
     out = args.out or _demo_dir()
     if out.is_symlink() or (out.exists() and (not out.is_dir() or any(out.iterdir()))):
-        msg = f"{out}: exists and is not an empty folder; give --out a new or empty folder"
+        msg = (
+            f"{out}: exists and is not empty (or not a folder); give --out a new or empty folder"
+        )
         raise CampaignError(msg)
     campaign = out / "campaign"
     with as_file(files("validate") / "examples" / "xuv500") as source:

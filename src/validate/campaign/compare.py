@@ -38,7 +38,7 @@ from validate.campaign.results import (
     RunComparison,
     SpeedGroup,
 )
-from validate.campaign.store import Store, load_signal
+from validate.campaign.store import SignalRecord, Store, load_signal
 from validate.chain import apply_chain
 from validate.errors import CampaignError, ValidateError
 from validate.metrics import corridor, validation_uncertainty
@@ -53,8 +53,9 @@ __all__ = [
     "write_results",
 ]
 
-RunTask = tuple[str, str, RawFileInfo]
-"""(run id, stored signal file, raw-file provenance): what a comparison of one run needs."""
+RunTask = tuple[str, SignalRecord, RawFileInfo]
+"""(run id, stored signal with its catalog digest, raw-file provenance): what a comparison of
+one run needs; loading the signal checks the file against the catalog."""
 
 TREND_POINTS = 41
 """Speeds on the simulated trend curve (evenly spaced over the campaign's range ±10 %)."""
@@ -183,6 +184,8 @@ def ingested_runs(manifest: Manifest) -> tuple[list[RunTask], list[str]]:
     ------
     CampaignError
         When nothing has been ingested at all.
+    StoreError
+        When the store is unusable (a symbolic link in it, a damaged catalog).
     """
     store = Store(manifest.root)
     if not store.exists:
@@ -207,7 +210,7 @@ def ingested_runs(manifest: Manifest) -> tuple[list[RunTask], list[str]]:
             ingested_at=record.ingested_at,
             version=record.version,
         )
-        tasks.append((run.id, str(record.selected.file), info))
+        tasks.append((run.id, record.selected, info))
     return tasks, missing
 
 
@@ -215,13 +218,14 @@ def _compare_one(
     manifest_path: str,
     vehicle: dict[str, float],
     run_id: str,
-    signal_file: str,
+    stored: SignalRecord,
     info: RawFileInfo,
 ) -> RunComparison:
     """One run, from files only (what a worker process receives), with ``vehicle`` as the
-    quarter car (the manifest's own, or the calibrated one)."""
+    quarter car (the manifest's own, or the calibrated one); the stored signal is checked
+    against its catalog digest (:class:`~validate.errors.StoreError` when it differs)."""
     manifest = _with_vehicle(load_manifest(manifest_path), vehicle)
-    return compare_run(manifest, manifest.run(run_id), load_signal(signal_file), info)
+    return compare_run(manifest, manifest.run(run_id), load_signal(stored), info)
 
 
 _THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
@@ -259,10 +263,8 @@ def compare_runs(
         raise CampaignError(msg)
     if jobs == 1 or len(tasks) == 1:
         results = []
-        for run_id, signal_file, info in tasks:
-            results.append(
-                compare_run(manifest, manifest.run(run_id), load_signal(signal_file), info)
-            )
+        for run_id, stored, info in tasks:
+            results.append(compare_run(manifest, manifest.run(run_id), load_signal(stored), info))
             if progress is not None:
                 progress(run_id)
         return results
@@ -275,9 +277,9 @@ def compare_runs(
     ):
         futures = {
             pool.submit(
-                _compare_one, str(manifest.path), manifest.vehicle, run_id, signal_file, info
+                _compare_one, str(manifest.path), manifest.vehicle, run_id, stored, info
             ): run_id
-            for run_id, signal_file, info in tasks
+            for run_id, stored, info in tasks
         }
         done: dict[str, RunComparison] = {}
         for future in as_completed(futures):
@@ -383,20 +385,25 @@ def _numerical_uncertainty(manifest: Manifest, run: RunComparison) -> float:
 
 
 def _trend(manifest: Manifest, runs: list[RunComparison]) -> pd.DataFrame:
+    """Simulated peaks on a speed grid, sampled like the fastest compared record (NaN where the
+    chain cannot be applied at that rate, e.g. no run could be compared)."""
     speeds = [r.speed_kmh for r in runs]
     grid = np.linspace(0.9 * min(speeds), 1.1 * max(speeds), TREND_POINTS)
-    fs = max(r.raw.fs for r in runs)
+    compared = [r for r in runs if r.measured is not None] or runs
+    fs = max(r.raw.fs for r in compared)
+
+    def peak(params: Any, speed: float, **where: Any) -> float:
+        try:
+            return _conditioned_peak(manifest, params, speed, fs, **where)
+        except ValidateError:
+            return math.nan
+
     columns: dict[str, Any] = {"speed_kmh": grid}
-    columns["quarter_car"] = [
-        _conditioned_peak(manifest, manifest.quarter_car, float(v), fs) for v in grid
-    ]
+    columns["quarter_car"] = [peak(manifest.quarter_car, float(v)) for v in grid]
     if manifest.full_car is not None:
         spec = manifest.full_car
         columns["full_car"] = [
-            _conditioned_peak(
-                manifest, spec.params, float(v), fs, sensor=spec.sensor, track=spec.bump_track
-            )
-            for v in grid
+            peak(spec.params, float(v), sensor=spec.sensor, track=spec.bump_track) for v in grid
         ]
     return pd.DataFrame(columns)
 

@@ -217,17 +217,13 @@ def compare_run(
         )
     if raw.unit != "m/s^2":
         warnings.append(f"channel unit is {raw.unit!r}, not m/s^2")
-    conditioned = apply_chain(raw, chain)
-    detection = detect_events(
-        conditioned.data, conditioned.fs, t0=conditioned.t0, **proc["detection"]
-    )
     empty: dict[str, Any] = {
         "run_id": run.id,
         "speed_kmh": run.speed_kmh,
         "raw": raw,
         "raw_file": raw_file,
-        "detection": detection,
-        "measured_conditioned": conditioned,
+        "detection": None,
+        "measured_conditioned": None,
         "measured": None,
         "simulated": None,
         "simulated_full_car": None,
@@ -245,6 +241,15 @@ def compare_run(
         "speed_measured_kmh": None,
         "speed_used_kmh": run.speed_kmh,
     }
+    try:
+        conditioned = apply_chain(raw, chain)
+        detection = detect_events(
+            conditioned.data, conditioned.fs, t0=conditioned.t0, **proc["detection"]
+        )
+    except ValidateError as exc:  # e.g. a cutoff above this record's Nyquist frequency
+        warnings.append(f"not compared: the processing of this record failed ({exc})")
+        return RunComparison(**empty, warnings=tuple(warnings), row={})
+    empty.update(detection=detection, measured_conditioned=conditioned)
     if not detection.detected:
         warnings.append(
             f"no event found above the noise floor (threshold "
@@ -354,12 +359,20 @@ def compare_run(
     measured = conditioned.with_step(alignment.measured, align_step, t0=-pre)
     simulated = sim_conditioned.with_step(alignment.simulated, align_step, t0=-pre)
     m, s = measured.data, simulated.data
-    peak = peak_error(m, s, fs)
-    errors = error_metrics(m, s)
-    sg, rus = sprague_geers(m, s), russell(m, s)
-    rating = iso18571(m, s, fs)
+    try:
+        peak = peak_error(m, s, fs)
+        errors = error_metrics(m, s)
+        sg, rus = sprague_geers(m, s), russell(m, s)
+        rating = iso18571(m, s, fs)
+    except ValidateError as exc:  # degenerate windows (a constant signal, ...)
+        warnings.append(f"not compared: {exc}")
+        return RunComparison(**empty, warnings=tuple(warnings), row={})
     weighting = proc["comfort_weighting"]
-    comfort_m, comfort_s = evaluate(m, fs, weighting), evaluate(s, fs, weighting)
+    try:
+        comfort_m, comfort_s = evaluate(m, fs, weighting), evaluate(s, fs, weighting)
+    except ValidateError as exc:  # e.g. a rate too low for the weighting up to 80 Hz
+        warnings.append(f"ride comfort not evaluated: {exc}")
+        comfort_m = comfort_s = None
     lift = tire_lift_off(frame, manifest.quarter_car)
     if lift.lifted:
         warnings.append(
@@ -414,10 +427,10 @@ def compare_run(
         "iso18571_grade": rating.grade,
         "lag_s": alignment.lag_s,
         "bump_time_s": bump_time,
-        "a_w_measured": comfort_m.a_w,
-        "a_w_simulated": comfort_s.a_w,
-        "vdv_measured": comfort_m.vdv,
-        "vdv_simulated": comfort_s.vdv,
+        "a_w_measured": comfort_m.a_w if comfort_m else None,
+        "a_w_simulated": comfort_s.a_w if comfort_s else None,
+        "vdv_measured": comfort_m.vdv if comfort_m else None,
+        "vdv_simulated": comfort_s.vdv if comfort_s else None,
         "full_car_peak": full_peak,
     }
     failures = _fail_criteria(row, manifest.acceptance)

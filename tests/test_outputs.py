@@ -1,0 +1,200 @@
+"""Writes are confined: outputs never go into a campaign's raw/ or store, never through a
+symlink, never into a folder that validate did not write; and a walk of the filesystem around
+a whole session finds nothing written or deleted outside the campaign's store and --out."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from _campaigns import model_record, write_campaign
+from validate.campaign.outputs import (
+    REPORT_MARKER,
+    check_output_file,
+    check_report_dir,
+    write_file,
+)
+from validate.cli import main
+from validate.errors import OutputError
+
+
+@pytest.fixture(scope="module")
+def record():
+    return model_record(30.0, bump_time=1.5, duration=4.0, rng=np.random.default_rng(5))
+
+
+@pytest.fixture
+def root(tmp_path, record) -> Path:
+    return write_campaign(tmp_path / "camp", [{"id": "v30", "nominal": 30, "data": record}])
+
+
+def snapshot(top: Path) -> dict[str, tuple]:
+    """Every entry under ``top``: (kind, size, SHA-256, mtime) of files, link targets."""
+    state: dict[str, tuple] = {}
+    for folder, dirs, files in os.walk(top, followlinks=False):
+        for name in dirs + files:
+            path = Path(folder) / name
+            rel = str(path.relative_to(top))
+            if path.is_symlink():
+                state[rel] = ("link", os.readlink(path))
+            elif path.is_dir():
+                state[rel] = ("dir",)
+            else:
+                st = path.stat()
+                digest = hashlib.sha256(path.read_bytes()).hexdigest()
+                state[rel] = ("file", st.st_size, digest, st.st_mtime_ns)
+    return state
+
+
+def changed(before: dict, after: dict) -> set[str]:
+    return {k for k in before.keys() | after.keys() if before.get(k) != after.get(k)}
+
+
+def _one_line_error(capsys, *needles: str) -> str:
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    for needle in needles:
+        assert needle in err, err
+    return err
+
+
+@pytest.mark.parametrize("where", ["raw", ".validate", "raw/sub", "."])
+def test_report_refuses_raw_store_and_campaign_folder(root, where, capsys):
+    main(["ingest", "--quiet", str(root)])
+    capsys.readouterr()
+    before = snapshot(root)
+    assert main(["report", "--quiet", "--out", str(root / where), str(root)]) == 2
+    _one_line_error(capsys, "report folder")
+    assert snapshot(root) == before  # not even the store changed: refused before the ingest
+
+
+def test_report_refuses_a_folder_it_did_not_write(tmp_path, root, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "results.csv").write_text("my own results\n")
+    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 2
+    _one_line_error(capsys, "not written by validate")
+    assert (out / "results.csv").read_text() == "my own results\n"
+    assert not (root / ".validate").exists()  # nothing ingested for a report that cannot land
+
+
+def test_report_rewrites_its_own_folder(tmp_path, root):
+    out = tmp_path / "out"
+    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 0
+    assert (out / REPORT_MARKER).is_file()
+    first = (out / "results.csv").read_bytes()
+    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 0
+    assert (out / "results.csv").read_bytes() == first
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        [REPORT_MARKER, "index.html", "results.csv", "results.json"]
+    )
+
+
+def test_report_never_writes_through_a_symlink(tmp_path, root, capsys):
+    out = tmp_path / "out"
+    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 0
+    target = tmp_path / "precious.html"
+    target.write_text("keep me")
+    (out / "index.html").unlink()
+    (out / "index.html").symlink_to(target)
+    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 2
+    _one_line_error(capsys, "symbolic link")
+    assert target.read_text() == "keep me"
+    link = tmp_path / "link-out"
+    link.symlink_to(out, target_is_directory=True)
+    assert main(["report", "--quiet", "--out", str(link), str(root)]) == 2
+    _one_line_error(capsys, "symbolic link")
+
+
+def test_write_file_replaces_a_symlink_instead_of_following_it(tmp_path):
+    target = tmp_path / "target"
+    target.write_text("keep me")
+    link = tmp_path / "out.txt"
+    link.symlink_to(target)
+    write_file(link, "new")
+    assert target.read_text() == "keep me"
+    assert not link.is_symlink() and link.read_text() == "new"
+
+
+@pytest.mark.parametrize("kind", ["file", "under-file"])
+def test_report_out_is_a_file_or_under_one(tmp_path, root, kind, capsys):
+    existing = tmp_path / "a-file"
+    existing.write_text("x")
+    out = existing if kind == "file" else existing / "sub"
+    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 2
+    _one_line_error(capsys, str(existing))
+    assert existing.read_text() == "x"
+
+
+def test_simulate_out_is_confined(tmp_path, root, capsys):
+    raw_before = snapshot(root / "raw")
+    for out in (root / "raw" / "h.csv", root / "raw" / "v30.txt", root / ".validate" / "h.csv"):
+        if out.parent.name == ".validate":
+            out.parent.mkdir(exist_ok=True)
+        code = main(["simulate", "--speed", "30", "--params", str(root), "--out", str(out)])
+        assert code == 2
+        _one_line_error(capsys)
+    assert snapshot(root / "raw") == raw_before
+    # a file the manifest names is refused wherever it lies
+    (root / "data").mkdir()
+    (root / "data" / "run.csv").write_text("t,a\n")
+    text = (root / "campaign.toml").read_text().replace("raw/v30.txt", "data/run.csv")
+    (root / "campaign.toml").write_text(text)
+    with pytest.raises(OutputError, match="replace a file of the campaign"):
+        check_output_file(root / "data" / "run.csv")
+    target = tmp_path / "target.csv"
+    target.write_text("keep")
+    link = tmp_path / "link.csv"
+    link.symlink_to(target)
+    assert main(["simulate", "--speed", "30", "--out", str(link)]) == 2
+    _one_line_error(capsys, "symbolic link")
+    assert target.read_text() == "keep"
+    fine = tmp_path / "h.parquet"
+    assert main(["simulate", "--speed", "30", "--out", str(fine)]) == 0
+    assert fine.stat().st_size > 0
+
+
+def test_calibrated_toml_symlink_is_neither_read_nor_written(tmp_path, root, capsys):
+    outside = tmp_path / "outside.toml"
+    outside.write_text("[vehicle]\nsprung_mass = 1.0\n")
+    (root / "calibrated.toml").symlink_to(outside)
+    assert main(["report", "--quiet", "--out", str(tmp_path / "r"), str(root)]) == 2
+    _one_line_error(capsys, "symbolic link")
+    with pytest.raises(OutputError, match="symbolic link"):
+        check_output_file(root / "calibrated.toml", campaigns=[root])
+    assert outside.read_text() == "[vehicle]\nsprung_mass = 1.0\n"
+
+
+def test_check_report_dir_walks_up_to_any_campaign(tmp_path, root):
+    """The campaign being reported is not the only one protected."""
+    other = write_campaign(tmp_path / "other", [])
+    with pytest.raises(OutputError, match="raw files"):
+        check_report_dir(other / "raw" / "r", campaigns=[root])
+
+
+def test_nothing_outside_the_campaign_and_out_changes(tmp_path, record, capsys):
+    """A whole session (ingest, status, report twice, simulate, a refused report) in a tree
+    with neighbours: only the store, the report folder and the history file change."""
+    world = tmp_path / "world"
+    (world / "neighbour").mkdir(parents=True)
+    (world / "neighbour" / "results.csv").write_text("somebody else's\n")
+    (world / "neighbour" / "index.html").write_text("<p>theirs</p>\n")
+    root = write_campaign(world / "camp", [{"id": "v30", "nominal": 30, "data": record}])
+    before = snapshot(world)
+    out = world / "reports" / "camp"
+    history = world / "h.csv"
+    assert main(["ingest", "--quiet", str(root)]) == 0
+    assert main(["status", str(root)]) == 0
+    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 0
+    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 0
+    assert main(["report", "--quiet", "--out", str(world / "neighbour"), str(root)]) == 2
+    assert main(["simulate", "--speed", "30", "--params", str(root), "--out", str(history)]) == 0
+    capsys.readouterr()
+    allowed = ("camp/.validate", "reports", "h.csv")
+    touched = changed(before, snapshot(world))
+    assert touched, "the session wrote nothing?"
+    assert {t for t in touched if not t.startswith(allowed)} == set()
