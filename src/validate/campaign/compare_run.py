@@ -7,6 +7,7 @@ simulation starts at the bump instant and is preceded by ``window_pre`` seconds 
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import Any
 
@@ -29,9 +30,18 @@ from validate.metrics import (
     sprague_geers,
 )
 from validate.model import simulate, tire_lift_off
+from validate.processing import resample
 from validate.signal import Signal, Step
 
-__all__ = ["SNR_MIN", "SPEED_TOLERANCE", "compare_run", "rear_axle_delay", "simulated_signal"]
+__all__ = [
+    "ANALYSIS_FS_MIN",
+    "SNR_MIN",
+    "SPEED_TOLERANCE",
+    "analysis_rate",
+    "compare_run",
+    "rear_axle_delay",
+    "simulated_signal",
+]
 
 SPEED_TOLERANCE = 0.25
 """A speed from the axle hits further than this fraction from nominal is not trusted."""
@@ -80,6 +90,36 @@ def simulated_signal(
         },
     )
     return signal.with_step(signal.data, step), frame
+
+
+ANALYSIS_FS_MIN = 1000.0
+"""Metrics are taken on windows sampled at this rate or faster (Hz): a conditioned window at
+``fs`` below it is upsampled by the integer ``k = ceil(ANALYSIS_FS_MIN / fs)``
+(:func:`analysis_rate`)."""
+
+
+def analysis_rate(signal: Signal) -> Signal:
+    """``signal`` upsampled to at least :data:`ANALYSIS_FS_MIN` (unchanged when it already is).
+
+    Notes
+    -----
+    A peak read off samples at ``fs`` misses the continuous peak between them by up to
+    ``1 - cos(pi f / fs)`` for a component at ``f`` (3.8 % at ``fs = 4 f``), so a chain that
+    resamples to a low rate would move every peak. The conditioned window is band-limited by
+    the chain, so a polyphase anti-imaging FIR (:func:`validate.processing.resample`,
+    integer factor ``k``) restores the samples between: peaks, the ISO 2631-1 weighting (which
+    needs fs > 160 Hz) and every other metric then see the same waveform whatever the chain's
+    rate. The step is recorded in the history.
+    """
+    factor = math.ceil(ANALYSIS_FS_MIN / signal.fs)
+    if factor <= 1:
+        return signal
+    fs_new = signal.fs * factor
+    step = Step(
+        name="upsample_for_metrics",
+        params={"factor": factor, "fs_from": signal.fs, "fs": fs_new},
+    )
+    return signal.with_step(resample(signal.data, signal.fs, fs_new), step, fs=fs_new)
 
 
 def _check_same_rate(simulated: Signal, measured: Signal) -> None:
@@ -356,20 +396,22 @@ def compare_run(
             "max_lag_s": proc["max_lag_s"],
         },
     )
-    measured = conditioned.with_step(alignment.measured, align_step, t0=-pre)
-    simulated = sim_conditioned.with_step(alignment.simulated, align_step, t0=-pre)
+    measured = analysis_rate(conditioned.with_step(alignment.measured, align_step, t0=-pre))
+    simulated = analysis_rate(sim_conditioned.with_step(alignment.simulated, align_step, t0=-pre))
+    fs_window = measured.fs
     m, s = measured.data, simulated.data
     try:
-        peak = peak_error(m, s, fs)
+        peak = peak_error(m, s, fs_window)
         errors = error_metrics(m, s)
         sg, rus = sprague_geers(m, s), russell(m, s)
-        rating = iso18571(m, s, fs)
+        rating = iso18571(m, s, fs_window)
     except ValidateError as exc:  # degenerate windows (a constant signal, ...)
         warnings.append(f"not compared: {exc}")
         return RunComparison(**empty, warnings=tuple(warnings), row={})
     weighting = proc["comfort_weighting"]
     try:
-        comfort_m, comfort_s = evaluate(m, fs, weighting), evaluate(s, fs, weighting)
+        comfort_m = evaluate(m, fs_window, weighting)
+        comfort_s = evaluate(s, fs_window, weighting)
     except ValidateError as exc:  # e.g. a rate too low for the weighting up to 80 Hz
         warnings.append(f"ride comfort not evaluated: {exc}")
         comfort_m = comfort_s = None
@@ -381,8 +423,8 @@ def compare_run(
             " N): the linear model is outside its assumptions"
         )
     window = (-pre, n / fs - pre)
-    peaks_m = event_peaks(m, fs, t0=-pre, window=window, onset=0.0)
-    peaks_s = event_peaks(s, fs, t0=-pre, window=window, onset=0.0)
+    peaks_m = event_peaks(m, fs_window, t0=-pre, window=window, onset=0.0)
+    peaks_s = event_peaks(s, fs_window, t0=-pre, window=window, onset=0.0)
     full = None
     full_peak = None
     if manifest.full_car is not None:
@@ -398,7 +440,9 @@ def compare_run(
             track=spec.bump_track,
         )
         full_conditioned = apply_chain(full_raw, chain)
-        full = full_conditioned.with_step(full_conditioned.data[:n], align_step, t0=-pre)
+        full = analysis_rate(
+            full_conditioned.with_step(full_conditioned.data[:n], align_step, t0=-pre)
+        )
         full_peak = float(np.max(np.abs(full.data)))
     row = {
         "run_id": run.id,
