@@ -464,9 +464,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
     out = args.out or _demo_dir()
     if out.is_symlink() or (out.exists() and (not out.is_dir() or any(out.iterdir()))):
-        msg = (
-            f"{out}: exists and is not empty (or not a folder); give --out a new or empty folder"
-        )
+        msg = f"{out}: exists and is not empty (or not a folder); give --out a new or empty folder"
         raise CampaignError(msg)
     campaign = out / "campaign"
     with as_file(files("validate") / "examples" / "xuv500") as source:
@@ -665,11 +663,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     args.argv = argv
     try:
         if args.debug:
-            return int(args.func(args))
+            code = int(args.func(args))
+            sys.stdout.flush()
+            return code
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
                 code = int(args.func(args))
+                sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
             except ValidateError:
                 caught.clear()  # the one error line says what went wrong: no warnings first
                 raise

@@ -1,0 +1,88 @@
+"""The command line's honesty on hostile input: strict JSON, a closed pipe, warnings that do
+not precede the error line, text from files that cannot reorder or hide the report's text."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+from _campaigns import model_record, write_campaign
+from _files import nvgate_text, write_text
+from validate import cli
+from validate.alignment import align
+from validate.cli import main
+from validate.errors import FormatError, ProcessingError
+
+
+def _strict(text: str):
+    def refuse(name: str):
+        msg = f"not JSON: {name}"
+        raise AssertionError(msg)
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_inspect_json_is_strict_json(tmp_path, capsys):
+    """Was: `"RangePeak": NaN` in the output, which JSON parsers refuse."""
+    text = nvgate_text([np.sin(np.arange(256) / 5)], fs=1024.0)
+    path = write_text(tmp_path / "r.txt", text.replace("Coupling", "RangePeak\tnan\nCoupling"))
+    assert main(["inspect", "--json", str(path)]) == 0
+    doc = _strict(capsys.readouterr().out)
+    assert doc["channels"][0]["meta"]["header"]["RangePeak"] is None
+
+
+def test_a_closed_pipe_is_not_a_traceback(tmp_path):
+    """Was: `validate inspect FILE | head` ended in a BrokenPipeError traceback."""
+    columns = [np.full(64, float(k)) for k in range(400)]
+    path = write_text(tmp_path / "wide.txt", nvgate_text(columns, fs=512.0))
+    script = (
+        f"{sys.executable} -m validate inspect --json {path} | head -n 1; "
+        'echo "rc=${PIPESTATUS[0]}" >&2'
+    )
+    done = subprocess.run(["bash", "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.stdout == "{\n"
+    assert "Traceback" not in done.stderr and "BrokenPipeError" not in done.stderr
+    assert f"rc={cli.EXIT_PIPE}" in done.stderr
+
+
+def test_warnings_never_precede_the_error_line(monkeypatch, tmp_path, capsys):
+    """Was: RuntimeWarnings printed before the one-line error."""
+
+    def noisy(args):
+        warnings.warn("overflow encountered in multiply", RuntimeWarning, stacklevel=1)
+        msg = f"{args.file}: broken"
+        raise FormatError(msg)
+
+    monkeypatch.setattr(cli, "_cmd_inspect", noisy)  # _parser() looks the name up
+    assert main(["inspect", str(tmp_path / "x.txt")]) == 2
+    captured = capsys.readouterr()
+    assert captured.err == f"validate inspect: error: {tmp_path / 'x.txt'}: broken\n"
+
+
+def test_a_constant_simulated_window_is_named_as_such():
+    """Was: "the measured record is constant" when the simulation was."""
+    rng = np.random.default_rng(0)
+    measured = rng.standard_normal(60)
+    simulated = np.concatenate([np.zeros(59), np.ones(41)])  # varies only past the record
+    with pytest.raises(ProcessingError, match="simulated window is constant"):
+        align(measured, simulated, 100.0, onset_index=0, max_lag_s=0.0)
+
+
+def test_control_and_bidi_characters_never_reach_the_report(tmp_path):
+    """Was: a NUL and U+202E (right-to-left override) from the title in index.html."""
+    record = model_record(30.0, bump_time=1.5, duration=4.0, rng=np.random.default_rng(2))
+    root = write_campaign(tmp_path / "c", [{"id": "v30", "nominal": 30, "data": record}])
+    manifest = root / "campaign.toml"
+    evil = "Synthetic\\u0000 runs \\u202Efdp.exe\\u2066x\\u0007"
+    manifest.write_text(manifest.read_text().replace("Synthetic runs from the quarter car", evil))
+    out = tmp_path / "out"
+    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 0
+    html = (out / "index.html").read_text(encoding="utf-8")
+    for bad in ("\x00", "\u202e", "\u2066", "\x07"):
+        assert bad not in html
+    assert "Synthetic\ufffd runs \ufffdfdp.exe" in html
