@@ -18,7 +18,7 @@ from validate.axle import AxleDelay, two_hit_delay
 from validate.campaign.manifest import Manifest, RunSpec
 from validate.campaign.results import RawFileInfo, RunComparison
 from validate.chain import apply_chain
-from validate.comfort import evaluate
+from validate.comfort import ComfortResult, evaluate
 from validate.errors import ProcessingError, ValidateError
 from validate.events import Event, detect_events, event_peaks
 from validate.metrics import (
@@ -409,6 +409,8 @@ def compare_run(
         warnings.append(f"not compared: {exc}")
         return RunComparison(**empty, warnings=tuple(warnings), row={})
     weighting = proc["comfort_weighting"]
+    comfort_m: ComfortResult | None
+    comfort_s: ComfortResult | None
     try:
         comfort_m = evaluate(m, fs_window, weighting)
         comfort_s = evaluate(s, fs_window, weighting)
