@@ -667,7 +667,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             sys.stdout.flush()
             return code
         with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
+            warnings.simplefilter("default")  # each warning once per place
             try:
                 code = int(args.func(args))
                 sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
