@@ -7,6 +7,7 @@ gives the actual speed, which speedometers get wrong by several percent.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -114,10 +115,26 @@ def two_hit_delay(
     if m.shape != s.shape or m.ndim != 1:
         msg = f"measured and template must be 1-D of equal length, found {m.shape}, {s.shape}"
         raise ProcessingError(msg)
-    if not (wheelbase > 0 and expected_delay > 0):
-        msg = f"wheelbase and expected delay must be > 0, found {wheelbase!r}, {expected_delay!r}"
+    try:
+        checked = [float(v) for v in (wheelbase, expected_delay, fs, search)]
+    except (TypeError, ValueError):
+        checked = [math.nan]
+    if not all(math.isfinite(v) for v in checked) or min(checked[:3]) <= 0:
+        msg = (
+            "wheelbase, expected delay and fs must be > 0 and finite, found "
+            f"{wheelbase!r}, {expected_delay!r}, {fs!r}"
+        )
+        raise ProcessingError(msg)
+    if not 0 <= search < 1:
+        msg = f"search must be a fraction from 0 to 1, found {search!r}"
         raise ProcessingError(msg)
     n = m.size
+    if (1 + search) * expected_delay * fs >= n:  # before any int() of it (inf, 1e308)
+        msg = (
+            f"window of {n / fs:.2f} s is too short to search axle delays up to "
+            f"{(1 + search) * expected_delay:.3g} s"
+        )
+        raise ProcessingError(msg)
     k_lo = max(1, int(np.floor((1 - search) * expected_delay * fs)))
     k_hi = int(np.ceil((1 + search) * expected_delay * fs))
     if k_hi >= n - 8:

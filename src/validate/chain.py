@@ -33,9 +33,11 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from validate.errors import ProcessingError
+from validate.limits import FILTER_CORNER_HZ, SAMPLE_RATE_HZ, check_range
 from validate.processing import (
     butter_sos,
     check_fs,
+    check_max_denominator,
     check_number,
     check_pair,
     detrend,
@@ -141,9 +143,22 @@ def _normalise(step: Any, where: str) -> tuple[str, dict[str, Any]]:
         if params[key] <= 0:
             msg = f"{where} ({name}) {key}: must be > 0 Hz, found {params[key]:g}"
             raise ProcessingError(msg)
+        limit = SAMPLE_RATE_HZ if key == "fs" else FILTER_CORNER_HZ
+        check_range(params[key], limit, key, f"{where} ({name})", error=ProcessingError)
+    if name == "bandpass" and params["low"] >= params["high"]:
+        msg = (
+            f"{where} (bandpass): expected low < high, found low = {params['low']:g} Hz, "
+            f"high = {params['high']:g} Hz"
+        )
+        raise ProcessingError(msg)
+    if "max_denominator" in params:
+        check_max_denominator(params["max_denominator"], f"{where} ({name}) max_denominator")
     order = params.get("order", 1)
-    if isinstance(order, bool) or not isinstance(order, int) or order < 1:
-        msg = f"{where} ({name}) order: expected an integer >= 1, found {params.get('order')!r}"
+    if isinstance(order, bool) or not isinstance(order, int) or not 1 <= order <= 12:
+        msg = (
+            f"{where} ({name}) order: expected an integer from 1 to 12, found "
+            f"{params.get('order')!r}"
+        )
         raise ProcessingError(msg)
     return name, params
 
@@ -157,8 +172,13 @@ def validate_chain(chain: Sequence[Mapping[str, Any]]) -> tuple[dict[str, Any], 
     Raises
     ------
     ProcessingError
-        An unknown step name, an unknown or missing parameter, or a non-numeric value. The
-        message gives the step's position (``chain step 2``).
+        An unknown step name, an unknown or missing parameter, a non-numeric value, a corner
+        outside :data:`validate.limits.FILTER_CORNER_HZ`, a resampling rate outside
+        :data:`validate.limits.SAMPLE_RATE_HZ`, a ``max_denominator`` that is not an integer
+        from 1 to :data:`validate.limits.MAX_RESAMPLE_TERM`, an order outside 1..12, or a
+        band with ``low >= high``. The message gives the step's position (``chain step 2``).
+        Limits that depend on the signal's rate (a corner below its Nyquist frequency) are
+        checked when the step runs.
     """
     if isinstance(chain, Mapping | str) or not isinstance(chain, Sequence):
         msg = f"processing chain: expected a list of steps, found {type(chain).__name__}"

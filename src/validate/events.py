@@ -20,11 +20,13 @@ from scipy import fft as sfft
 from scipy import signal as sps
 
 from validate.errors import ProcessingError
+from validate.limits import FACTOR, FRACTION, TIME_PARAMETER_S, Range, check_range, check_samples
 from validate.processing import check_array, check_fs, time_to_index
 from validate.signal import Signal
 from validate.spectra import amplitude_spectrum
 
 __all__ = [
+    "DETECTION_LIMITS",
     "Event",
     "EventDetection",
     "EventPeaks",
@@ -39,6 +41,22 @@ __all__ = [
 ]
 
 _MAD_TO_SIGMA = 1.4826  # 1 / Phi^-1(3/4): MAD -> standard deviation for a Gaussian
+
+DETECTION_LIMITS: dict[str, Range] = {
+    "threshold_factor": FACTOR,
+    "min_ratio": FACTOR,
+    "min_separation": TIME_PARAMETER_S,
+    "hit_separation": TIME_PARAMETER_S,
+    "hit_prominence": FRACTION,
+    "end_factor": FACTOR,
+    "quiet": TIME_PARAMETER_S,
+    "lookback": TIME_PARAMETER_S,
+    "pre": TIME_PARAMETER_S,
+    "post": TIME_PARAMETER_S,
+}
+"""Allowed values of each :func:`detect_events` parameter (zero, or a magnitude in the range:
+times in s from :data:`validate.limits.TIME_PARAMETER_S`, factors from
+:data:`validate.limits.FACTOR`, ``hit_prominence`` a :data:`validate.limits.FRACTION`)."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -245,7 +263,8 @@ def detect_events(
     Raises
     ------
     ProcessingError
-        Empty or non-finite samples, ``fs <= 0``, or non-positive parameters.
+        Empty or non-finite samples, ``fs <= 0``, or a parameter that is negative or outside
+        :data:`DETECTION_LIMITS` (times up to 60 s, factors up to 1000).
 
     Notes
     -----
@@ -298,6 +317,9 @@ def detect_events(
         if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
             msg = f"detect_events {key}: expected a number >= 0, found {value!r}"
             raise ProcessingError(msg)
+        check_range(
+            value, DETECTION_LIMITS[key], key, "detect_events", error=ProcessingError, zero=True
+        )
     n = arr.size
     xc = arr - np.median(arr)
     env = envelope(xc)
@@ -550,6 +572,14 @@ def event_peaks(
     if not 0.0 <= fmin < f_hi:
         msg = f"event_peaks: frequency range [{fmin:g}, {f_hi:g}] Hz is empty (fs = {fs:g} Hz)"
         raise ProcessingError(msg)
+    if not (isinstance(resolution, int | float) and math.isfinite(resolution) and resolution > 0):
+        msg = f"event_peaks: resolution must be a number > 0 Hz, found {resolution!r}"
+        raise ProcessingError(msg)
+    check_samples(
+        fs / resolution,
+        f"event_peaks: a spectrum at {resolution:g} Hz spacing",
+        error=ProcessingError,
+    )
     spec = amplitude_spectrum(seg, fs, window="hann", resolution=resolution)
     band = np.flatnonzero((spec.frequency >= fmin) & (spec.frequency <= f_hi))
     f_dom = math.nan

@@ -18,12 +18,19 @@ import numpy as np
 from scipy import signal as sps
 
 from validate.errors import ProcessingError
+from validate.limits import (
+    FILTER_CORNER_MIN_RATIO,
+    MAX_RESAMPLE_TERM,
+    SAMPLE_RATE_HZ,
+    check_samples,
+)
 
 __all__ = [
     "bandpass",
     "butter_sos",
     "check_array",
     "check_fs",
+    "check_max_denominator",
     "check_number",
     "check_pair",
     "check_positive",
@@ -68,14 +75,20 @@ def check_array(x: Any, what: str = "signal", *, min_size: int = 1) -> np.ndarra
 
 
 def check_fs(fs: Any, what: str = "fs") -> float:
-    """Return ``fs`` as a float; raise :class:`ProcessingError` unless finite and > 0."""
+    """Return ``fs`` as a float; raise :class:`ProcessingError` unless finite, > 0 and within
+    :data:`validate.limits.SAMPLE_RATE_HZ`."""
     try:
         value = float(fs)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         msg = f"{what}: expected a sampling frequency in Hz, found {fs!r}"
         raise ProcessingError(msg) from None
     if not math.isfinite(value) or value <= 0:
         msg = f"{what}: sampling frequency must be finite and > 0 Hz, found {fs!r}"
+        raise ProcessingError(msg)
+    if not SAMPLE_RATE_HZ.lo <= value <= SAMPLE_RATE_HZ.hi:
+        msg = (
+            f"{what}: sampling frequency {value:g} Hz is outside the limits {SAMPLE_RATE_HZ.text()}"
+        )
         raise ProcessingError(msg)
     return value
 
@@ -210,8 +223,9 @@ def butter_sos(
     Raises
     ------
     ProcessingError
-        A corner at or below 0 Hz or at or above the Nyquist frequency ``fs/2``, a band with
-        ``low >= high``, or an order outside 1..12.
+        A corner at or below 0 Hz or at or above the Nyquist frequency ``fs/2``, a corner below
+        ``fs * 1e-7`` (:data:`validate.limits.FILTER_CORNER_MIN_RATIO`: the sections would be
+        singular), a band with ``low >= high``, or an order outside 1..12.
 
     Notes
     -----
@@ -244,6 +258,13 @@ def butter_sos(
             msg = (
                 f"{btype} corner {f:g} Hz must lie strictly between 0 Hz and the Nyquist "
                 f"frequency fs/2 = {nyq:g} Hz (fs = {fs:g} Hz)"
+            )
+            raise ProcessingError(msg)
+        if f < FILTER_CORNER_MIN_RATIO * fs:
+            msg = (
+                f"{btype} corner {f:g} Hz is below {FILTER_CORNER_MIN_RATIO:g} x fs = "
+                f"{FILTER_CORNER_MIN_RATIO * fs:g} Hz (fs = {fs:g} Hz): the filter cannot be "
+                "designed; resample to a lower rate first"
             )
             raise ProcessingError(msg)
     if btype == "bandpass" and edges[0] >= edges[1]:
@@ -368,18 +389,47 @@ def resample_ratio(
     Raises
     ------
     ProcessingError
-        If no fraction with ``down <= max_denominator`` is within ``rtol`` of the ratio.
+        If ``max_denominator`` is not an integer from 1 to
+        :data:`validate.limits.MAX_RESAMPLE_TERM`, no fraction with ``down <=
+        max_denominator`` is within ``rtol`` of the ratio, or ``up`` exceeds that limit (the
+        polyphase filter would have ``20 * max(up, down) + 1`` taps).
     """
     fs = check_fs(fs)
     fs_new = check_fs(fs_new, "resample fs")
-    ratio = Fraction(fs_new / fs).limit_denominator(int(max_denominator))
+    max_denominator = check_max_denominator(max_denominator)
+    ratio = Fraction(fs_new / fs).limit_denominator(max_denominator)
     if ratio == 0 or abs(float(ratio) * fs / fs_new - 1.0) > rtol:
         msg = (
             f"resample {fs:g} Hz -> {fs_new:g} Hz: no ratio up/down with down <= "
             f"{max_denominator} is within {rtol:g} of {fs_new / fs!r}; raise max_denominator"
         )
         raise ProcessingError(msg)
+    if ratio.numerator > MAX_RESAMPLE_TERM:
+        msg = (
+            f"resample {fs:g} Hz -> {fs_new:g} Hz: the ratio {ratio.numerator}/"
+            f"{ratio.denominator} needs up = {ratio.numerator}, above the limit of "
+            f"{MAX_RESAMPLE_TERM} (resample in two steps)"
+        )
+        raise ProcessingError(msg)
     return ratio.numerator, ratio.denominator
+
+
+def check_max_denominator(value: Any, what: str = "resample max_denominator") -> int:
+    """Return ``value`` if it is an integer from 1 to :data:`validate.limits.MAX_RESAMPLE_TERM`.
+
+    Raises
+    ------
+    ProcessingError
+        For a bool, a float, a string, or an integer outside that range.
+    """
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | np.integer)
+        or not 1 <= value <= MAX_RESAMPLE_TERM
+    ):
+        msg = f"{what}: expected an integer from 1 to {MAX_RESAMPLE_TERM}, found {value!r}"
+        raise ProcessingError(msg)
+    return int(value)
 
 
 def resample(x: Any, fs: float, fs_new: float, *, max_denominator: int = 10000) -> np.ndarray:
@@ -400,6 +450,12 @@ def resample(x: Any, fs: float, fs_new: float, *, max_denominator: int = 10000) 
     numpy.ndarray
         ``ceil(len(x) * up / down)`` samples; sample 0 stays at the same time.
 
+    Raises
+    ------
+    ProcessingError
+        As :func:`resample_ratio`, for fewer than 2 samples, or when the result would exceed
+        :data:`validate.limits.MAX_SAMPLES` (checked before it is computed).
+
     Notes
     -----
     ``scipy.signal.resample_poly`` uses a linear-phase Kaiser-windowed FIR (beta = 5, half
@@ -417,6 +473,11 @@ def resample(x: Any, fs: float, fs_new: float, *, max_denominator: int = 10000) 
     if arr.size < 2:
         msg = f"resample: expected at least 2 samples, found {arr.size}"
         raise ProcessingError(msg)
+    check_samples(
+        -(-arr.size * up // down),
+        f"resample {fs:g} Hz -> {fs_new:g} Hz: the result",
+        error=ProcessingError,
+    )
     return np.asarray(sps.resample_poly(arr, up, down, padtype="line"), dtype=np.float64)
 
 

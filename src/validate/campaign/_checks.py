@@ -8,6 +8,7 @@ from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import Any
 
 from validate.errors import ManifestError, ValidateError
+from validate.limits import Range
 
 __all__ = ["build", "check_keys", "fail", "inside", "number", "string", "table"]
 
@@ -50,8 +51,10 @@ def number(
     *,
     positive: bool = True,
     allow_zero: bool = False,
+    limit: Range | None = None,
 ) -> float:
-    """A finite number (> 0 when ``positive``, or >= 0 with ``allow_zero``)."""
+    """A finite number (> 0 when ``positive``, or >= 0 with ``allow_zero``) whose magnitude
+    lies in ``limit`` (one of :mod:`validate.limits`; 0 is accepted with ``allow_zero``)."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise fail(path, where, f"{key} must be a number, found {_short(value)}")
     try:
@@ -65,6 +68,9 @@ def number(
     if positive and (value < 0 or (value == 0 and not allow_zero)):
         bound = ">= 0" if allow_zero else "> 0"
         raise fail(path, where, f"{key} must be {bound}, found {value:g}")
+    if limit is not None and not (value == 0 and allow_zero) and value not in limit:
+        allowed = ("0 or within " if allow_zero else "within ") + limit.text()
+        raise fail(path, where, f"{key} must be {allowed}, found {value:g}")
     return value
 
 

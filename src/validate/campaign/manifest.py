@@ -28,21 +28,31 @@ from validate.campaign.sections import (
 )
 from validate.errors import ManifestError
 from validate.io import FORMATS
+from validate.limits import (
+    DAMPING_N_S_M,
+    MASS_KG,
+    MAX_NAME_LENGTH,
+    SPEED_KMH,
+    STIFFNESS_N_M,
+    VEHICLE_LENGTH_M,
+    Range,
+)
 from validate.model import QuarterCarParams, Road
 
 __all__ = ["MANIFEST_NAME", "Manifest", "RunSpec", "load_manifest"]
 
 MANIFEST_NAME = "campaign.toml"
 
-_NAME = re.compile(r"^[a-z0-9_-]+$")
-_RUN_ID = re.compile(r"^[A-Za-z0-9_.-]+$")
-_VEHICLE_KEYS = (
-    "sprung_mass",
-    "unsprung_mass",
-    "suspension_stiffness",
-    "suspension_damping",
-    "tire_stiffness",
-)
+_NAME = re.compile(r"[a-z0-9_-]+")
+_RUN_ID = re.compile(r"[A-Za-z0-9_.-]+")
+_VEHICLE_LIMITS: dict[str, Range] = {
+    "sprung_mass": MASS_KG,
+    "unsprung_mass": MASS_KG,
+    "suspension_stiffness": STIFFNESS_N_M,
+    "suspension_damping": DAMPING_N_S_M,
+    "tire_stiffness": STIFFNESS_N_M,
+}
+_VEHICLE_KEYS = tuple(_VEHICLE_LIMITS)
 _RUN_KEYS = {"id", "speed_kmh", "file", "channel", "unit", "format"}
 _SECTIONS = {
     "campaign",
@@ -63,9 +73,10 @@ class RunSpec:
     Parameters
     ----------
     id : str
-        Run id, unique in the campaign (``[A-Za-z0-9_.-]+``).
+        Run id, unique in the campaign: ``[A-Za-z0-9_.-]+``, at most
+        :data:`validate.limits.MAX_NAME_LENGTH` characters, not only dots.
     speed_kmh : float
-        Nominal speed in km/h, > 0.
+        Nominal speed in km/h, within :data:`validate.limits.SPEED_KMH`.
     file : str
         Raw file, relative to the campaign folder, as written in the manifest.
     path : pathlib.Path
@@ -136,8 +147,10 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
     ------
     ManifestError
         When the manifest is missing, is not valid TOML (the message gives tomllib's line and
-        column), has unknown or missing keys, wrong types, a bad campaign name, duplicate run
-        ids, or a run file outside the campaign folder.
+        column), has unknown or missing keys, wrong types, a number outside its limit in
+        :mod:`validate.limits` (a 1e308 m wheelbase, a 1e-300 km/h speed), a bad campaign name
+        or run id (characters, length, only dots), duplicate run ids, or a run file outside the
+        campaign folder.
     """
     given = Path(campaign_dir)
     path = given if given.name == MANIFEST_NAME or given.is_file() else given / MANIFEST_NAME
@@ -164,7 +177,14 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
         raise fail(path, "[campaign]", "must be a table")
     check_keys(path, "[campaign]", campaign, {"name", "title"}, ("name",))
     name = string(path, "[campaign]", "name", campaign["name"])
-    if not _NAME.match(name):
+    if len(name) > MAX_NAME_LENGTH:
+        raise fail(
+            path,
+            "[campaign]",
+            f"name {_cut(name)} has {len(name)} characters, more than the limit of "
+            f"{MAX_NAME_LENGTH}",
+        )
+    if not _NAME.fullmatch(name):
         raise fail(path, "[campaign]", f"name {name!r} must match [a-z0-9_-]+")
     title = string(path, "[campaign]", "title", campaign.get("title", name))
 
@@ -172,12 +192,17 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
     check_keys(path, "[vehicle]", vehicle_table, {*_VEHICLE_KEYS, "wheelbase"}, _VEHICLE_KEYS)
     vehicle = {
         key: number(
-            path, "[vehicle]", key, vehicle_table[key], allow_zero=key == "suspension_damping"
+            path,
+            "[vehicle]",
+            key,
+            vehicle_table[key],
+            allow_zero=key == "suspension_damping",
+            limit=limit,
         )
-        for key in _VEHICLE_KEYS
+        for key, limit in _VEHICLE_LIMITS.items()
     }
     wheelbase = (
-        number(path, "[vehicle]", "wheelbase", vehicle_table["wheelbase"])
+        number(path, "[vehicle]", "wheelbase", vehicle_table["wheelbase"], limit=VEHICLE_LENGTH_M)
         if "wheelbase" in vehicle_table
         else None
     )
@@ -194,17 +219,16 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
         if not isinstance(entry, dict):
             raise fail(path, where, "must be a table")
         if isinstance(entry.get("id"), str):
-            where = f"[[runs]] #{index} (id {entry['id']!r})"
+            where = f"[[runs]] #{index} (id {_cut(entry['id'])})"
         check_keys(path, where, entry, _RUN_KEYS, ("id", "speed_kmh", "file"))
         run_id = string(path, where, "id", entry["id"])
-        if not _RUN_ID.match(run_id):
-            raise fail(path, where, f"id {run_id!r} must match [A-Za-z0-9_.-]+")
+        _check_run_id(path, where, run_id)
         if run_id in seen:
             raise fail(
                 path, where, f"duplicate run id {run_id!r} (first used by run #{seen[run_id]})"
             )
         seen[run_id] = index
-        speed = number(path, where, "speed_kmh", entry["speed_kmh"])
+        speed = number(path, where, "speed_kmh", entry["speed_kmh"], limit=SPEED_KMH)
         file = string(path, where, "file", entry["file"])
         resolved = inside(path, root, where, file)
         optional = {
@@ -233,3 +257,30 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
         full_car=full_car,
         wheelbase=wheelbase,
     )
+
+
+def _cut(text: str) -> str:
+    """``repr(text)``, cut to :data:`validate.limits.MAX_NAME_LENGTH` characters."""
+    shown = repr(text)
+    return shown if len(shown) <= MAX_NAME_LENGTH + 2 else shown[: MAX_NAME_LENGTH - 1] + "..."
+
+
+def _check_run_id(path: Path, where: str, run_id: str) -> None:
+    """A run id names files in the store: ``[A-Za-z0-9_.-]+`` as a whole (no trailing
+    newline), at most :data:`validate.limits.MAX_NAME_LENGTH` characters, and not ``.``,
+    ``..`` or any other id made of dots only (it would name the store's own folders)."""
+    if len(run_id) > MAX_NAME_LENGTH:
+        raise fail(
+            path,
+            where,
+            f"id has {len(run_id)} characters, more than the limit of {MAX_NAME_LENGTH}",
+        )
+    if not _RUN_ID.fullmatch(run_id):
+        raise fail(path, where, f"id {run_id!r} must match [A-Za-z0-9_.-]+")
+    if not run_id.strip("."):
+        raise fail(
+            path,
+            where,
+            f"id {run_id!r} is only dots: it would name a folder of the store itself; "
+            "use letters or digits",
+        )

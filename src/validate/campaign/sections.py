@@ -13,7 +13,21 @@ from typing import Any
 from validate.campaign._checks import build, check_keys, fail, inside, number, string, table
 from validate.chain import validate_chain
 from validate.errors import ValidateError
-from validate.events import detect_events
+from validate.events import DETECTION_LIMITS, detect_events
+from validate.limits import (
+    DAMPING_N_S_M,
+    HEIGHT_M,
+    INERTIA_KG_M2,
+    LENGTH_M,
+    MASS_KG,
+    MAX_WINDOW_S,
+    ROLL_STIFFNESS_N_M_RAD,
+    SPEED_KMH,
+    STIFFNESS_N_M,
+    TIME_PARAMETER_S,
+    VEHICLE_LENGTH_M,
+    Range,
+)
 from validate.model import FullCarParams, HalfSineBump, Road, RoadProfile, TrapezoidalBump
 
 __all__ = [
@@ -35,21 +49,28 @@ _ROAD_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {  # required, 
     "trapezoidal_bump": (("height", "ramp_length", "plateau_length"), ("rounded",)),
     "profile": (("file",), ()),
 }
-_FULL_CAR_NUMBERS = (
-    "sprung_mass",
-    "pitch_inertia",
-    "roll_inertia",
-    "cg_to_front",
-    "cg_to_rear",
-    "track",
-    "unsprung_mass",
-    "suspension_stiffness",
-    "suspension_damping",
-    "tire_stiffness",
-    "anti_roll_front",
-    "anti_roll_rear",
-    "cg_height",
-)
+_ROAD_LIMITS: dict[str, Range] = {
+    "height": HEIGHT_M,
+    "length": LENGTH_M,
+    "ramp_length": LENGTH_M,
+    "plateau_length": LENGTH_M,
+}
+_FULL_CAR_LIMITS: dict[str, Range] = {
+    "sprung_mass": MASS_KG,
+    "pitch_inertia": INERTIA_KG_M2,
+    "roll_inertia": INERTIA_KG_M2,
+    "cg_to_front": VEHICLE_LENGTH_M,
+    "cg_to_rear": VEHICLE_LENGTH_M,
+    "track": VEHICLE_LENGTH_M,
+    "unsprung_mass": MASS_KG,
+    "suspension_stiffness": STIFFNESS_N_M,
+    "suspension_damping": DAMPING_N_S_M,
+    "tire_stiffness": STIFFNESS_N_M,
+    "anti_roll_front": ROLL_STIFFNESS_N_M_RAD,
+    "anti_roll_rear": ROLL_STIFFNESS_N_M_RAD,
+    "cg_height": VEHICLE_LENGTH_M,
+}
+_FULL_CAR_NUMBERS = tuple(_FULL_CAR_LIMITS)
 _FULL_CAR_REQUIRED = _FULL_CAR_NUMBERS[:10]
 _MAY_BE_ZERO = {"suspension_damping", "anti_roll_front", "anti_roll_rear", "cg_height"}
 ACCEPTANCE_KEYS = (
@@ -151,7 +172,8 @@ def parse_road(path: Path, root: Path, value: Any) -> tuple[RoadSpec, Road]:
             raise fail(path, where, str(exc)) from None
         return RoadSpec(type=road_type, params={"file": file}), model
     params: dict[str, Any] = {
-        k: number(path, where, k, road[k], allow_zero=k == "plateau_length") for k in required
+        k: number(path, where, k, road[k], allow_zero=k == "plateau_length", limit=_ROAD_LIMITS[k])
+        for k in required
     }
     if "rounded" in road:
         if not isinstance(road["rounded"], bool):
@@ -175,7 +197,14 @@ def parse_full_car(path: Path, value: Any) -> FullCarSpec:
         values = asdict(FullCarParams.xuv500())
     for key in _FULL_CAR_NUMBERS:
         if key in section:
-            values[key] = number(path, where, key, section[key], allow_zero=key in _MAY_BE_ZERO)
+            values[key] = number(
+                path,
+                where,
+                key,
+                section[key],
+                allow_zero=key in _MAY_BE_ZERO,
+                limit=_FULL_CAR_LIMITS[key],
+            )
     missing = [k for k in _FULL_CAR_REQUIRED if k not in values]
     if missing:
         raise fail(path, where, f"missing {', '.join(missing)} (or give preset = 'xuv500')")
@@ -186,11 +215,19 @@ def parse_full_car(path: Path, value: Any) -> FullCarSpec:
             isinstance(raw, list)
             and len(raw) == 2
             and all(
-                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                isinstance(v, int | float)
+                and not isinstance(v, bool)
+                and math.isfinite(v)
+                and abs(v) <= VEHICLE_LENGTH_M.hi
                 for v in raw
             )
         ):
-            raise fail(path, where, f"sensor must be [x, y] in metres from the CG, found {raw!r}")
+            raise fail(
+                path,
+                where,
+                f"sensor must be [x, y] in metres from the CG (each within "
+                f"±{VEHICLE_LENGTH_M.hi:g} m), found {raw!r}",
+            )
         sensor = (float(raw[0]), float(raw[1]))
     bump_track = section.get("bump_track", "both")
     if bump_track not in ("both", "left", "right"):
@@ -230,7 +267,23 @@ def parse_processing(path: Path, value: Any) -> dict[str, Any]:
         result["speed_source"] = section["speed_source"]
     for key in ("window_pre", "window_post", "max_lag_s"):
         if key in section:
-            result[key] = number(path, where, key, section[key], allow_zero=key == "window_pre")
+            result[key] = number(
+                path,
+                where,
+                key,
+                section[key],
+                allow_zero=key == "window_pre",
+                limit=TIME_PARAMETER_S,
+            )
+    window = result["window_pre"] + result["window_post"] + result["max_lag_s"]
+    if window > MAX_WINDOW_S:
+        raise fail(
+            path,
+            where,
+            f"window_pre + window_post + max_lag_s = {window:g} s, above the limit of "
+            f"{MAX_WINDOW_S:g} s (a bump event, both axle hits and the body's decay, lasts a "
+            "few seconds)",
+        )
     if "comfort_weighting" in section:
         if section["comfort_weighting"] not in ("Wk", "Wd"):
             raise fail(
@@ -243,7 +296,7 @@ def parse_processing(path: Path, value: Any) -> dict[str, Any]:
         detection = table(path, f"{where} detection", section["detection"])
         check_keys(path, f"{where} detection", detection, _DETECTION_KEYS)
         result["detection"] = {
-            k: number(path, f"{where} detection", k, v, allow_zero=True)
+            k: number(path, f"{where} detection", k, v, allow_zero=True, limit=DETECTION_LIMITS[k])
             for k, v in detection.items()
         }
     return result
@@ -287,7 +340,7 @@ def parse_references(path: Path, value: Any) -> tuple[ReferenceSpec, ...]:
         result.append(
             ReferenceSpec(
                 source=string(path, where, "source", entry["source"]),
-                speed_kmh=number(path, where, "speed_kmh", entry["speed_kmh"]),
+                speed_kmh=number(path, where, "speed_kmh", entry["speed_kmh"], limit=SPEED_KMH),
                 value=number_value,
                 text=text,
                 kind=entry["kind"],

@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from validate.errors import FormatError
+from validate.limits import MAX_TABLE_EXPANSION, MIN_BYTES_PER_VALUE, check_samples
 
 __all__ = [
     "check_last_line",
@@ -195,7 +196,35 @@ def _diagnose(
                 return f"line {number}: {token.strip()[:40]!r} is not a number"
             if not math.isfinite(value):
                 return f"line {number}: {token.strip()[:40]!r} is not a finite sample"
-    return "a data line could not be parsed"
+    return _NOTHING_FOUND
+
+
+_NOTHING_FOUND = "a data line could not be parsed"
+
+
+def count_lines(path: os.PathLike[str] | str) -> int:
+    """Number of line ends in a file (LF, CRLF or CR alone), read in 1 MiB chunks."""
+    lf = cr = 0
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            lf += chunk.count(b"\n")
+            cr += chunk.count(b"\r")
+    return max(lf, cr)
+
+
+def _find_bad_line(
+    path: os.PathLike[str] | str,
+    *,
+    skip: int,
+    ncols: int,
+    sep: str | None,
+    decimal_comma: bool,
+) -> str | None:
+    """:func:`_diagnose` without its fallback: None when every data line is well formed."""
+    where = _diagnose(
+        path, skip=skip, ncols=ncols, sep=sep, decimal_comma=decimal_comma, allow_short=False
+    )
+    return None if where == _NOTHING_FOUND else where
 
 
 def _guess_separator(path: os.PathLike[str] | str, skip: int, ncols: int) -> str:
@@ -269,7 +298,11 @@ def load_numeric_table(
     ------
     FormatError
         Naming the first offending line: wrong number of values, a token that is not a
-        number, NaN or inf; or the last line when the file ends without a line end.
+        number, NaN or inf; or the last line when the file ends without a line end. Before
+        parsing: when the table (data lines x ``ncols``) would exceed
+        :data:`validate.limits.MAX_SAMPLES`, or :data:`validate.limits.MAX_TABLE_EXPANSION`
+        times the values the file can hold (lines much shorter than ``ncols``, which the
+        parser would pad).
 
     Notes
     -----
@@ -279,8 +312,32 @@ def load_numeric_table(
     the culprit.
     """
     check_last_line(path)
+    size = os.path.getsize(path)
+    lines = max(0, count_lines(path) - skip)
+    cells = lines * ncols
+    check_samples(
+        cells, f"the data table ({lines} lines x {ncols} columns)", str(path), error=FormatError
+    )
+    if cells * MIN_BYTES_PER_VALUE > MAX_TABLE_EXPANSION * size:
+        # most lines are shorter than the column count: refuse (naming the first short line
+        # where short lines are errors) instead of letting the parser pad them all
+        where = None
+        if not allow_short:
+            where = _find_bad_line(
+                path, skip=skip, ncols=ncols, sep=sep, decimal_comma=decimal_comma
+            )
+        if where is None:
+            where = (
+                f"{lines} data lines for {ncols} columns in {size} bytes: most lines are short "
+                f"or blank, and the table would be padded to {cells} values, "
+                f"{MAX_TABLE_EXPANSION}x what the file can hold"
+            )
+        msg = f"{path}: {where}"
+        raise FormatError(msg)
+    if expected_rows is not None:
+        expected_rows = min(expected_rows, lines)
     if chunked is None:
-        chunked = os.path.getsize(path) > CHUNKED_ABOVE_BYTES
+        chunked = size > CHUNKED_ABOVE_BYTES
     tries = [sep] if sep is not None else [_guess_separator(path, skip, ncols), r"\s+"]
     values = None
     for separator in dict.fromkeys(tries):

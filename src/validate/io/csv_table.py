@@ -17,6 +17,7 @@ import numpy as np
 
 from validate.errors import FormatError
 from validate.io._common import convert_to_si, load_numeric_table, round_sample_rate
+from validate.limits import check_duration, check_sample_rate, check_start_time
 from validate.signal import Signal
 from validate.units import to_si
 
@@ -28,7 +29,7 @@ VERSION = "1.0"
 STEP_TOLERANCE = 0.01
 """Largest allowed deviation of a time step from the mean step, as a fraction of the step."""
 
-_HEADER_CELL = re.compile(r"^\s*(?P<name>.*?)\s*(?:[\[(](?P<unit>[^\])]*)[\])])?\s*$")
+_HEADER_CELL = re.compile(r"\s*(?P<name>.*?)\s*(?:[\[(](?P<unit>[^\])]*)[\])])?\s*")
 _TIME_NAMES = {"t", "time", "zeit", "temps", "tiempo", "x"}
 
 
@@ -54,7 +55,7 @@ def sniff(head: bytes) -> bool:
     sep = _separator(lines[0])
     if sep is None:
         return False
-    first = _HEADER_CELL.match(lines[0].split(sep)[0])
+    first = _HEADER_CELL.fullmatch(lines[0].split(sep)[0])
     return bool(first) and first.group("name").strip().strip('"').lower() in _TIME_NAMES
 
 
@@ -110,7 +111,7 @@ def read(
     if len(cells) < 2:
         msg = f"{path}: line 1: expected a time column and at least one channel"
         raise FormatError(msg)
-    parsed = [_HEADER_CELL.match(c) for c in cells]
+    parsed = [_HEADER_CELL.fullmatch(c) for c in cells]
     names = [m.group("name").strip() if m else c for m, c in zip(parsed, cells, strict=True)]
     units = [(m.group("unit") or "").strip() if m else "" for m in parsed]
     decimal_comma = sep != "," and _first_data_has_comma(path)
@@ -199,4 +200,9 @@ def _sample_rate(path: Path, time: np.ndarray) -> tuple[float, float]:
             f"is {mean:.6g} s (tolerance {STEP_TOLERANCE:.0%})"
         )
         raise FormatError(msg)
-    return round_sample_rate(fs), float(time[0])
+    fs = round_sample_rate(fs)
+    check_sample_rate(fs, "the sampling rate of the time column", str(path), error=FormatError)
+    check_start_time(float(time[0]), "the first time", str(path), error=FormatError)
+    span = float(time[-1] - time[0])
+    check_duration(span, "the time column", str(path), error=FormatError)
+    return fs, float(time[0])

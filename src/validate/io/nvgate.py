@@ -35,6 +35,7 @@ import numpy as np
 
 from validate.errors import FormatError
 from validate.io._common import clipping_meta, convert_to_si, load_numeric_table, parse_number
+from validate.limits import check_duration, check_fits_file, check_sample_rate, check_samples
 from validate.signal import Signal
 from validate.units import to_si
 
@@ -276,10 +277,15 @@ def read(path: str | os.PathLike[str], **options: object) -> list[Signal]:
         if not math.isfinite(fs) or fs <= 0:
             msg = f"{path}: track {track.number}: Sampling_frequency must be > 0, found {fs:g}"
             raise FormatError(msg)
-    declared_rows = max(
+        check_sample_rate(
+            fs, "Sampling_frequency", f"{path}: track {track.number}", error=FormatError
+        )
+    counts = [
         int(t.fields.get("Number_of_points", header.fields.get("Number_of_points", 0)))
         for t in header.tracks
-    )  # whole numbers: checked by parse_header
+    ]  # whole numbers: checked by parse_header
+    _check_declared(path, header, counts, rates)
+    declared_rows = max(counts)
     values = load_numeric_table(
         path,
         skip=header.data_line,
@@ -308,6 +314,32 @@ def read(path: str | os.PathLike[str], **options: object) -> list[Signal]:
             raise FormatError(msg)
         signals.append(_make_signal(path, header, track, fs, column[:present]))
     return signals
+
+
+def _check_declared(
+    path: Path, header: NVGateHeader, declared: list[int], rates: list[float]
+) -> None:
+    """The declared point counts against the limits and the file size, before any parsing.
+
+    Each value takes at least :data:`validate.limits.MIN_BYTES_PER_VALUE` bytes, so a count
+    the file cannot hold is a corrupt header or a truncated file; the table the parser builds
+    (the longest track x the tracks) must stay within :data:`validate.limits.MAX_SAMPLES`.
+    """
+    size = path.stat().st_size
+    for track, n, fs in zip(header.tracks, declared, rates, strict=True):
+        where = f"{path}: track {track.number}"
+        check_fits_file(n, size, "Number_of_points", where, error=FormatError)
+        check_duration(n / fs, f"{n} points at {fs:g} Hz", where, error=FormatError)
+    if len(declared) > 1:
+        check_fits_file(
+            sum(declared), size, "Number_of_points of all tracks", str(path), error=FormatError
+        )
+    check_samples(
+        max(declared) * len(declared),
+        f"the data table ({max(declared)} rows x {len(declared)} tracks)",
+        str(path),
+        error=FormatError,
+    )
 
 
 def _make_signal(

@@ -28,6 +28,13 @@ import pyuff
 
 from validate.errors import FormatError
 from validate.io._common import convert_to_si, round_sample_rate
+from validate.limits import (
+    check_duration,
+    check_fits_file,
+    check_sample_rate,
+    check_samples,
+    check_start_time,
+)
 from validate.signal import Signal
 from validate.units import to_si
 
@@ -183,6 +190,52 @@ def _diagnose(path: Path, uff: Any, index: int) -> str | None:
     return None
 
 
+_BYTES_PER_POINT = {  # (binary, ordinate data type) -> fewest bytes one point takes
+    (False, 2): 13,  # 6E13.5
+    (False, 4): 20,  # 4E20.12
+    (True, 2): 4,
+    (True, 4): 8,
+}
+
+
+def _check_point_count(path: Path, uff: Any, index: int) -> None:
+    """Record 7's point count against the limits and the dataset's size, before pyuff parses it.
+
+    Reads record 7 from the raw block; a record that cannot be read is left to pyuff (and
+    :func:`_diagnose`).
+
+    Raises
+    ------
+    FormatError
+        When the count exceeds :data:`validate.limits.MAX_SAMPLES` or needs more bytes than
+        the dataset holds (``count x 13`` for ASCII single precision, ``x 20`` double, ``x 4``
+        or ``x 8`` binary).
+    """
+    try:
+        start, end = (int(v) for v in uff._block_ind[index])
+        with open(path, "rb") as fh:
+            fh.seek(start)
+            head = fh.read(min(end - start + 1, 4096)).splitlines()
+        binary = head[1][6:7].lower() == b"b"
+        ord_type = int(head[8][:10])
+        declared = int(head[8][10:20])
+    except (OSError, IndexError, ValueError):
+        return
+    per_point = _BYTES_PER_POINT.get((binary, {5: 2, 6: 4}.get(ord_type, ord_type)))
+    if per_point is None or declared < 0:
+        return  # refused with its own message after parsing
+    where = f"{path}: dataset {index + 1} (type 58): record 7"
+    check_samples(declared, "the point count", where, error=FormatError)
+    check_fits_file(
+        declared,
+        end - start + 1,
+        "the point count",
+        where,
+        error=FormatError,
+        bytes_per_value=per_point,
+    )
+
+
 def _label(value: object) -> str:
     text = str(value or "").strip()
     return "" if text in _NONE else text
@@ -250,8 +303,12 @@ def read(path: str | os.PathLike[str], **options: object) -> list[Signal]:
         if set_type != 58:
             skipped.append(set_type)
             continue
+        _check_point_count(path, uff, index)
         try:
-            dset = uff.read_sets(index)
+            # pyuff computes the abscissa min + k * increment: a huge header value overflows
+            # there (a RuntimeWarning); the values are checked against the limits below
+            with np.errstate(over="ignore", invalid="ignore"):
+                dset = uff.read_sets(index)
         except Exception as exc:
             place = _diagnose(path, uff, index) or f"pyuff cannot parse it ({exc})"
             msg = f"{path}: dataset {index + 1} (type 58): {place}"
@@ -340,11 +397,20 @@ def _to_signal(path: Path, uff: Any, index: int, dset: dict[str, Any]) -> Signal
     if not math.isfinite(t0):
         msg = f"{where}: record 7 abscissa minimum (start time) must be finite, found {t0!r}"
         raise FormatError(msg)
+    check_start_time(t0, "record 7 abscissa minimum (start time)", where, error=FormatError)
     # record 7 stores the increment as text (E13.5) even in 58b files
-    fs = round_sample_rate(1.0 / increment)
+    with np.errstate(over="ignore"):
+        fs = round_sample_rate(1.0 / increment)
     if not math.isfinite(fs):
         msg = f"{where}: record 7 abscissa increment {increment:g} s gives no finite rate"
         raise FormatError(msg)
+    check_sample_rate(
+        fs,
+        f"the sampling rate from the abscissa increment {increment:g} s",
+        where,
+        error=FormatError,
+    )
+    check_duration(declared / fs, f"{declared} points at {fs:g} Hz", where, error=FormatError)
     units_label = _units_label(path, uff, index, str(dset.get("ordinate_axis_units_lab", "")))
     units_label = "" if units_label in _NONE else units_label
     quantity = _SPECIFIC_DATA_TYPE.get(int(dset.get("ordinate_spec_data_type", 0)), "unknown")

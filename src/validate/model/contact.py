@@ -230,7 +230,7 @@ def simulate_unilateral(
     if not isinstance(params, QuarterCarParams):
         msg = "unilateral_tire=True is available for the quarter car only"
         raise ModelError(msg)
-    n = _check_run(fs, duration)
+    n = _check_run(fs, duration, outputs=len(QUARTER_CAR_OUTPUTS))
     v = float(_speeds_ms(speed_kmh)[0])
     _substeps(road, v, float(fs), n / float(fs))
     ss = quarter_car_state_space(params, road_input="velocity")

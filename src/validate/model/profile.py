@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from validate.errors import FormatError, ModelError
+from validate.limits import HEIGHT_M, LENGTH_M, MAX_SAMPLES
 from validate.model.road import Road
 
 __all__ = ["RoadProfile"]
@@ -23,9 +24,10 @@ class RoadProfile(Road):
     Parameters
     ----------
     distance : array_like
-        Distances along the road, m, strictly increasing, finite.
+        Distances along the road, m, strictly increasing by at least ``LENGTH_M.lo`` (0.1 mm),
+        within ``±LENGTH_M.hi`` (10 km) (:data:`validate.limits.LENGTH_M`).
     height : array_like
-        Heights at those distances, m, finite.
+        Heights at those distances, m, ``|h| <= HEIGHT_M.hi`` (10 m).
     source : str
         Where the profile came from (a file path), for messages.
 
@@ -65,6 +67,7 @@ class RoadProfile(Road):
         if d[-1] <= 0.0:
             msg = f"road profile{where} ends at {d[-1]!r} m; it must reach past distance 0"
             raise ModelError(msg)
+        _check_limits(d, h, where)
         object.__setattr__(self, "distance", d)
         object.__setattr__(self, "height", h)
         object.__setattr__(self, "_h0", float(np.interp(0.0, d, h)))
@@ -178,6 +181,35 @@ class RoadProfile(Road):
         i = np.searchsorted(self.distance, x, side="right") - 1
         ok = (i >= 0) & (i < g.size) & (x >= 0.0)
         return np.where(ok, g[np.clip(i, 0, g.size - 1)], 0.0)
+
+
+def _check_limits(d: np.ndarray, h: np.ndarray, where: str) -> None:
+    """Distances, spacing and heights within :mod:`validate.limits` (sorted ``d``)."""
+    if d.size > MAX_SAMPLES:  # pragma: no cover - the arrays exist already
+        msg = f"road profile{where}: {d.size} points, above the limit of {MAX_SAMPLES}"
+        raise ModelError(msg)
+    far = float(max(abs(d[0]), abs(d[-1])))
+    if far > LENGTH_M.hi:
+        msg = (
+            f"road profile{where}: distance {far:g} m is beyond the limit of {LENGTH_M.hi:g} m "
+            "(distances in mm? name the column 'distance [mm]')"
+        )
+        raise ModelError(msg)
+    steps = np.diff(d)
+    i = int(np.argmin(steps))
+    if steps[i] < LENGTH_M.lo:
+        msg = (
+            f"road profile{where}: points {i + 1} and {i + 2} are {steps[i]:g} m apart, "
+            f"closer than the limit of {LENGTH_M.lo:g} m"
+        )
+        raise ModelError(msg)
+    j = int(np.argmax(np.abs(h)))
+    if abs(h[j]) > HEIGHT_M.hi:
+        msg = (
+            f"road profile{where}: point {j + 1} has height {h[j]:g} m, beyond the limit of "
+            f"±{HEIGHT_M.hi:g} m (heights in mm? name the column 'height [mm]')"
+        )
+        raise ModelError(msg)
 
 
 def _split(line: str) -> list[str]:

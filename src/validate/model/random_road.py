@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from validate.errors import ModelError
+from validate.limits import LENGTH_M, check_range, check_samples
 from validate.model.params import check_non_negative, check_positive
 from validate.model.road import Road
 
@@ -70,6 +71,9 @@ class ISO8608Road(Road):
         if self.n_max <= self.n_min:
             msg = f"ISO8608Road: n_max ({self.n_max}) must exceed n_min ({self.n_min})"
             raise ModelError(msg)
+        for name in ("length", "spacing"):
+            check_range(getattr(self, name), LENGTH_M, f"ISO8608Road.{name}", error=ModelError)
+        check_samples(self.length / self.spacing + 1, "ISO8608Road: the profile", error=ModelError)
         n = round(self.length / self.spacing) + 1
         if n < 16:
             msg = f"ISO8608Road: length/spacing gives {n} samples; give at least 16"

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from validate.errors import ModelError
+from validate.limits import HEIGHT_M, LENGTH_M, check_range
 from validate.model.params import check_finite, check_non_negative, check_positive
 
 __all__ = ["HalfSineBump", "Road", "TrapezoidalBump"]
@@ -80,9 +81,10 @@ class HalfSineBump(Road):
     Parameters
     ----------
     height : float
-        Bump height H, m (non-zero and finite; negative for a dip).
+        Bump height H, m (non-zero, ``|H|`` within :data:`validate.limits.HEIGHT_M`; negative
+        for a dip).
     length : float
-        Bump length L along the road, m, > 0.
+        Bump length L along the road, m, within :data:`validate.limits.LENGTH_M`.
 
     Notes
     -----
@@ -100,10 +102,11 @@ class HalfSineBump(Road):
         if h == 0.0:
             msg = "HalfSineBump.height is 0 m; give a non-zero height (e.g. 0.05)"
             raise ModelError(msg)
+        check_range(h, HEIGHT_M, "HalfSineBump.height", error=ModelError, signed=True)
         object.__setattr__(self, "height", h)
-        object.__setattr__(
-            self, "length", check_positive("HalfSineBump", "length", self.length, "m")
-        )
+        length = check_positive("HalfSineBump", "length", self.length, "m")
+        check_range(length, LENGTH_M, "HalfSineBump.length", error=ModelError)
+        object.__setattr__(self, "length", length)
 
     @property
     def extent(self) -> float:
@@ -143,11 +146,13 @@ class TrapezoidalBump(Road):
     Parameters
     ----------
     height : float
-        Plateau height H, m (non-zero; negative for a dip).
+        Plateau height H, m (non-zero, ``|H|`` within :data:`validate.limits.HEIGHT_M`;
+        negative for a dip).
     ramp_length : float
-        Length of each ramp, R, m, > 0.
+        Length of each ramp, R, m, within :data:`validate.limits.LENGTH_M`.
     plateau_length : float
-        Length of the flat top, P, m, >= 0 (0 gives a triangle or a cosine hump).
+        Length of the flat top, P, m, 0 or within the same limits (0 gives a triangle or a
+        cosine hump).
     rounded : bool
         False: straight ramps (slope jumps at the four corners); True: half-cosine ramps
         ``H (1 − cos(π x / R)) / 2`` with a continuous slope.
@@ -168,9 +173,12 @@ class TrapezoidalBump(Road):
         if h == 0.0:
             msg = "TrapezoidalBump.height is 0 m; give a non-zero height (e.g. 0.05)"
             raise ModelError(msg)
+        check_range(h, HEIGHT_M, "TrapezoidalBump.height", error=ModelError, signed=True)
         object.__setattr__(self, "height", h)
         r = check_positive("TrapezoidalBump", "ramp_length", self.ramp_length, "m")
         p = check_non_negative("TrapezoidalBump", "plateau_length", self.plateau_length, "m")
+        check_range(r, LENGTH_M, "TrapezoidalBump.ramp_length", error=ModelError)
+        check_range(p, LENGTH_M, "TrapezoidalBump.plateau_length", error=ModelError, zero=True)
         object.__setattr__(self, "ramp_length", r)
         object.__setattr__(self, "plateau_length", p)
 

@@ -18,6 +18,14 @@ import numpy as np
 import pandas as pd
 
 from validate.errors import ModelError
+from validate.limits import (
+    MAX_DURATION_S,
+    MAX_SIMULATION_VALUES,
+    SAMPLE_RATE_HZ,
+    SPEED_KMH,
+    check_range,
+    check_samples,
+)
 from validate.model.full_car import full_car_state_space
 from validate.model.linear import StateSpace, lti_response
 from validate.model.params import FullCarParams, QuarterCarParams
@@ -111,10 +119,17 @@ def _plant(
     return _Plant(ss=ss, offsets=np.array([0.0, 0.0, wb, wb]), gains=np.array(gains, float))
 
 
-def _check_run(fs: float, duration: float) -> int:
+def _check_run(fs: float, duration: float, outputs: int = 1) -> int:
+    """Check the output rate and run length; return the sample count ``round(duration·fs)``.
+
+    ``fs`` must lie in :data:`validate.limits.SAMPLE_RATE_HZ`, ``duration`` be at most
+    :data:`validate.limits.MAX_DURATION_S`, and ``outputs`` series of that many samples at
+    most :data:`validate.limits.MAX_SIMULATION_VALUES` values -- all before anything is
+    allocated.
+    """
     try:
         fs_f, dur_f = float(fs), float(duration)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         msg = f"fs and duration must be numbers, got fs={fs!r}, duration={duration!r}"
         raise ModelError(msg) from None
     if not (math.isfinite(fs_f) and fs_f > 0):
@@ -123,7 +138,18 @@ def _check_run(fs: float, duration: float) -> int:
     if not (math.isfinite(dur_f) and dur_f > 0):
         msg = f"duration must be finite and > 0 s, got {duration!r} (e.g. duration=3.0)"
         raise ModelError(msg)
-    n = round(dur_f * fs_f)
+    check_range(fs_f, SAMPLE_RATE_HZ, "simulation fs", error=ModelError)
+    if dur_f > MAX_DURATION_S:
+        msg = f"duration must be at most {MAX_DURATION_S:g} s, got {dur_f:g} s"
+        raise ModelError(msg)
+    samples = dur_f * fs_f
+    check_samples(
+        samples * outputs,
+        f"a simulation of {dur_f:g} s at {fs_f:g} Hz ({samples:.4g} samples x {outputs} output(s))",
+        error=ModelError,
+        limit=MAX_SIMULATION_VALUES,
+    )
+    n = round(samples)
     if n < 2:
         msg = f"duration {duration!r} s at fs {fs!r} Hz gives {n} sample(s); give at least 2"
         raise ModelError(msg)
@@ -133,7 +159,7 @@ def _check_run(fs: float, duration: float) -> int:
 def _speeds_ms(speeds_kmh: float | Sequence[float] | np.ndarray) -> np.ndarray:
     try:
         v = np.atleast_1d(np.asarray(speeds_kmh, dtype=float))
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         msg = f"speeds must be numbers in km/h, got {speeds_kmh!r}"
         raise ModelError(msg) from None
     if v.ndim != 1 or v.size == 0:
@@ -146,6 +172,8 @@ def _speeds_ms(speeds_kmh: float | Sequence[float] | np.ndarray) -> np.ndarray:
             "give the vehicle speed, e.g. 30"
         )
         raise ModelError(msg)
+    for speed in v:
+        check_range(float(speed), SPEED_KMH, "speed", error=ModelError)
     return v / 3.6
 
 
@@ -199,7 +227,13 @@ def _run(
     duration = n * h
     subs = np.array([_substeps(road, v, fs, duration) for v in speeds])
     active = (road.extent + plant.offsets.max()) / speeds  # road under all wheels constant after
-    k_end = np.minimum(n - 1, np.ceil(active * fs - 1e-9).astype(int))
+    k_end = np.minimum(n - 1, np.ceil(np.minimum(active * fs - 1e-9, n)).astype(int))
+    check_samples(
+        ss.C.shape[0] * speeds.size * n,
+        f"a simulation of {n} samples x {speeds.size} speed(s) x {ss.C.shape[0]} output(s)",
+        error=ModelError,
+        limit=MAX_SIMULATION_VALUES,
+    )
     out = np.empty((ss.C.shape[0], speeds.size, n))
     for m in np.unique(subs):
         group = np.flatnonzero(subs == m)
