@@ -15,6 +15,8 @@ import pytest
 from _campaigns import FS, model_record, write_campaign
 from validate.campaign import ingest
 from validate.campaign.compare import compare
+from validate.campaign.manifest import load_manifest
+from validate.errors import ManifestError
 
 CORNER = 20.0
 CHAIN = '{{ step = "detrend", method = "constant" }}, {{ step = "lowpass", cutoff = {corner} }}'
@@ -88,3 +90,20 @@ def test_the_base_campaign_has_both_verdicts(campaign):
     """The invariance above is only worth something if the verdicts can differ."""
     _, base = campaign
     assert {r.verdict for r in base.runs} == {"pass", "fail"}
+
+
+@pytest.mark.parametrize(
+    "step",
+    ['{ step = "trim", start = 0.0, end = 30.0 }', '{ step = "offset", window = [0.0, 1.0] }'],
+)
+def test_steps_in_the_records_time_base_are_refused(tmp_path, step):
+    """Was: a trim or a windowed offset cut the simulation (which starts window_pre s before
+    the bump) at other instants than the record: the pre-rest part was lost or the offset
+    taken over the response, silently."""
+    record = np.random.default_rng(1).standard_normal(256)
+    root = write_campaign(tmp_path / "c", [{"id": "r", "nominal": 30, "data": record}])
+    _manifest(root, CHAIN.format(corner=CORNER) + ", " + step)
+    with pytest.raises(ManifestError, match="record's own time base"):
+        load_manifest(root)
+    _manifest(root, CHAIN.format(corner=CORNER) + ', { step = "offset" }')  # whole signal: fine
+    assert load_manifest(root).processing["chain"][-1] == {"step": "offset"}

@@ -34,6 +34,7 @@ __all__ = [
     "ACCEPTANCE_KEYS",
     "DEFAULT_CHAIN",
     "DEFAULT_PROCESSING",
+    "RECORD_TIME_STEPS",
     "FullCarSpec",
     "ReferenceSpec",
     "RoadSpec",
@@ -98,6 +99,11 @@ DEFAULT_CHAIN: tuple[dict[str, Any], ...] = (
 """The conditioning applied to measured and simulated signals alike unless ``[processing]
 chain`` says otherwise: remove the mean, then a zero-phase 4th-order Butterworth low-pass at
 20 Hz (above the wheel hop near 10-12 Hz, below the engine orders)."""
+
+RECORD_TIME_STEPS = ("trim", "offset")
+"""Chain steps whose parameters are times in a signal's own time base (``trim``; ``offset``
+with a ``window``): refused in a campaign's chain, which conditions the record and the
+simulation alike although their time bases differ."""
 
 DEFAULT_PROCESSING: dict[str, Any] = {
     "speed_source": "nominal",
@@ -256,6 +262,18 @@ def parse_processing(path: Path, value: Any) -> dict[str, Any]:
             validate_chain(chain)
         except ValidateError as exc:
             raise fail(path, f"{where} chain", str(exc)) from None
+        for number_, step in enumerate(chain, start=1):
+            if step.get("step") in RECORD_TIME_STEPS and (
+                step.get("step") == "trim" or step.get("window") is not None
+            ):
+                raise fail(
+                    path,
+                    f"{where} chain step {number_} ({step['step']})",
+                    "its times refer to the record's own time base, but the chain runs on the "
+                    "simulation as well (whose time starts window_pre s before the bump), so "
+                    "the two would be cut or shifted differently; the compared window is set "
+                    "by window_pre/window_post around the detected bump",
+                )
         result["chain"] = [dict(s) for s in chain]
     if "speed_source" in section:
         if section["speed_source"] not in ("nominal", "measured"):
