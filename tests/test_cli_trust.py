@@ -86,3 +86,21 @@ def test_control_and_bidi_characters_never_reach_the_report(tmp_path):
     for bad in ("\x00", "\u202e", "\u2066", "\x07"):
         assert bad not in html
     assert "Synthetic\ufffd runs \ufffdfdp.exe" in html
+
+
+def test_a_damaged_store_is_shown_and_repaired_by_ingest(campaign, capsys):
+    """Was: a deleted Parquet left `status` = ingested and ingest "up to date"."""
+    assert main(["ingest", "--quiet", str(campaign)]) == 0
+    stored = sorted((campaign / ".validate" / "signals" / "v30").glob("*.parquet"))
+    assert len(stored) == 1
+    stored[0].unlink()
+    capsys.readouterr()
+    assert main(["status", "--json", str(campaign)]) == 0
+    states = {r["id"]: r["state"] for r in _strict(capsys.readouterr().out)}
+    assert states == {"v20": "ingested", "v30": "damaged", "v40": "ingested"}
+    assert main(["ingest", "--quiet", str(campaign)]) == 0
+    out = capsys.readouterr().out
+    assert "v30: version 1 re-created from the raw file" in out
+    assert "0 run version(s), 1 repaired, 2 unchanged" in out
+    assert main(["status", "--json", str(campaign)]) == 0
+    assert {r["state"] for r in _strict(capsys.readouterr().out)} == {"ingested"}

@@ -68,15 +68,16 @@ def test_ingest_writes_catalog_and_parquet(campaign):
         assert when
     assert [v[4] for v in versions] == ["nvgate", "uff", "csv"]
     assert versions[0][6] == "Input 1"
-    # the NVGate file has two tracks: both stored, the manifest's channel selected
+    # the NVGate file has two tracks: only the manifest's channel is stored
     signals = _catalog(
         campaign,
         "SELECT s.name, s.selected, s.file, s.npts, s.fs FROM signals s "
         "JOIN versions v ON v.id = s.version_id JOIN runs r ON r.id = v.run_pk "
         "WHERE r.run_id = 'v20' ORDER BY s.position",
     )
-    assert [(s[0], s[1]) for s in signals] == [("Input 1", 1), ("Input 2", 0)]
-    expected = validate.read(campaign / "raw" / "run_20.txt")
+    assert [(s[0], s[1]) for s in signals] == [("Input 1", 1)]
+    assert len(list((campaign / ".validate" / "signals").rglob("*.parquet"))) == 3
+    expected = validate.read(campaign / "raw" / "run_20.txt")[:1]
     for (_name, _sel, file, npts, fs), original in zip(signals, expected, strict=True):
         path = campaign / ".validate" / file
         assert path.is_file()
@@ -161,7 +162,7 @@ def test_full_disk_leaves_the_store_as_it_was(campaign, monkeypatch):
 
     def full_disk(sig, path):
         calls.append(path)
-        if len(calls) > 2:
+        if len(calls) > 1:  # the second run's signal file
             raise OSError(28, "No space left on device")
         real(sig, path)
 
@@ -199,23 +200,49 @@ def test_missing_raw_file(campaign):
     ]
 
 
-def test_lock_held_by_a_live_process_refuses(campaign):
+def test_a_pid_in_the_lock_file_blocks_nothing(campaign):
     ingest(campaign)
-    holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    unrelated = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
     try:
-        (campaign / ".validate" / "lock").write_text(f"{holder.pid}\n")
+        (campaign / ".validate" / "lock").write_text(f"{unrelated.pid}\n")
+        assert ingest(campaign).added == ()  # a live pid, but it holds no lock
+        (campaign / ".validate" / "lock").write_text("")
+        assert ingest(campaign).added == ()  # empty: not a lock either
+    finally:
+        unrelated.kill()
+        unrelated.wait()
+
+
+_HOLD = (
+    "import sys, time\n"
+    "from validate.campaign import Store\n"
+    "from validate.campaign.store import StoreLock\n"
+    "with StoreLock(Store(sys.argv[1])):\n"
+    "    print('held', flush=True)\n"
+    "    time.sleep(float(sys.argv[2]))\n"
+)
+
+
+def test_lock_held_by_another_process_refuses_until_it_ends(campaign):
+    ingest(campaign)
+    holder = subprocess.Popen(
+        [sys.executable, "-c", _HOLD, str(campaign), "30"], stdout=subprocess.PIPE
+    )
+    try:
+        assert holder.stdout.readline() == b"held\n"
         with pytest.raises(
-            StoreError,
-            match=rf"locked by another validate process "
-            rf"\(pid {holder.pid}\)",
+            StoreError, match=rf"locked by another validate process \(pid {holder.pid}\)"
         ):
             ingest(campaign)
+        # the moment between taking the lock and writing the pid: still excluded
+        (campaign / ".validate" / "lock").write_text("")
+        with pytest.raises(StoreError, match=r"locked by another validate process"):
+            ingest(campaign)
     finally:
-        holder.kill()
+        holder.kill()  # kill -9: the operating system releases its lock
         holder.wait()
-    # the holder is gone: its lock is stale and taken over
+        holder.stdout.close()
     assert ingest(campaign).added == ()
-    assert not (campaign / ".validate" / "lock").exists()
 
 
 def test_lock_is_exclusive_within_a_process(campaign):
@@ -286,7 +313,8 @@ def test_kill_at_any_moment_then_rerun_completes(tmp_path):
         if p.is_file()
     }
     assert on_disk == {r[0] for r in rows}  # no orphans, no temporary files
-    assert not (root / ".validate" / "lock").exists()
+    with StoreLock(Store(root)):  # the killed ingests hold no lock
+        pass
 
 
 def test_raw_file_changing_while_read_is_detected(campaign, monkeypatch):

@@ -88,7 +88,8 @@ def test_only_the_selected_channel_is_stored(tmp_path):
     (root / "raw" / "wide.csv").write_text(header + "\n" + "\n".join(rows) + "\n")
     (root / "campaign.toml").write_text(
         MANIFEST_HEAD
-        + '\n[[runs]]\nid = "w"\nspeed_kmh = 30\nfile = "raw/wide.csv"\nchannel = "c1234"\n'
+        + '\n[[runs]]\nid = "w"\nspeed_kmh = 30\nfile = "raw/wide.csv"\n'
+        + 'channel = "c1234"\nformat = "csv"\n'
     )
     result = ingest(root)
     assert result.added[0].channel == "c1234"
@@ -284,7 +285,9 @@ def test_store_folder_that_is_a_file(campaign, capsys):
 
 def test_lock_that_is_a_folder(campaign, capsys):
     ingest(campaign)
-    (campaign / ".validate" / "lock").mkdir()
+    lock = campaign / ".validate" / "lock"
+    lock.unlink(missing_ok=True)  # the lock file stays after an ingest
+    lock.mkdir()
     for command in ("ingest", "status"):
         _one_line_error(
             capsys,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import itertools
 import multiprocessing
 import os
 import sqlite3
@@ -14,26 +15,30 @@ from validate.campaign import Store, ingest
 from validate.campaign.store import StoreLock
 from validate.errors import StoreError
 
-PROCESSES = 4
+PROCESSES = 3
 LOCK_TRIALS = 50
 INGEST_TRIALS = 12
-HOLD_S = 0.003
+HOLD_S = 0.002
+TRIAL_S = 0.02
 
 
 def _take_lock(root: str, barrier, trials: int, queue) -> None:
-    """Worker: at each trial wait for the others, try the lock, hold it a few ms."""
+    """Worker: at each trial wait for the others, then for TRIAL_S try the lock again and
+    again, holding it HOLD_S each time it is got: every release is raced for. (The barrier of
+    trial k + 1 opens only when every worker is done with trial k.)"""
     store = Store(root)
     held = []
     for trial in range(trials):
         barrier.wait()
-        try:
-            with StoreLock(store):
-                enter = time.monotonic_ns()
-                time.sleep(HOLD_S)
-                held.append((trial, os.getpid(), enter, time.monotonic_ns()))
-        except StoreError:
-            pass
-        barrier.wait()  # every worker is done with this trial before the next starts
+        deadline = time.monotonic() + TRIAL_S
+        while time.monotonic() < deadline:
+            try:
+                with StoreLock(store):
+                    enter = time.monotonic_ns()
+                    time.sleep(HOLD_S)
+                    held.append((trial, os.getpid(), enter, time.monotonic_ns()))
+            except StoreError:
+                pass  # another worker holds it
     queue.put(held)
 
 
@@ -55,8 +60,7 @@ def _run(target, args_for) -> list:
     barrier = context.Barrier(PROCESSES)
     queue = context.Queue()
     workers = [
-        context.Process(target=target, args=(*args_for(barrier), queue))
-        for _ in range(PROCESSES)
+        context.Process(target=target, args=(*args_for(barrier), queue)) for _ in range(PROCESSES)
     ]
     for worker in workers:
         worker.start()
@@ -78,7 +82,7 @@ def test_no_two_holders_when_processes_start_together(tmp_path):
     assert trials_with_a_holder == set(range(LOCK_TRIALS))  # somebody always gets it
     # the holding intervals, in time order: each ends before the next begins
     by_time = sorted(held, key=lambda h: h[2])
-    overlaps = [(a, b) for a, b in zip(by_time, by_time[1:], strict=False) if b[2] < a[3]]
+    overlaps = [(a, b) for a, b in itertools.pairwise(by_time) if b[2] < a[3]]
     assert overlaps == []
 
 

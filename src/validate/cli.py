@@ -107,7 +107,12 @@ def _cmd_ingest(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
-    if not result.added:
+    for run in result.repaired:
+        print(
+            f"{run.run_id}: version {run.version} re-created from the raw file (its stored "
+            "signal was missing or altered)"
+        )
+    if not result.added and not result.repaired:
         print(
             f"{manifest.name}: nothing to ingest; all {len(result.unchanged)} runs are "
             "up to date (nothing written)"
@@ -120,7 +125,7 @@ def _cmd_ingest(args: argparse.Namespace) -> int:
         )
     print(
         f"{manifest.name}: ingested {len(result.added)} run version(s), "
-        f"{len(result.unchanged)} unchanged"
+        f"{len(result.repaired)} repaired, {len(result.unchanged)} unchanged"
     )
     return EXIT_OK
 

@@ -20,7 +20,6 @@ import datetime as dt
 import hashlib
 import json
 import os
-import re
 import sqlite3
 import stat
 from collections.abc import Callable
@@ -30,7 +29,6 @@ from pathlib import Path
 import validate
 from validate.campaign.manifest import Manifest, RunSpec, load_manifest
 from validate.campaign.store import (
-    SIGNAL_NAME,
     Store,
     StoreLock,
     VersionRecord,
@@ -52,8 +50,6 @@ __all__ = [
 ]
 
 _CHUNK = 1 << 20
-_CATALOG_TEMP = re.compile(r"\.catalog-\d+\.sqlite(?:-journal|-wal|-shm)?")
-_SIGNAL_TEMP = re.compile(r"\.tmp-\d+-" + SIGNAL_NAME.pattern)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -299,7 +295,7 @@ def _ingest_locked(
         with store.connect() as con:
             latest = store.latest(con)
             referenced = store.referenced_files(con)
-    _remove_orphans(store, referenced)
+    store.remove_orphans(referenced)
     pending: list[_Pending] = []
     unchanged: list[str] = []
     try:
@@ -334,34 +330,6 @@ def _ingest_locked(
     )
 
 
-def _scan(folder: Path) -> list[os.DirEntry[str]]:
-    try:
-        with os.scandir(folder) as entries:
-            return list(entries)
-    except (FileNotFoundError, NotADirectoryError):
-        return []
-
-
-def _remove_orphans(store: Store, referenced: set[Path]) -> None:
-    """Remove what killed ingests left behind: temporary catalogs, temporary signal files and
-    signal files that no catalog row names. Only regular files named like the store's own, in
-    the store's own folders, are removed; a symbolic link is never followed nor removed."""
-    for entry in _scan(store.dir):
-        if _CATALOG_TEMP.fullmatch(entry.name) and entry.is_file(follow_symlinks=False):
-            with contextlib.suppress(OSError):
-                os.unlink(entry.path)
-    for folder in _scan(store.signals_dir):
-        if not folder.is_dir(follow_symlinks=False):
-            continue
-        for entry in _scan(Path(folder.path)):
-            if not entry.is_file(follow_symlinks=False):
-                continue
-            orphan = SIGNAL_NAME.fullmatch(entry.name) and Path(entry.path) not in referenced
-            if orphan or _SIGNAL_TEMP.fullmatch(entry.name):
-                with contextlib.suppress(OSError):
-                    os.unlink(entry.path)
-
-
 def _prepare(
     run: RunSpec, latest: VersionRecord | None, store: Store, undo: _Undo
 ) -> _Pending | None:
@@ -372,6 +340,10 @@ def _prepare(
     repair = is_current(run, latest, sha, fmt)
     if repair and latest is not None and latest.selected.problem() is None:
         return None
+    if fmt is None:
+        msg = f"{run.path}: not a known export format (run {run.id!r}); set format = ..."
+        read(run.path, **options)  # raises the reader's own, more precise reason
+        raise IngestError(msg)
     signals = read(run.path, format=fmt, **options)
     after = run.path.stat()
     # the hash again: a rewrite within the mtime granularity keeps size and mtime
@@ -383,14 +355,20 @@ def _prepare(
     position = _select(run, signals)
     signal = signals[position]
     del signals  # only the selected channel is stored
-    fmt = fmt or signal.meta.get("format", "")  # read() sniffed it when sniff() could not
     if repair and latest is not None:
         version, final = latest.version, latest.selected.file
     else:
         version = (latest.version + 1) if latest is not None else 1
         final = store.run_folder(run.id) / f"v{version}-{sha[:12]}-{position}.parquet"
-    undo.mkdir(store.signals_dir)
-    undo.mkdir(final.parent)
+    try:
+        undo.mkdir(store.signals_dir)
+        undo.mkdir(final.parent)
+    except OSError as exc:
+        msg = (
+            f"{store.signals_dir}: cannot create the signal folder of run {run.id[:60]!r} "
+            f"({exc.strerror or exc}); nothing was changed"
+        )
+        raise StoreError(msg) from None
     temp = final.with_name(f".tmp-{os.getpid()}-{final.name}")
     undo.files.append(temp)
     write_signal(signal, temp)
@@ -409,7 +387,7 @@ def _prepare(
         sha256=sha,
         size=before.st_size,
         mtime_ns=before.st_mtime_ns,
-        format=str(fmt),
+        format=fmt,
         reader_version=FORMATS[fmt].VERSION,
         reader_options=_options_json(options),
         position=position,
@@ -466,7 +444,12 @@ def _commit(
 
 
 def _record_version(
-    con: sqlite3.Connection, store: Store, item: _Pending, campaign_id: int, ingest_id: int, now: str
+    con: sqlite3.Connection,
+    store: Store,
+    item: _Pending,
+    campaign_id: int,
+    ingest_id: int,
+    now: str,
 ) -> None:
     con.execute(
         "INSERT OR IGNORE INTO runs (campaign_id, run_id) VALUES (?,?)",

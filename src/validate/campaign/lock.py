@@ -10,7 +10,8 @@ included, while it still holds the lock. A process that has locked a file which 
 the one at the path (removed that way) lets it go and tries again on the new one.
 
 The holder writes its pid into the file after it holds the lock, only for the message of a
-process that finds the store locked; the pid never decides anything.
+process that finds the store locked; the pid never decides anything (it stays in the file
+after the holder is gone).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ __all__ = ["StoreLock"]
 _ATTEMPTS = 5
 _PID_WAIT_S = 0.2
 """How long a process that finds the store locked waits for the holder's pid to appear."""
+_PID_WIDTH = 12
 _WINDOWS_OFFSET = 1 << 30
 """The byte locked on Windows: past the pid text, since a Windows lock also bars reading."""
 
@@ -98,8 +100,6 @@ class StoreLock:
         if self._fd is None:
             return
         fd, self._fd = self._fd, None
-        with contextlib.suppress(OSError):
-            os.ftruncate(fd, 0)
         with contextlib.suppress(OSError):
             _unlock(fd)
         os.close(fd)
@@ -172,9 +172,12 @@ def _same_file(fd: int, path: os.PathLike[str]) -> bool:
 
 
 def _write_pid(fd: int) -> None:
-    os.ftruncate(fd, 0)
+    """Overwrite the pid in one write of fixed width (a reader never sees it half written or
+    empty); the previous holder's pid stays until then and is only ever shown, never used."""
+    text = f"{os.getpid():>{_PID_WIDTH - 1}}\n".encode()
     os.lseek(fd, 0, os.SEEK_SET)
-    os.write(fd, f"{os.getpid()}\n".encode())
+    os.write(fd, text)
+    os.ftruncate(fd, len(text))
 
 
 def _holder(fd: int) -> int | None:
@@ -183,7 +186,7 @@ def _holder(fd: int) -> int | None:
     while True:
         try:
             os.lseek(fd, 0, os.SEEK_SET)
-            text = os.read(fd, 32).decode("ascii", "replace").strip()
+            text = os.read(fd, _PID_WIDTH).decode("ascii", "replace").strip()
         except OSError:
             return None
         if text:

@@ -108,7 +108,9 @@ class SignalRecord:
             raise StoreError(self._message(str(exc))) from None
         with os.fdopen(fd, "rb") as fh:
             data = fh.read()
-        problem = self._mismatch(FileDigest(sha256=hashlib.sha256(data).hexdigest(), size=len(data)))
+        problem = self._mismatch(
+            FileDigest(sha256=hashlib.sha256(data).hexdigest(), size=len(data))
+        )
         if problem is not None:
             raise StoreError(self._message(problem))
         return _parse(data, self.file)

@@ -6,14 +6,19 @@ import os
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from validate.campaign.ingest import file_sha256
+from validate.campaign.ingest import file_sha256, is_current, raw_file_kind
 from validate.campaign.manifest import load_manifest
 from validate.campaign.store import Store, VersionRecord
+from validate.io import sniff
 
 __all__ = ["STATES", "RunStatus", "campaign_status"]
 
-STATES = ("not_ingested", "ingested", "changed", "missing")
-"""``changed``: the raw file differs from the ingested version; ``missing``: it is gone."""
+STATES = ("not_ingested", "ingested", "changed", "damaged", "missing", "not_a_file")
+"""``changed``: the raw file, or the way the manifest reads it (format, reader version, reader
+options such as ``unit``, channel), differs from the newest ingested version; ``damaged``: the
+raw file is unchanged but the stored signal file of the newest version is missing or does not
+match its SHA-256 (``validate ingest`` re-creates it); ``missing``: the raw file is gone;
+``not_a_file``: the raw path is a folder, a FIFO or a device instead of a file."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -40,7 +45,14 @@ class RunStatus:
 def campaign_status(campaign_dir: str | os.PathLike[str]) -> list[RunStatus]:
     """Return the state of every run of the manifest, in manifest order.
 
-    A run's raw file is hashed to tell ``ingested`` from ``changed``; nothing is written.
+    A run's raw file is hashed to tell ``ingested`` from ``changed``, and the stored signal
+    file of its newest version to tell ``ingested`` from ``damaged``; nothing is written.
+
+    Raises
+    ------
+    StoreError
+        When the store is unusable: a symbolic link or a file where a store folder belongs,
+        a damaged catalog (the message says how to recover), a catalog of a newer validate.
     """
     manifest = load_manifest(campaign_dir)
     store = Store(manifest.root)
@@ -53,14 +65,17 @@ def campaign_status(campaign_dir: str | os.PathLike[str]) -> list[RunStatus]:
     for run in manifest.runs:
         stored = versions.get(run.id, [])
         latest = stored[-1] if stored else None
-        if not run.path.is_file():
+        kind = raw_file_kind(run.path)
+        if kind == "missing":
             state = "missing"
+        elif kind != "file":
+            state = "not_a_file"
         elif latest is None:
             state = "not_ingested"
-        elif file_sha256(run.path) != latest.sha256 or (
-            run.channel is not None and run.channel != latest.channel
-        ):
+        elif not is_current(run, latest, file_sha256(run.path), run.format or sniff(run.path)):
             state = "changed"
+        elif latest.selected.problem() is not None:
+            state = "damaged"
         else:
             state = "ingested"
         signal = latest.selected if latest is not None else None

@@ -28,6 +28,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import sqlite3
 import stat
 from collections.abc import Iterator
@@ -70,6 +71,8 @@ _ADDED_COLUMNS = (  # schema 1 -> 2; NULL means "not known": never up to date, n
     ("signals", "sha256", "TEXT"),
     ("signals", "bytes", "INTEGER"),
 )
+_CATALOG_TEMP = re.compile(r"\.catalog-\d+\.sqlite(?:-journal|-wal|-shm)?")
+_SIGNAL_TEMP = re.compile(r"\.tmp-\d+-" + SIGNAL_NAME.pattern)
 _CORRUPT = (11, 26)  # SQLITE_CORRUPT, SQLITE_NOTADB
 
 _SCHEMA = """
@@ -448,3 +451,31 @@ class Store:
     def referenced_files(self, con: sqlite3.Connection) -> set[Path]:
         """Every signal file the catalog names."""
         return {self.dir / row[0] for row in con.execute("SELECT file FROM signals")}
+
+    def remove_orphans(self, referenced: set[Path]) -> None:
+        """Remove what killed ingests left behind (call it holding the lock): temporary
+        catalogs, temporary signal files and signal files that no catalog row names. Only
+        regular files named like the store's own, in the store's own folders, are removed; a
+        symbolic link is never followed nor removed."""
+        for entry in _scan(self.dir):
+            if _CATALOG_TEMP.fullmatch(entry.name) and entry.is_file(follow_symlinks=False):
+                with contextlib.suppress(OSError):
+                    os.unlink(entry.path)
+        for folder in _scan(self.signals_dir):
+            if not folder.is_dir(follow_symlinks=False):
+                continue
+            for entry in _scan(Path(folder.path)):
+                if not entry.is_file(follow_symlinks=False):
+                    continue
+                orphan = SIGNAL_NAME.fullmatch(entry.name) and Path(entry.path) not in referenced
+                if orphan or _SIGNAL_TEMP.fullmatch(entry.name):
+                    with contextlib.suppress(OSError):
+                        os.unlink(entry.path)
+
+
+def _scan(folder: Path) -> list[os.DirEntry[str]]:
+    try:
+        with os.scandir(folder) as entries:
+            return list(entries)
+    except (FileNotFoundError, NotADirectoryError):
+        return []
