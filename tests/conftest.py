@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+import os
+
+# one BLAS/OpenMP thread per test process: pytest runs one worker per core (pytest-xdist), and
+# threaded BLAS on top of that oversubscribes the cores (set before numpy is imported)
+for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
+
 from pathlib import Path
 
 import numpy as np
