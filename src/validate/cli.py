@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
-import validate
+from validate._version import __version__
 from validate.errors import ValidateError
 
 __all__ = ["main"]
@@ -526,7 +526,7 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="validate", description="Check a suspension model against road measurements."
     )
-    parser.add_argument("--version", action="version", version=f"validate {validate.__version__}")
+    parser.add_argument("--version", action="version", version=f"validate {__version__}")
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     common.add_argument("--quiet", "-q", action="store_true", help="no progress output")

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-import validate
+from validate._version import __version__
 from validate.campaign.calibrate_result import CALIBRATED_NAME
 from validate.campaign.compare_run import compare_run, simulated_signal
 from validate.campaign.manifest import Manifest, load_manifest
@@ -124,7 +124,7 @@ def compare(
         processing=dict(manifest.processing),
         acceptance=dict(manifest.acceptance),
         trend=_trend(manifest, runs),
-        software_version=validate.__version__,
+        software_version=__version__,
         created_at=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
         command=command,
         calibrated=calibrated,

@@ -26,7 +26,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import validate
+from validate._version import __version__
 from validate.campaign.manifest import Manifest, RunSpec, load_manifest
 from validate.campaign.store import (
     Store,
@@ -426,7 +426,7 @@ def _commit(
             cur = con.execute(
                 "INSERT INTO ingests (campaign_id, started_at, finished_at, tool_version, "
                 "command, versions_added) VALUES (?,?,?,?,?,?)",
-                (campaign_id, now, _now(), validate.__version__, command, added),
+                (campaign_id, now, _now(), __version__, command, added),
             )
             ingest_id = int(cur.lastrowid)
             for item in pending:
