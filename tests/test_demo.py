@@ -30,6 +30,8 @@ class _Ids(HTMLParser):
 
 def test_demo_runs_the_whole_pipeline(tmp_path, capsys):
     out = tmp_path / "demo"
+    shipped = ROOT / "src" / "validate" / "examples" / "xuv500"
+    before = _digest(shipped)
     assert main(["demo", "--quiet", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     index = out / "report" / "index.html"
@@ -53,6 +55,8 @@ def test_demo_runs_the_whole_pipeline(tmp_path, capsys):
         assert any(line.startswith(run_id + " ") for line in text.splitlines())
     # the copy is ingested, the packaged example is untouched
     assert (out / "campaign" / ".validate" / "catalog.sqlite").is_file()
+    assert _digest(shipped) == before
+    assert not (shipped / ".validate").exists()
 
 
 def test_demo_refuses_a_non_empty_folder(tmp_path, capsys):

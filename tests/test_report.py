@@ -301,7 +301,16 @@ def test_run_sections(comparison: CampaignComparison, html: str) -> None:
 
 
 def test_lift_off_warning_shown(comparison: CampaignComparison) -> None:
-    assert any(r.lift_off is not None and r.lift_off.lifted for r in comparison.runs)
+    """Each run whose simulation lifts the tire shows the lift-off box; the others do not."""
+    lifted = [r for r in comparison.runs if r.lift_off is not None and r.lift_off.lifted]
+    kept = [r for r in comparison.runs if r.lift_off is not None and not r.lift_off.lifted]
+    assert lifted and kept  # the fixture has both, so both branches are tested
+    for run in lifted:
+        html = render_run(run, "run-x")
+        assert "Tire lift-off in the simulation." in html
+        assert format_number(run.lift_off.peak_force) in html
+    for run in kept:
+        assert "Tire lift-off in the simulation." not in render_run(run, "run-x")
 
 
 def test_alignment_at_search_limit_flagged(comparison: CampaignComparison) -> None:
