@@ -14,7 +14,6 @@ from validate.errors import ProcessingError
 from validate.iso18571 import _check_fs
 
 FloatArray = NDArray[np.float64]
-_NAMES = ("measured", "simulated")
 
 __all__ = ["Alignment", "align"]
 

@@ -116,7 +116,7 @@ def _normalise(step: Any, where: str) -> tuple[str, dict[str, Any]]:
         msg = f"{where}: expected a table like {{'step': 'lowpass', ...}}, found {step!r}"
         raise ProcessingError(msg)
     name = step.get("step")
-    if name not in CHAIN_STEPS:
+    if not isinstance(name, str) or name not in CHAIN_STEPS:
         known = ", ".join(sorted(CHAIN_STEPS))
         msg = f"{where}: unknown step {name!r}; known steps: {known}"
         raise ProcessingError(msg)

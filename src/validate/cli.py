@@ -251,6 +251,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     )
 
     sensor, track = None, "both"
+    params: QuarterCarParams | FullCarParams
     if args.params:
         from validate.campaign import load_manifest
 
@@ -279,13 +280,13 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     table = peak_table(params, road, args.speed, model=args.model, **options)
     rows = [
         [
-            f"{r.speed_kmh:g}",
-            f"{r.peak_sprung_acceleration:.4f}",
-            f"{r.time_of_peak:.4f}",
-            f"{1000 * r.peak_suspension_travel:.1f}",
-            "yes" if r.lift_off else "no",
+            f"{r['speed_kmh']:g}",
+            f"{r['peak_sprung_acceleration']:.4f}",
+            f"{r['time_of_peak']:.4f}",
+            f"{1000 * r['peak_suspension_travel']:.1f}",
+            "yes" if r["lift_off"] else "no",
         ]
-        for r in table.itertuples()
+        for r in table.to_dict(orient="records")
     ]
     _table(
         rows,

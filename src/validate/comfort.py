@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, TypedDict
 
 import numpy as np
 from scipy import fft as sfft
@@ -29,6 +29,7 @@ __all__ = [
     "COMFORT_BANDS",
     "WEIGHTINGS",
     "ComfortResult",
+    "WeightingParameters",
     "comfort_label",
     "evaluate",
     "evaluate_signal",
@@ -39,8 +40,23 @@ __all__ = [
 
 Weighting = Literal["Wk", "Wd", "band"]
 
-# Annex A, Table A.2: f1, f2 (band limits), f3, f4, Q4 (a-v transition), f5, Q5, f6, Q6 (step)
-WEIGHTINGS: dict[str, dict[str, float | None]] = {
+
+class WeightingParameters(TypedDict):
+    """Annex A, Table A.2: f1, f2 (band limits, Hz); f3, f4, Q4 (a-v transition) and f5, Q5,
+    f6, Q6 (upward step), all None where the weighting has no such filter."""
+
+    f1: float
+    f2: float
+    f3: float | None
+    f4: float | None
+    Q4: float | None
+    f5: float | None
+    Q5: float | None
+    f6: float | None
+    Q6: float | None
+
+
+WEIGHTINGS: dict[Weighting, WeightingParameters] = {
     "Wk": {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "Q4": 0.63,
            "f5": 2.37, "Q5": 0.91, "f6": 3.35, "Q6": 0.91},
     "Wd": {"f1": 0.4, "f2": 100.0, "f3": 2.0, "f4": 2.0, "Q4": 0.63,
@@ -103,18 +119,20 @@ def frequency_response(f: Any, weighting: Weighting = "Wk") -> np.ndarray:
         raise ProcessingError(msg)
     par = WEIGHTINGS[weighting]
     p = 2j * np.pi * np.asarray(f, dtype=np.float64)
-    w1 = 2 * np.pi * float(par["f1"])  # type: ignore[arg-type]
-    w2 = 2 * np.pi * float(par["f2"])  # type: ignore[arg-type]
-    h = p**2 / (p**2 + math.sqrt(2.0) * w1 * p + w1**2)
+    w1 = 2 * np.pi * float(par["f1"])
+    w2 = 2 * np.pi * float(par["f2"])
+    # plain ndarray: numpy's stubs type some complex128 quotients as float64
+    h: np.ndarray = p**2 / (p**2 + math.sqrt(2.0) * w1 * p + w1**2)
     h = h * w2**2 / (p**2 + math.sqrt(2.0) * w2 * p + w2**2)
-    if par["f3"] is not None:
-        w3, w4, q4 = 2 * np.pi * par["f3"], 2 * np.pi * par["f4"], par["Q4"]  # type: ignore[operator]
-        h = h * (1 + p / w3) / (1 + p / (q4 * w4) + (p / w4) ** 2)  # type: ignore[operator]
-    if par["f5"] is not None:
-        w5, q5 = 2 * np.pi * par["f5"], par["Q5"]  # type: ignore[operator]
-        w6, q6 = 2 * np.pi * par["f6"], par["Q6"]  # type: ignore[operator]
-        num = 1 + p / (q5 * w5) + (p / w5) ** 2  # type: ignore[operator]
-        den = 1 + p / (q6 * w6) + (p / w6) ** 2  # type: ignore[operator]
+    f3, f4, q4 = par["f3"], par["f4"], par["Q4"]
+    if f3 is not None and f4 is not None and q4 is not None:
+        w3, w4 = 2 * np.pi * f3, 2 * np.pi * f4
+        h = h * (1 + p / w3) / (1 + p / (q4 * w4) + (p / w4) ** 2)
+    f5, q5, f6, q6 = par["f5"], par["Q5"], par["f6"], par["Q6"]
+    if f5 is not None and q5 is not None and f6 is not None and q6 is not None:
+        w5, w6 = 2 * np.pi * f5, 2 * np.pi * f6
+        num = 1 + p / (q5 * w5) + (p / w5) ** 2
+        den = 1 + p / (q6 * w6) + (p / w6) ** 2
         h = h * num / den * (w5 / w6) ** 2
     return np.asarray(h, dtype=np.complex128)
 

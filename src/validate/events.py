@@ -37,7 +37,6 @@ __all__ = [
     "event_peaks",
     "interpolate_peak",
     "peaks_of_events",
-    "signal_event_peaks",
 ]
 
 _MAD_TO_SIGMA = 1.4826  # 1 / Phi^-1(3/4): MAD -> standard deviation for a Gaussian
@@ -616,10 +615,3 @@ def peaks_of_events(
 def detect_signal_events(signal: Signal, **kwargs: Any) -> EventDetection:
     """:func:`detect_events` on a :class:`Signal` (times in its time base)."""
     return detect_events(signal.data, signal.fs, t0=signal.t0, **kwargs)
-
-
-def signal_event_peaks(
-    signal: Signal, detection: EventDetection, **kwargs: Any
-) -> tuple[EventPeaks, ...]:
-    """:func:`peaks_of_events` on a :class:`Signal`."""
-    return peaks_of_events(signal.data, signal.fs, detection, t0=signal.t0, **kwargs)

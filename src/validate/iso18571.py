@@ -39,7 +39,7 @@ Grade = Literal["excellent", "good", "fair", "poor"]
 #: Sampling rate (Hz) on which ISO/TS 18571 ratings are defined.
 ISO18571_FS = 10_000.0
 
-# Constants of ISO/TS 18571 (see DESIGN.md, "Validation metrics").
+# Constants of ISO/TS 18571:2014 (reference [1] of the module docstring).
 A0 = 0.05  # inner corridor half-width, fraction of max|T|
 B0 = 0.5  # outer corridor half-width, fraction of max|T|
 KZ = 2  # corridor exponent

@@ -15,6 +15,7 @@ from fractions import Fraction
 from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy import signal as sps
 
 from validate.errors import ProcessingError
@@ -51,7 +52,7 @@ Corner = Literal["zero-phase", "single-pass"]
 # --------------------------------------------------------------------------------------------
 # input checks (shared with validate.events and validate.comfort)
 # --------------------------------------------------------------------------------------------
-def check_array(x: Any, what: str = "signal", *, min_size: int = 1) -> np.ndarray:
+def check_array(x: Any, what: str = "signal", *, min_size: int = 1) -> NDArray[np.float64]:
     """Return ``x`` as a 1-D float64 array; raise :class:`ProcessingError` if it is unusable."""
     try:
         arr = np.asarray(x, dtype=np.float64)
@@ -159,7 +160,7 @@ def remove_offset(
     return arr - arr[time_to_index(arr.size, fs, start, end, t0)].mean()
 
 
-def detrend(x: Any, *, method: str = "linear") -> np.ndarray:
+def detrend(x: Any, *, method: Literal["linear", "constant"] = "linear") -> np.ndarray:
     """Remove a least-squares straight line (``"linear"``) or the mean (``"constant"``).
 
     Raises
@@ -248,7 +249,7 @@ def butter_sos(
         msg = f"{btype} corner: expected 'zero-phase' or 'single-pass', found {corner!r}"
         raise ProcessingError(msg)
     nyq = fs / 2.0
-    edges = (
+    edges: tuple[float, ...] = (
         check_pair(cutoff, f"{btype} cutoff")
         if btype == "bandpass"
         else (check_number(cutoff, btype),)

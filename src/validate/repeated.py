@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -13,7 +14,6 @@ from numpy.typing import ArrayLike, NDArray
 from validate.errors import ProcessingError
 
 FloatArray = NDArray[np.float64]
-_NAMES = ("measured", "simulated")
 
 __all__ = [
     "Corridor",
@@ -98,7 +98,7 @@ class ValidationUncertainty:
     within: bool
 
 
-def corridor(histories: Sequence[ArrayLike] | ArrayLike, k: float = 2.0) -> Corridor:
+def corridor(histories: Sequence[ArrayLike] | NDArray[Any], k: float = 2.0) -> Corridor:
     """Mean ± k·σ corridor of repeated, aligned histories of equal length.
 
     Parameters

@@ -59,7 +59,7 @@ class Signal:
         Path of the file the signal was read from (empty when synthetic).
     meta : dict
         Original unit, conversion applied (``scale``, ``offset`` with
-        ``SI = (raw - offset) * scale``), format-specific header fields, range peak, clipping.
+        ``SI = raw * scale + offset``), format-specific header fields, range peak, clipping.
     history : tuple of Step
         Processing steps applied since reading; empty when read.
 

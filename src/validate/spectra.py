@@ -199,7 +199,8 @@ def welch_psd(
         msg = f"welch psd overlap: expected 0 <= overlap < 1, found {overlap!r}"
         raise ProcessingError(msg)
     noverlap = round(float(overlap) * nperseg)
-    f, p = sps.welch(
+    # scipy-stubs 1.17.1.5 spells the detrend literal "literal" instead of "linear"
+    f, p = sps.welch(  # type: ignore[call-overload]
         arr,
         fs=fs,
         window=window,

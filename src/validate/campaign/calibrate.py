@@ -83,6 +83,7 @@ from scipy import signal as sps
 from scipy.interpolate import make_interp_spline
 from scipy.optimize import least_squares
 
+from validate.alignment import Alignment
 from validate.campaign.calibrate_result import (
     CALIBRATED_NAME,
     PARAMETER_UNITS,
@@ -154,6 +155,7 @@ class _Run:
     slope: Any
     index: np.ndarray
     rear: tuple[int, float] | None
+    lag_start_s: float
     comparison: RunComparison
 
 
@@ -227,12 +229,12 @@ def _comparisons(
     return tasks, compare_runs(manifest, tasks, jobs=jobs)
 
 
-def _rear(manifest: Manifest, comparison: RunComparison) -> tuple[int, float] | None:
+def _rear(manifest: Manifest, speed_kmh: float, alignment: Alignment) -> tuple[int, float] | None:
     """(delay in samples, rear/front gain) when the record shows the rear-axle hit."""
-    delay = rear_axle_delay(comparison.speed_kmh, manifest, comparison.alignment, [])
+    delay = rear_axle_delay(speed_kmh, manifest, alignment, [])
     if delay is None:
         return None
-    return round(delay.delay_s * comparison.alignment.fs), delay.rear_gain / delay.front_gain
+    return round(delay.delay_s * alignment.fs), delay.rear_gain / delay.front_gain
 
 
 def _prepare(manifest: Manifest, comparison: RunComparison, warnings: list[str]) -> _Run | None:
@@ -265,7 +267,8 @@ def _prepare(manifest: Manifest, comparison: RunComparison, warnings: list[str])
         spline=spline,
         slope=spline.derivative(),
         index=np.arange(length, dtype=np.float64),
-        rear=_rear(manifest, comparison),
+        rear=_rear(manifest, comparison.speed_kmh, alignment),
+        lag_start_s=alignment.lag_s,
         comparison=comparison,
     )
 
@@ -345,8 +348,8 @@ class _Problem:
         """Front-hit windows plus, where seen, the rear copy ``g · c[i − k]``."""
         out = []
         for r, (run, c) in enumerate(zip(self.runs, plain, strict=True)):
-            if r in self.gain_index:
-                k = run.rear[0]  # type: ignore[index]
+            if run.rear is not None:
+                k = run.rear[0]
                 c = c.copy()
                 c[k:] += x[self.gain_index[r]] * plain[r][: c.size - k]
             out.append(c)
@@ -375,8 +378,8 @@ class _Problem:
         for r, run in enumerate(self.runs):
             rows = slice(self.offsets[r], self.offsets[r + 1])
             jac[rows, self.n + r] = run.slope(run.onset + x[self.n + r] + run.index)
-            if r in self.gain_index:
-                k = run.rear[0]  # type: ignore[index]
+            if run.rear is not None:
+                k = run.rear[0]
                 column = np.zeros(run.length)
                 column[k:] = -plain[r][: run.length - k]
                 jac[rows, self.gain_index[r]] = column
@@ -560,6 +563,9 @@ def calibrate(
         max_nfev=max_nfev,
     )
     residual = problem.residual(fit.x)
+    if not isinstance(fit.jac, np.ndarray):  # problem.jacobian is dense, so is fit.jac
+        msg = f"least_squares returned a {type(fit.jac).__name__} Jacobian, not an array"
+        raise CampaignError(msg)
     sandwich, white, cov_warnings, undetermined = _covariance(problem, fit.jac, residual, names)
     warnings += cov_warnings
     converged = fit.status > 0
@@ -643,7 +649,7 @@ def calibrate(
                 run_id=run.id,
                 speed_kmh=run.speed_kmh,
                 samples=run.length,
-                lag_start_s=run.comparison.alignment.lag_s,
+                lag_start_s=run.lag_start_s,
                 lag_s=float(fit.x[n + r]) / run.fs,
                 rms_before=float(np.sqrt(np.mean(residual0[rows] ** 2))),
                 rms_after=float(np.sqrt(np.mean(residual[rows] ** 2))),

@@ -41,8 +41,10 @@ from validate.campaign.results import (
 from validate.campaign.store import SignalRecord, Store, load_signal
 from validate.chain import apply_chain
 from validate.errors import CampaignError, ValidateError
-from validate.metrics import corridor, validation_uncertainty
+from validate.metrics import PeakError, corridor, validation_uncertainty
 from validate.model import QuarterCarParams
+from validate.model.simulate import Track
+from validate.signal import Signal
 
 __all__ = [
     "TREND_POINTS",
@@ -148,7 +150,7 @@ def load_calibrated(manifest: Manifest) -> tuple[Path, dict[str, float]] | None:
     if not isinstance(table, dict):
         msg = f"{path}: no [vehicle] table"
         raise CampaignError(msg)
-    vehicle = {k: table.get(k) for k in manifest.vehicle}
+    vehicle: dict[str, Any] = {k: table.get(k) for k in manifest.vehicle}  # checked below
     try:
         QuarterCarParams(**vehicle)
     except (TypeError, ValidateError) as exc:
@@ -309,6 +311,14 @@ def _table(runs: list[RunComparison]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=list(RESULT_COLUMNS))
 
 
+def _windows(run: RunComparison) -> tuple[Signal, Signal, PeakError]:
+    """The aligned measured and simulated windows and the peak error of a compared run."""
+    if run.measured is None or run.simulated is None or run.peak is None:
+        msg = f"run {run.run_id!r}: no aligned measured and simulated windows to group"
+        raise CampaignError(msg)
+    return run.measured, run.simulated, run.peak
+
+
 def _groups(manifest: Manifest, runs: list[RunComparison]) -> tuple[SpeedGroup, ...]:
     by_speed: dict[float, list[RunComparison]] = {}
     for run in runs:
@@ -317,16 +327,17 @@ def _groups(manifest: Manifest, runs: list[RunComparison]) -> tuple[SpeedGroup, 
     groups = []
     for speed in sorted(by_speed):
         members = by_speed[speed]
-        peaks = tuple(r.peak.measured_peak for r in members)
-        sim_peaks = [r.peak.simulated_peak for r in members]
+        windows = [_windows(r) for r in members]
+        peaks = tuple(peak.measured_peak for _, _, peak in windows)
+        sim_peaks = [peak.simulated_peak for _, _, peak in windows]
         simulated_peak = float(np.mean(sim_peaks))
         full = [r.row["full_car_peak"] for r in members if r.row.get("full_car_peak")]
         band = inside = time = None
-        same_grid = len({(r.measured.npts, r.measured.fs) for r in members}) == 1
+        same_grid = len({(m.npts, m.fs) for m, _, _ in windows}) == 1
         if len(members) >= 2 and same_grid:
-            band = corridor([r.measured.data for r in members])
-            inside = band.fraction_inside(members[0].simulated.data)
-            time = members[0].measured.time
+            band = corridor([m.data for m, _, _ in windows])
+            inside = band.fraction_inside(windows[0][1].data)
+            time = windows[0][0].time
         uncertainty = None
         if len(members) >= 2:
             uncertainty = validation_uncertainty(
@@ -357,7 +368,7 @@ def _conditioned_peak(
     fs: float,
     *,
     sensor: tuple[float, float] | None = None,
-    track: str = "both",
+    track: Track = "both",
 ) -> float:
     """max |a| of a simulation conditioned by the campaign's chain, over the compared window."""
     proc = manifest.processing
@@ -421,7 +432,7 @@ def _jsonable(value: Any) -> Any:
 def _records(table: pd.DataFrame) -> list[dict[str, Any]]:
     """Rows as JSON-ready dicts: NaN and None as null, numpy scalars as Python numbers."""
     return [
-        {k: _jsonable(v) for k, v in row.items()}
+        {str(k): _jsonable(v) for k, v in row.items()}
         for row in table.astype(object).where(table.notna(), None).to_dict(orient="records")
     ]
 

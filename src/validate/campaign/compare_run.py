@@ -17,6 +17,7 @@ from scipy.optimize import minimize_scalar
 from validate.axle import AxleDelay, two_hit_delay
 from validate.campaign.manifest import Manifest, RunSpec
 from validate.campaign.results import RawFileInfo, RunComparison
+from validate.campaign.sections import FullCarSpec
 from validate.chain import apply_chain
 from validate.comfort import ComfortResult, evaluate
 from validate.errors import ProcessingError, ValidateError
@@ -30,6 +31,7 @@ from validate.metrics import (
     sprague_geers,
 )
 from validate.model import simulate, tire_lift_off
+from validate.model.simulate import Track
 from validate.processing import resample
 from validate.signal import Signal, Step
 
@@ -59,7 +61,7 @@ def simulated_signal(
     pre: float,
     duration: float,
     sensor: tuple[float, float] | None = None,
-    track: str = "both",
+    track: Track = "both",
 ) -> tuple[Signal, Any]:
     """Simulate a run and return the sensor acceleration as a Signal starting ``pre`` s before
     the bump (at rest), plus the full simulation DataFrame (for the tire-contact check)."""
@@ -173,6 +175,7 @@ SPEED_GRID = np.linspace(1 - SPEED_TOLERANCE / 2, 1 + SPEED_TOLERANCE / 2, 26)
 def _full_car_speed(
     run: RunSpec,
     manifest: Manifest,
+    spec: FullCarSpec,
     conditioned: Signal,
     fs_sim: float,
     *,
@@ -184,7 +187,6 @@ def _full_car_speed(
     """The speed at which the full car's sensor response (both axle hits, (a + b)/V apart)
     correlates best with the measured event: a grid over ±12.5 % of nominal, then a bounded
     scalar search between the grid neighbours of the best point."""
-    spec = manifest.full_car
     chain = manifest.processing["chain"]
 
     def cost(speed: float) -> float:
@@ -343,6 +345,7 @@ def compare_run(
             speed_measured = _full_car_speed(
                 run,
                 manifest,
+                manifest.full_car,
                 conditioned,
                 fs_sim,
                 pre=pre,

@@ -342,7 +342,7 @@ def _prepare(
         return None
     if fmt is None:
         msg = f"{run.path}: not a known export format (run {run.id!r}); set format = ..."
-        read(run.path, **options)  # raises the reader's own, more precise reason
+        read(run.path, format=None, **options)  # raises the reader's own, more precise reason
         raise IngestError(msg)
     signals = read(run.path, format=fmt, **options)
     after = run.path.stat()
@@ -428,7 +428,7 @@ def _commit(
                 "command, versions_added) VALUES (?,?,?,?,?,?)",
                 (campaign_id, now, _now(), __version__, command, added),
             )
-            ingest_id = int(cur.lastrowid)
+            ingest_id = _inserted_id(cur)
             for item in pending:
                 if item.repair:
                     _record_repair(con, store, item)
@@ -441,6 +441,14 @@ def _commit(
                 con.execute("ROLLBACK")
             raise
     return ingest_id
+
+
+def _inserted_id(cur: sqlite3.Cursor) -> int:
+    """The id of the row that the INSERT just run on ``cur`` added."""
+    if cur.lastrowid is None:
+        msg = "the store's catalog gave no row id for an INSERT"
+        raise StoreError(msg)
+    return cur.lastrowid
 
 
 def _record_version(
@@ -483,7 +491,7 @@ def _record_version(
         "INSERT INTO signals (version_id, position, name, selected, unit, quantity, fs, t0, "
         "npts, file, meta_json, sha256, bytes) VALUES (?,?,?,1,?,?,?,?,?,?,?,?,?)",
         (
-            int(cur.lastrowid),
+            _inserted_id(cur),
             item.position,
             item.name,
             item.unit,

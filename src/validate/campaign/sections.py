@@ -29,6 +29,7 @@ from validate.limits import (
     Range,
 )
 from validate.model import FullCarParams, HalfSineBump, Road, RoadProfile, TrapezoidalBump
+from validate.model.simulate import Track
 
 __all__ = [
     "ACCEPTANCE_KEYS",
@@ -135,7 +136,7 @@ class FullCarSpec:
 
     params: FullCarParams
     sensor: tuple[float, float] | None
-    bump_track: str
+    bump_track: Track
 
     def to_dict(self) -> dict[str, Any]:
         """Parameters, sensor and bump track as plain values (for reports)."""

@@ -4,21 +4,23 @@ from __future__ import annotations
 
 import os
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, Literal, get_args
 
 from validate.campaign.ingest import file_sha256, is_current, raw_file_kind
 from validate.campaign.manifest import load_manifest
 from validate.campaign.store import Store, VersionRecord
 from validate.io import sniff
 
-__all__ = ["STATES", "RunStatus", "campaign_status"]
+__all__ = ["STATES", "RunState", "RunStatus", "campaign_status"]
 
-STATES = ("not_ingested", "ingested", "changed", "damaged", "missing", "not_a_file")
-"""``changed``: the raw file, or the way the manifest reads it (format, reader version, reader
-options such as ``unit``, channel), differs from the newest ingested version; ``damaged``: the
-raw file is unchanged but the stored signal file of the newest version is missing or does not
-match its SHA-256 (``validate ingest`` re-creates it); ``missing``: the raw file is gone;
-``not_a_file``: the raw path is a folder, a FIFO or a device instead of a file."""
+RunState = Literal["not_ingested", "ingested", "changed", "damaged", "missing", "not_a_file"]
+STATES: tuple[RunState, ...] = get_args(RunState)
+"""The values of :attr:`RunStatus.state`. ``changed``: the raw file, or the way the manifest
+reads it (format, reader version, reader options such as ``unit``, channel), differs from the
+newest ingested version; ``damaged``: the raw file is unchanged but the stored signal file of
+the newest version is missing or does not match its SHA-256 (``validate ingest`` re-creates
+it); ``missing``: the raw file is gone; ``not_a_file``: the raw path is a folder, a FIFO or a
+device instead of a file."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -26,7 +28,7 @@ class RunStatus:
     """The state of one manifest run; the signal fields describe the newest stored version."""
 
     id: str
-    state: str
+    state: RunState
     file: str
     sha256: str | None
     format: str | None
@@ -66,6 +68,7 @@ def campaign_status(campaign_dir: str | os.PathLike[str]) -> list[RunStatus]:
         stored = versions.get(run.id, [])
         latest = stored[-1] if stored else None
         kind = raw_file_kind(run.path)
+        state: RunState
         if kind == "missing":
             state = "missing"
         elif kind != "file":

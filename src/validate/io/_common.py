@@ -6,6 +6,7 @@ import math
 import os
 import re
 from collections.abc import Iterator
+from typing import Literal, TypedDict
 
 import numpy as np
 import pandas as pd
@@ -366,6 +367,18 @@ def load_numeric_table(
     return values
 
 
+class _CsvOptions(TypedDict):
+    """The keywords of :func:`pandas.read_csv` that :func:`_parse` passes."""
+
+    sep: str
+    header: None
+    skiprows: int
+    dtype: type[np.float64]
+    engine: Literal["c"]
+    decimal: str
+    skip_blank_lines: bool
+
+
 def _parse(
     path: os.PathLike[str] | str,
     *,
@@ -377,7 +390,7 @@ def _parse(
     chunked: bool,
 ) -> np.ndarray | None:
     """Parse the data block; None when the tokenizer fails or the column count is wrong."""
-    options = {
+    options: _CsvOptions = {
         "sep": sep,
         "header": None,
         "skiprows": skip,

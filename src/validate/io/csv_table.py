@@ -56,7 +56,7 @@ def sniff(head: bytes) -> bool:
     if sep is None:
         return False
     first = _HEADER_CELL.fullmatch(lines[0].split(sep)[0])
-    return bool(first) and first.group("name").strip().strip('"').lower() in _TIME_NAMES
+    return first is not None and first.group("name").strip().strip('"').lower() in _TIME_NAMES
 
 
 def _read_header(path: Path) -> tuple[str, str]:

@@ -127,8 +127,8 @@ def parse_header(path: str | os.PathLike[str]) -> NVGateHeader:
     data_line = None
     first_data: str | None = None
     with open(path, encoding="latin-1", newline=None) as fh:
-        for number, line in enumerate(fh, start=1):
-            text = line.strip()
+        for number, row in enumerate(fh, start=1):
+            text = row.strip()
             if number == 1:
                 text = text.removeprefix(_BOM_LATIN1).lstrip("\ufeff")
             if data_line is not None:

@@ -8,6 +8,7 @@ that regime, and :func:`simulate_unilateral` integrates the quarter car with a n
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -101,8 +102,8 @@ def lift_off_intervals(
     if not off.any():
         return ()
     edges = np.diff(off.astype(np.int8))
-    starts = list(np.flatnonzero(edges == 1) + 1)
-    ends = list(np.flatnonzero(edges == -1))
+    starts = [int(i) + 1 for i in np.flatnonzero(edges == 1)]
+    ends = [int(i) for i in np.flatnonzero(edges == -1)]
     if off[0]:
         starts.insert(0, 0)
     if off[-1]:
@@ -187,6 +188,23 @@ def tire_lift_off(df: pd.DataFrame, params: QuarterCarParams | FullCarParams) ->
     )
 
 
+@dataclass(kw_only=True)
+class _TireForceZero:
+    """``solve_ivp`` event: the total tire force ``F0 − K11·Q11`` reaches zero.
+
+    ``solve_ivp`` stops there (``terminal``) when it crosses in ``direction``: −1 to leave
+    the road, +1 to land again.
+    """
+
+    f0: float
+    k11: float
+    direction: float = -1.0
+    terminal: bool = True
+
+    def __call__(self, t: float, x: np.ndarray) -> float:
+        return self.f0 - self.k11 * x[2]
+
+
 def simulate_unilateral(
     params: QuarterCarParams,
     road: Road,
@@ -243,7 +261,7 @@ def simulate_unilateral(
     c_air = np.zeros(4)
     c_air[0] = -f0
 
-    def rhs(contact: bool):
+    def rhs(contact: bool) -> Callable[[float, np.ndarray], np.ndarray]:
         mat, const = (a, 0.0) if contact else (a_air, c_air)
 
         def f(t: float, x: np.ndarray) -> np.ndarray:
@@ -251,9 +269,7 @@ def simulate_unilateral(
 
         return f
 
-    def gap(t: float, x: np.ndarray) -> float:
-        return f0 - k11 * x[2]
-
+    gap = _TireForceZero(f0=f0, k11=k11)
     t_out = np.arange(n) / float(fs)
     t_end = t_out[-1]
     stops = sorted({bp / v for bp in road.breakpoints if 0 < bp / v < t_end} | {t_end})
@@ -266,8 +282,7 @@ def simulate_unilateral(
     events = 0
     for stop in stops:
         while t0 < stop:
-            gap.terminal = True  # type: ignore[attr-defined]
-            gap.direction = -1.0 if contact else 1.0  # type: ignore[attr-defined]
+            gap.direction = -1.0 if contact else 1.0
             sol = solve_ivp(
                 rhs(contact),
                 (t0, stop),
@@ -280,6 +295,9 @@ def simulate_unilateral(
             )
             t1 = float(sol.t[-1])
             sel = (t_out >= t0) & (t_out <= t1)
+            if sol.sol is None or sol.t_events is None:
+                msg = "solve_ivp returned no dense output or no event times (both were asked for)"
+                raise ModelError(msg)
             states[:, sel] = sol.sol(t_out[sel])
             contact_flag[sel] = contact
             x = sol.y[:, -1]

@@ -15,6 +15,7 @@ the seed's convention (its transformer moduli m1 = a, m5 = −b, m2 = w/2, m4 = 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -164,9 +165,9 @@ def full_car_state_space(
     )
 
 
-def _check_sensor(sensor: object) -> tuple[float, float]:
+def _check_sensor(sensor: Any) -> tuple[float, float]:
     try:
-        sx, sy = (float(v) for v in sensor)  # type: ignore[attr-defined]
+        sx, sy = (float(v) for v in sensor)
     except (TypeError, ValueError):
         msg = f"sensor must be a body point (x, y) in m from the CG, got {sensor!r}"
         raise ModelError(msg) from None

@@ -25,7 +25,8 @@ __all__ = ["HalfSineBump", "Road", "TrapezoidalBump"]
 class Road:
     """Base class of the road inputs (a height profile over distance).
 
-    Subclasses implement :meth:`elevation` and :meth:`slope` and set the attributes below.
+    Subclasses implement :meth:`elevation`, :meth:`slope` and the properties below
+    (``max_distance`` and ``breakpoints`` have defaults).
 
     Attributes
     ----------
@@ -45,7 +46,30 @@ class Road:
         Distances where the slope jumps (integrators stop there).
     """
 
-    max_distance: float = math.inf
+    @property
+    def extent(self) -> float:
+        """Distance (m) after which the height stays at :attr:`end_height`."""
+        raise NotImplementedError
+
+    @property
+    def end_height(self) -> float:
+        """Height after :attr:`extent`, m."""
+        raise NotImplementedError
+
+    @property
+    def max_step_length(self) -> float:
+        """Longest distance step (m) the simulation may take while the road varies."""
+        raise NotImplementedError
+
+    @property
+    def resolve_length(self) -> float | None:
+        """A length (m) the output sampling must resolve with ten samples, or None."""
+        raise NotImplementedError
+
+    @property
+    def max_distance(self) -> float:
+        """Longest distance the road is defined over (m): unlimited unless overridden."""
+        return math.inf
 
     @property
     def breakpoints(self) -> tuple[float, ...]:

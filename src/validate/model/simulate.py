@@ -325,6 +325,9 @@ def simulate(
     if unilateral_tire:
         from validate.model.contact import simulate_unilateral
 
+        if not isinstance(params, QuarterCarParams):
+            msg = "unilateral_tire=True is available for the quarter car only"
+            raise ModelError(msg)
         return simulate_unilateral(params, road, float(speeds[0] * 3.6), fs=fs, duration=duration)
     y = _run(plant, road, speeds, fs=float(fs), n=n)[:, 0, :]
     time = pd.Index(np.arange(n) / float(fs), name="time")

@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import numpy as np
+import pandas as pd
 from markupsafe import Markup
 
 from validate.campaign.results import CampaignComparison, Reference, SpeedGroup
@@ -32,10 +33,10 @@ def reference_keys(references: Sequence[Reference]) -> dict[tuple[str, str], int
     return keys
 
 
-def _column(table: object, name: str) -> np.ndarray:
-    if name not in getattr(table, "columns", ()):
+def _column(table: pd.DataFrame, name: str) -> np.ndarray:
+    if name not in table.columns:
         return np.array([], dtype=float)
-    values = [np.nan if is_missing(v) else float(v) for v in table[name]]  # type: ignore[index]
+    values = [np.nan if is_missing(v) else float(v) for v in table[name]]
     return np.asarray(values, dtype=float)
 
 
@@ -114,12 +115,12 @@ def trend_figure(comparison: CampaignComparison, key: str) -> Markup:
                 ls="none",
                 label="measured, each run",
             )
-        reps = [g for g in comparison.groups if g.measured_peak_std is not None]
+        reps = [(g, std) for g in comparison.groups if (std := g.measured_peak_std) is not None]
         if reps:
             ax.errorbar(
-                [g.speed_kmh for g in reps],
-                [g.measured_peak_mean for g in reps],
-                yerr=[g.measured_peak_std for g in reps],
+                [g.speed_kmh for g, _ in reps],
+                [g.measured_peak_mean for g, _ in reps],
+                yerr=[std for _, std in reps],
                 fmt="s",
                 color="k",
                 ms=6,

@@ -1,4 +1,4 @@
-"""Figure encoding for the report: matplotlib figures to inline SVG (or base64 PNG).
+"""Figure encoding for the report: matplotlib figures to inline SVG.
 
 Figures are built on :class:`matplotlib.figure.Figure` directly, never through pyplot: no
 global figure registry, nothing to close, no GUI backend. The figure builders live in
@@ -13,17 +13,19 @@ templates mark safe.
 
 from __future__ import annotations
 
-import base64
 import contextlib
 import io
 import itertools
 import re
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import matplotlib as mpl
 import numpy as np
 from markupsafe import Markup
 from matplotlib.figure import Figure
+
+if TYPE_CHECKING:  # the rcParams key names, for the type checker only
+    from matplotlib.typing import RcKeyType
 
 __all__ = [
     "COLORS",
@@ -31,7 +33,6 @@ __all__ = [
     "new_figure",
     "report_style",
     "thin",
-    "to_png_data_uri",
     "to_svg",
 ]
 
@@ -47,7 +48,7 @@ COLORS = {
 }
 """Okabe–Ito colours; every curve also differs by line style or marker (greyscale print)."""
 
-_RC = {
+_RC: dict[RcKeyType, Any] = {
     "svg.fonttype": "none",  # text as <text> elements: small, selectable, escaped
     "font.size": 9.0,
     "axes.titlesize": 9.5,
@@ -165,7 +166,7 @@ def to_svg(fig: Figure, key: str) -> Markup:
     markupsafe.Markup
         ``<svg ...>...</svg>`` without the XML prolog, DOCTYPE, metadata and ``xmlns``
         attributes (the HTML parser puts inline SVG in its namespace), coordinates
-        rounded to 0.01 pt, width and height left to the CSS (the ``viewBox`` stays).
+        truncated to 0.1 pt, width and height left to the CSS (the ``viewBox`` stays).
 
     Notes
     -----
@@ -197,7 +198,7 @@ def to_svg(fig: Figure, key: str) -> Markup:
 
 
 def _compact(value: str) -> str:
-    """Round the numbers of a geometry attribute to 0.1 pt; one space between tokens."""
+    """Truncate the numbers of a geometry attribute to 0.1 pt; one space between tokens."""
     return " ".join(_COORD.sub(r"\1", value).split())
 
 
@@ -222,12 +223,3 @@ def _drop_bare_groups(text: str) -> str:
                 out.append(tag)
     out.append(text[pos:])
     return re.sub(r"\n+", "\n", "".join(out))
-
-
-def to_png_data_uri(fig: Figure, dpi: int = 110) -> str:
-    """Encode ``fig`` as a ``data:image/png;base64,...`` URI (for very dense figures)."""
-    buf = io.BytesIO()
-    with mpl.rc_context(_RC):
-        fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
-    fig.clear()
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")

@@ -20,6 +20,7 @@ import numpy as np
 from markupsafe import Markup
 
 from validate.campaign.results import CampaignComparison, RunComparison, SpeedGroup
+from validate.campaign.sections import DEFAULT_PROCESSING
 from validate.report import campaign_figures, run_figures, views
 from validate.report.format import (
     SIGNIFICANT_DIGITS,
@@ -202,6 +203,7 @@ def render_method(comparison: CampaignComparison) -> Markup:
         road=views.parameter_rows(comparison.road),
         chain=views.step_rows(chain if isinstance(chain, list | tuple) else ()),
         processing=views.parameter_rows(other),
+        weighting=other.get("comfort_weighting", DEFAULT_PROCESSING["comfort_weighting"]),
         acceptance=views.parameter_rows(comparison.acceptance),
     )
 

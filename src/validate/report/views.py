@@ -7,7 +7,7 @@ Strings from files stay plain ``str``: the templates escape them.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Hashable, Mapping, Sequence
 from typing import Any
 
 from validate.campaign.results import CampaignComparison, RunComparison
@@ -82,7 +82,7 @@ def step_rows(steps: Sequence[Any]) -> list[dict[str, Any]]:
     return rows
 
 
-def _cell(row: Mapping[str, Any], column: str) -> Any:
+def _cell(row: Mapping[Hashable, Any], column: str) -> Any:
     value = row.get(column)
     return None if is_missing(value) else value
 
@@ -95,7 +95,9 @@ def _warnings(value: Any) -> list[str]:
     return [str(w) for w in value]
 
 
-def summary_rows(comparison: CampaignComparison, anchors: Mapping[str, str]) -> list[dict]:
+def summary_rows(
+    comparison: CampaignComparison, anchors: Mapping[str, str]
+) -> list[dict[str, Any]]:
     """One row per row of ``comparison.table``: its values, verdict, warnings and anchor.
 
     The numbers are the table's own values (the template formats them with
