@@ -95,10 +95,9 @@ from validate.campaign.calibrate_result import (
     write_calibrated_toml,
 )
 from validate.campaign.compare import RunTask, compare_runs, ingested_runs
-from validate.campaign.compare_run import rear_axle_delay
+from validate.campaign.compare_run import condition, rear_axle_delay
 from validate.campaign.manifest import Manifest, load_manifest
 from validate.campaign.results import RunComparison
-from validate.chain import apply_chain
 from validate.errors import CampaignError, ValidateError
 from validate.model import QuarterCarParams, simulate_sweep
 from validate.signal import Signal
@@ -317,7 +316,7 @@ class _Model:
                     quantity="acceleration",
                     source="simulation",
                 )
-                window = apply_chain(sim, self.chain).data
+                window = condition(sim, self.chain).data
                 out[i] = window[: run.length]
         return out
 

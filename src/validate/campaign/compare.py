@@ -26,7 +26,7 @@ import pandas as pd
 
 from validate._version import __version__
 from validate.campaign.calibrate_result import CALIBRATED_NAME
-from validate.campaign.compare_run import compare_run, simulated_signal
+from validate.campaign.compare_run import compare_run, condition, simulated_signal
 from validate.campaign.manifest import Manifest, load_manifest
 from validate.campaign.outputs import write_file
 from validate.campaign.results import (
@@ -39,7 +39,6 @@ from validate.campaign.results import (
     SpeedGroup,
 )
 from validate.campaign.store import SignalRecord, Store, load_signal
-from validate.chain import apply_chain
 from validate.errors import CampaignError, ValidateError
 from validate.metrics import PeakError, corridor, validation_uncertainty
 from validate.model import QuarterCarParams
@@ -382,7 +381,7 @@ def _conditioned_peak(
         sensor=sensor,
         track=track,
     )
-    return float(np.max(np.abs(apply_chain(sim, proc["chain"]).data)))
+    return float(np.max(np.abs(condition(sim, proc["chain"]).data)))
 
 
 def _numerical_uncertainty(manifest: Manifest, run: RunComparison) -> float:

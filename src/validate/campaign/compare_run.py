@@ -41,6 +41,7 @@ __all__ = [
     "SPEED_TOLERANCE",
     "analysis_rate",
     "compare_run",
+    "condition",
     "rear_axle_delay",
     "simulated_signal",
 ]
@@ -95,9 +96,9 @@ def simulated_signal(
 
 
 ANALYSIS_FS_MIN = 1000.0
-"""Metrics are taken on windows sampled at this rate or faster (Hz): a conditioned window at
-``fs`` below it is upsampled by the integer ``k = ceil(ANALYSIS_FS_MIN / fs)``
-(:func:`analysis_rate`)."""
+"""Every comparison stage works at this rate or faster (Hz): a conditioned signal at ``fs``
+below it is upsampled by the integer ``k = ceil(ANALYSIS_FS_MIN / fs)`` (:func:`analysis_rate`,
+applied by :func:`condition`)."""
 
 
 def analysis_rate(signal: Signal) -> Signal:
@@ -109,7 +110,8 @@ def analysis_rate(signal: Signal) -> Signal:
     ``1 - cos(pi f / fs)`` for a component at ``f`` (3.8 % at ``fs = 4 f``), so a chain that
     resamples to a low rate would move every peak. The conditioned window is band-limited by
     the chain, so a polyphase anti-imaging FIR (:func:`validate.processing.resample`,
-    integer factor ``k``) restores the samples between: peaks, the ISO 2631-1 weighting (which
+    integer factor ``k``) restores the samples between: the alignment and speed fits (whose
+    correlation peaks are read between samples too), peaks, the ISO 2631-1 weighting (which
     needs fs > 160 Hz) and every other metric then see the same waveform whatever the chain's
     rate. The step is recorded in the history.
     """
@@ -122,6 +124,12 @@ def analysis_rate(signal: Signal) -> Signal:
         params={"factor": factor, "fs_from": signal.fs, "fs": fs_new},
     )
     return signal.with_step(resample(signal.data, signal.fs, fs_new), step, fs=fs_new)
+
+
+def condition(signal: Signal, chain: list[dict[str, Any]]) -> Signal:
+    """The campaign's chain, then :func:`analysis_rate`: what every comparison stage (event
+    detection, alignment, the speed fits, the metrics) works on, measured and simulated alike."""
+    return analysis_rate(apply_chain(signal, chain))
 
 
 def _check_same_rate(simulated: Signal, measured: Signal) -> None:
@@ -200,7 +208,7 @@ def _full_car_speed(
             sensor=spec.sensor,
             track=spec.bump_track,
         )
-        window = apply_chain(sim, chain).data[:n_window]
+        window = condition(sim, chain).data[:n_window]
         fit = align(
             conditioned.data,
             window,
@@ -284,7 +292,7 @@ def compare_run(
         "speed_used_kmh": run.speed_kmh,
     }
     try:
-        conditioned = apply_chain(raw, chain)
+        conditioned = condition(raw, chain)
         detection = detect_events(
             conditioned.data, conditioned.fs, t0=conditioned.t0, **proc["detection"]
         )
@@ -323,7 +331,7 @@ def compare_run(
         sim_raw, frame = simulated_signal(
             manifest.quarter_car, manifest, speed, fs_sim, pre=pre, duration=duration
         )
-        sim_conditioned = apply_chain(sim_raw, chain)
+        sim_conditioned = condition(sim_raw, chain)
         _check_same_rate(sim_conditioned, conditioned)
         plain = sim_conditioned.data[:n_window]
         template = plain
@@ -399,15 +407,14 @@ def compare_run(
             "max_lag_s": proc["max_lag_s"],
         },
     )
-    measured = analysis_rate(conditioned.with_step(alignment.measured, align_step, t0=-pre))
-    simulated = analysis_rate(sim_conditioned.with_step(alignment.simulated, align_step, t0=-pre))
-    fs_window = measured.fs
+    measured = conditioned.with_step(alignment.measured, align_step, t0=-pre)
+    simulated = sim_conditioned.with_step(alignment.simulated, align_step, t0=-pre)
     m, s = measured.data, simulated.data
     try:
-        peak = peak_error(m, s, fs_window)
+        peak = peak_error(m, s, fs)
         errors = error_metrics(m, s)
         sg, rus = sprague_geers(m, s), russell(m, s)
-        rating = iso18571(m, s, fs_window)
+        rating = iso18571(m, s, fs)
     except ValidateError as exc:  # degenerate windows (a constant signal, ...)
         warnings.append(f"not compared: {exc}")
         return RunComparison(**empty, warnings=tuple(warnings), row={})
@@ -415,8 +422,8 @@ def compare_run(
     comfort_m: ComfortResult | None
     comfort_s: ComfortResult | None
     try:
-        comfort_m = evaluate(m, fs_window, weighting)
-        comfort_s = evaluate(s, fs_window, weighting)
+        comfort_m = evaluate(m, fs, weighting)
+        comfort_s = evaluate(s, fs, weighting)
     except ValidateError as exc:  # e.g. a rate too low for the weighting up to 80 Hz
         warnings.append(f"ride comfort not evaluated: {exc}")
         comfort_m = comfort_s = None
@@ -428,8 +435,8 @@ def compare_run(
             " N): the linear model is outside its assumptions"
         )
     window = (-pre, n / fs - pre)
-    peaks_m = event_peaks(m, fs_window, t0=-pre, window=window, onset=0.0)
-    peaks_s = event_peaks(s, fs_window, t0=-pre, window=window, onset=0.0)
+    peaks_m = event_peaks(m, fs, t0=-pre, window=window, onset=0.0)
+    peaks_s = event_peaks(s, fs, t0=-pre, window=window, onset=0.0)
     full = None
     full_peak = None
     if manifest.full_car is not None:
@@ -444,10 +451,8 @@ def compare_run(
             sensor=spec.sensor,
             track=spec.bump_track,
         )
-        full_conditioned = apply_chain(full_raw, chain)
-        full = analysis_rate(
-            full_conditioned.with_step(full_conditioned.data[:n], align_step, t0=-pre)
-        )
+        full_conditioned = condition(full_raw, chain)
+        full = full_conditioned.with_step(full_conditioned.data[:n], align_step, t0=-pre)
         full_peak = float(np.max(np.abs(full.data)))
     row = {
         "run_id": run.id,
