@@ -104,3 +104,24 @@ def test_a_damaged_store_is_shown_and_repaired_by_ingest(campaign, capsys):
     assert "0 run version(s), 1 repaired, 2 unchanged" in out
     assert main(["status", "--json", str(campaign)]) == 0
     assert {r["state"] for r in _strict(capsys.readouterr().out)} == {"ingested"}
+
+
+def test_readers_refuse_options_they_do_not_take(campaign, capsys):
+    """Was: `read(p, unti="g")` passed, and `unit` on an NVGate or UFF run was ignored."""
+    from validate import read
+    from validate.io import FORMATS
+
+    raw = campaign / "raw"
+    for name, fmt in [("run_20.txt", "nvgate"), ("run_30.uff", "uff"), ("run_40.csv", "csv")]:
+        with pytest.raises(FormatError, match=f"the {fmt} reader takes no option 'unti'"):
+            read(raw / name, unti="g")
+        assert set(FORMATS[fmt].OPTIONS) <= {"unit"}
+    assert read(raw / "run_40.csv", unit="m/s^2")[0].unit == "m/s^2"
+    manifest = campaign / "campaign.toml"
+    manifest.write_text(
+        manifest.read_text().replace('channel = "Input 1"', 'channel = "Input 1"\nunit = "g"')
+    )
+    assert main(["ingest", "--quiet", str(campaign)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "nvgate reader takes no option 'unit'" in err
+    assert not (campaign / ".validate" / "catalog.sqlite").exists()

@@ -1,7 +1,8 @@
 """Readers for the analyzer's export formats.
 
-Each format is one module with ``NAME``, ``VERSION``, ``sniff(head: bytes) -> bool`` (never
-raises) and ``read(path, **options) -> list[Signal]``. :func:`read` sniffs the first bytes of a
+Each format is one module with ``NAME``, ``VERSION``, ``OPTIONS`` (the keyword options its
+reader takes), ``sniff(head: bytes) -> bool`` (never raises) and
+``read(path, **options) -> list[Signal]``. :func:`read` sniffs the first bytes of a
 file and dispatches through :data:`FORMATS`; a new format is one new module and one line here.
 """
 
@@ -67,7 +68,8 @@ def read(
     format : {"nvgate", "uff", "csv"}, optional
         Skip sniffing and use this reader.
     **options
-        Passed to the reader (e.g. ``unit="g"`` for a CSV without units in its header).
+        Passed to the reader (e.g. ``unit="g"`` for a CSV without units in its header); an
+        option the reader does not take (its ``OPTIONS``) is an error, never ignored.
 
     Returns
     -------
@@ -77,8 +79,8 @@ def read(
     Raises
     ------
     FormatError
-        If the file is missing, of no known format, or malformed; the message names the file
-        and, where known, the line or record.
+        If the file is missing, of no known format, or malformed, or an option is not one the
+        format's reader takes; the message names the file and, where known, the line or record.
     """
     path = Path(path)
     if not path.is_file():
@@ -102,4 +104,13 @@ def read(
     elif format not in FORMATS:
         msg = f"{path}: unknown format {format!r} (expected one of {', '.join(FORMATS)})"
         raise FormatError(msg)
-    return FORMATS[format].read(path, **options)
+    reader = FORMATS[format]
+    unknown = sorted(set(options) - set(reader.OPTIONS))
+    if unknown:
+        takes = ", ".join(sorted(reader.OPTIONS)) or "none"
+        msg = (
+            f"{path}: the {format} reader takes no option {', '.join(map(repr, unknown))} "
+            f"(its options: {takes})"
+        )
+        raise FormatError(msg)
+    return reader.read(path, **options)

@@ -21,10 +21,13 @@ from validate.limits import check_duration, check_sample_rate, check_start_time
 from validate.signal import Signal
 from validate.units import to_si
 
-__all__ = ["NAME", "STEP_TOLERANCE", "VERSION", "read", "sniff"]
+__all__ = ["NAME", "OPTIONS", "STEP_TOLERANCE", "VERSION", "read", "sniff"]
 
 NAME = "csv"
 VERSION = "1.0"
+OPTIONS: frozenset[str] = frozenset({"unit"})
+"""Keyword options of :func:`read` (``unit`` of channels whose header names none);
+:func:`validate.io.read` refuses others."""
 
 STEP_TOLERANCE = 0.01
 """Largest allowed deviation of a time step from the mean step, as a fraction of the step."""

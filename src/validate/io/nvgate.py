@@ -39,10 +39,13 @@ from validate.limits import check_duration, check_fits_file, check_sample_rate, 
 from validate.signal import Signal
 from validate.units import to_si
 
-__all__ = ["NAME", "VERSION", "NVGateHeader", "parse_header", "read", "sniff", "write"]
+__all__ = ["NAME", "OPTIONS", "VERSION", "NVGateHeader", "parse_header", "read", "sniff", "write"]
 
 NAME = "nvgate"
 VERSION = "1.0"
+OPTIONS: frozenset[str] = frozenset()
+"""Keyword options of :func:`read` (none: the file gives units and coefficients);
+:func:`validate.io.read` refuses others."""
 
 _NUMERIC_KEYS = {
     "Sampling_frequency",

@@ -38,10 +38,13 @@ from validate.limits import (
 from validate.signal import Signal
 from validate.units import to_si
 
-__all__ = ["NAME", "VERSION", "read", "sniff", "write"]
+__all__ = ["NAME", "OPTIONS", "VERSION", "read", "sniff", "write"]
 
 NAME = "uff"
 VERSION = f"1.0+pyuff{pyuff.__version__}"
+OPTIONS: frozenset[str] = frozenset()
+"""Keyword options of :func:`read` (none: the file gives its units);
+:func:`validate.io.read` refuses others."""
 
 _SPECIFIC_DATA_TYPE = {
     0: "unknown",
