@@ -377,3 +377,21 @@ def test_parallel_comparisons_give_the_same_fit(small):
     serial = calibrate(small, max_nfev=20)
     parallel = calibrate(small, max_nfev=20, jobs=2)
     assert serial.to_json_dict() == parallel.to_json_dict()
+
+
+def test_start_residual_is_the_reports_comparison_with_a_resampling_chain(tmp_path):
+    """The fit simulates like compare_run (at the record's rate, then the chain, then the
+    analysis rate), so with a chain that resamples its start cost is still the report's.
+    Was: the fit simulated at the conditioned rate, so its windows went through the chain
+    at another rate than the report's."""
+    chain = (
+        '\n[processing]\nwindow_post = 1.5\nchain = [{ step = "detrend", method = "constant" },'
+        ' { step = "lowpass", cutoff = 20.0 }, { step = "resample", fs = 512.0 }]\n'
+    )
+    root = synthetic_campaign(tmp_path / "rs", [25, 45], seed=3, duration=4.0, extra=chain)
+    report = compare(root)
+    runs = [r for r in report.runs if r.measured is not None]
+    assert runs and all(r.measured.fs == 1024.0 for r in runs)  # 512 Hz, then the analysis rate
+    cost = sum(0.5 * float(np.sum((r.measured.data - r.simulated.data) ** 2)) for r in runs)
+    result = calibrate(root, max_nfev=2)
+    assert result.cost_before == pytest.approx(cost, rel=1e-6)

@@ -145,7 +145,11 @@ class _Run:
     id: str
     speed_kmh: float
     fs: float
+    """Rate of the aligned windows (the analysis rate of :func:`condition`)."""
+    fs_sim: float
+    """Rate the simulation is sampled at: the raw record's, as in compare_run."""
     n_pre: int
+    """Samples at rest before the bump, at ``fs_sim``."""
     length: int
     onset: int
     lag0: float
@@ -258,7 +262,8 @@ def _prepare(manifest: Manifest, comparison: RunComparison, warnings: list[str])
         id=comparison.run_id,
         speed_kmh=comparison.speed_used_kmh,
         fs=fs,
-        n_pre=round(proc["window_pre"] * fs),
+        fs_sim=comparison.raw.fs,
+        n_pre=round(proc["window_pre"] * comparison.raw.fs),
         length=length,
         onset=onset,
         lag0=float(np.clip(alignment.lag_samples, lo + margin, hi - margin)),
@@ -286,7 +291,7 @@ class _Model:
         self.duration = proc["window_post"] + proc["max_lag_s"] + 0.5  # as compare_run
         self.groups: dict[float, list[int]] = {}
         for i, run in enumerate(runs):
-            self.groups.setdefault(run.fs, []).append(i)
+            self.groups.setdefault(run.fs_sim, []).append(i)
         self.evaluations = 0
 
     def params(self, theta: np.ndarray) -> QuarterCarParams:
@@ -294,8 +299,9 @@ class _Model:
         return replace(self.start, **dict(zip(self.names, values.tolist(), strict=True)))
 
     def windows(self, theta: np.ndarray) -> list[np.ndarray]:
-        """One simulation per distinct (fs, speed), vectorised over speeds
-        (:func:`~validate.model.simulate_sweep`), then each run's chain and window."""
+        """One simulation per distinct (record rate, speed), vectorised over speeds
+        (:func:`~validate.model.simulate_sweep`), then each run's :func:`condition` (the chain
+        and the analysis rate, as compare_run) and window."""
         self.evaluations += 1
         params = self.params(theta)
         out: list[np.ndarray] = [np.empty(0)] * len(self.runs)

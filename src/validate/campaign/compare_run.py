@@ -120,7 +120,7 @@ def analysis_rate(signal: Signal) -> Signal:
         return signal
     fs_new = signal.fs * factor
     step = Step(
-        name="upsample_for_metrics",
+        name="upsample_for_analysis",
         params={"factor": factor, "fs_from": signal.fs, "fs": fs_new},
     )
     return signal.with_step(resample(signal.data, signal.fs, fs_new), step, fs=fs_new)
@@ -291,22 +291,25 @@ def compare_run(
         "speed_measured_kmh": None,
         "speed_used_kmh": run.speed_kmh,
     }
+
+    def not_compared(why: str) -> RunComparison:
+        """The result of a run stopped before its metrics: what is known so far and why."""
+        return RunComparison(**empty, warnings=(*warnings, why), row={})
+
     try:
         conditioned = condition(raw, chain)
         detection = detect_events(
             conditioned.data, conditioned.fs, t0=conditioned.t0, **proc["detection"]
         )
     except ValidateError as exc:  # e.g. a cutoff above this record's Nyquist frequency
-        warnings.append(f"not compared: the processing of this record failed ({exc})")
-        return RunComparison(**empty, warnings=tuple(warnings), row={})
+        return not_compared(f"not compared: the processing of this record failed ({exc})")
     empty.update(detection=detection, measured_conditioned=conditioned)
     if not detection.detected:
-        warnings.append(
+        return not_compared(
             f"no event found above the noise floor (threshold "
             f"{detection.threshold:.3g} m/s^2, noise floor "
             f"{detection.noise_floor:.3g} m/s^2): nothing compared"
         )
-        return RunComparison(**empty, warnings=tuple(warnings), row={})
     if len(detection.events) > 1:
         warnings.append(f"{len(detection.events)} events found; the largest is compared")
     event = _main_event(detection.events)
@@ -383,8 +386,7 @@ def compare_run(
                 speed_used = speed_measured
                 sim_conditioned, frame, alignment = simulate_and_align(speed_used, delay)
     except ValidateError as exc:
-        warnings.append(f"not compared: {exc}")
-        return RunComparison(**empty, warnings=tuple(warnings), row={})
+        return not_compared(f"not compared: {exc}")
     empty.update(speed_measured_kmh=speed_measured, speed_used_kmh=speed_used)
     if alignment.at_search_limit:
         warnings.append(
@@ -416,8 +418,7 @@ def compare_run(
         sg, rus = sprague_geers(m, s), russell(m, s)
         rating = iso18571(m, s, fs)
     except ValidateError as exc:  # degenerate windows (a constant signal, ...)
-        warnings.append(f"not compared: {exc}")
-        return RunComparison(**empty, warnings=tuple(warnings), row={})
+        return not_compared(f"not compared: {exc}")
     weighting = proc["comfort_weighting"]
     comfort_m: ComfortResult | None
     comfort_s: ComfortResult | None

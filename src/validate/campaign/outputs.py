@@ -21,7 +21,7 @@ from __future__ import annotations
 import contextlib
 import os
 import tomllib
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from validate.errors import OutputError
@@ -83,18 +83,25 @@ def _inside(path: Path, folder: Path) -> bool:
     return path == folder or folder in path.parents
 
 
-def _check_not_protected(target: Path, roots: Iterable[Path], what: str) -> None:
-    for root in roots:
-        for name in PROTECTED_DIRS:
-            if _inside(target, root / name):
-                msg = (
-                    f"{target}: {what} would be written inside {root / name} (a campaign's "
-                    f"{'raw files' if name == 'raw' else 'store'}); give a folder outside it"
-                )
+def _guard(roots: Iterable[Path], what: str) -> Callable[[Path], None]:
+    """A check that refuses a target inside a campaign's protected folders or equal to one of
+    its protected files; each manifest is read once, however many targets are checked."""
+    protected = [(root, protected_files(root)) for root in roots]
+
+    def check(target: Path) -> None:
+        for root, files in protected:
+            for name in PROTECTED_DIRS:
+                if _inside(target, root / name):
+                    msg = (
+                        f"{target}: {what} would be written inside {root / name} (a campaign's "
+                        f"{'raw files' if name == 'raw' else 'store'}); give a folder outside it"
+                    )
+                    raise OutputError(msg)
+            if target in files:
+                msg = f"{target}: {what} would replace a file of the campaign {root}; refused"
                 raise OutputError(msg)
-        if target in protected_files(root):
-            msg = f"{target}: {what} would replace a file of the campaign {root}; refused"
-            raise OutputError(msg)
+
+    return check
 
 
 def _resolve(path: Path, what: str) -> Path:
@@ -145,7 +152,8 @@ def check_report_dir(
         msg = f"{out}: {what} exists and is not a folder"
         raise OutputError(msg)
     roots = _campaign_roots(resolved, campaigns)
-    _check_not_protected(resolved, roots, what)
+    check = _guard(roots, what)
+    check(resolved)
     for root in roots:
         if resolved == root:
             msg = f"{out}: {what} is the campaign folder itself; give a folder of its own"
@@ -164,7 +172,7 @@ def check_report_dir(
                 kind = "a symbolic link" if target.is_symlink() else "a folder"
                 msg = f"{target}: is {kind}; refused (the report never writes through one)"
                 raise OutputError(msg)
-            _check_not_protected(target, roots, what)
+            check(target)
     return resolved
 
 
@@ -211,7 +219,7 @@ def check_output_file(path: str | os.PathLike[str], *, campaigns: Iterable[Path]
     if not resolved.parent.is_dir():
         msg = f"{path}: the folder {resolved.parent} does not exist"
         raise OutputError(msg)
-    _check_not_protected(resolved, _campaign_roots(resolved.parent, campaigns), what)
+    _guard(_campaign_roots(resolved.parent, campaigns), what)(resolved)
     return resolved
 
 
