@@ -150,7 +150,7 @@ def bench_long_recording(folder: Path, minutes: float) -> None:
     result = compare(campaign)
     elapsed = time.perf_counter() - start
     run = result.runs[0]
-    found = [round(e.onset, 2) for e in run.detection.events]
+    found = [round(e.onset, 2) for e in run.detected.detection.events]
     print(
         f"{minutes:g}-minute recording ({n:,} samples): {len(found)} events found at {found} s "
         f"(bumps at {[round(p, 2) for p in passes]} s); ingest + compare {elapsed:.1f} s; "

@@ -17,17 +17,23 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from validate import comfort, metrics
+from validate import metrics
 from validate.campaign.results import (
     RESULT_COLUMNS,
+    AlignedWindows,
     CampaignComparison,
+    ComparedRun,
+    Detected,
+    ModelExtras,
     RawFileInfo,
     Reference,
     RunComparison,
+    SpeedEstimate,
     SpeedGroup,
 )
 from validate.chain import apply_chain
 from validate.events import detect_events, event_peaks
+from validate.metric_table import MetricInput, evaluate_metrics, failed_criteria
 from validate.model import FullCarParams, HalfSineBump, QuarterCarParams, simulate, tire_lift_off
 from validate.signal import Signal, Step
 
@@ -43,7 +49,7 @@ CHAIN: tuple[dict[str, Any], ...] = (
     {"step": "offset"},
     {"step": "lowpass", "cutoff": 30.0, "order": 4},
 )
-ACCEPTANCE = {"peak_error_rel": 0.15, "iso18571_min": 0.58}
+ACCEPTANCE = {"peak_error_max": 0.15, "iso18571_min": 0.58}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -112,52 +118,18 @@ def _sim_signal(data: np.ndarray, name: str) -> Signal:
     return apply_chain(sig, CHAIN)
 
 
-def _row(run: dict[str, Any]) -> dict[str, Any]:
-    row = dict.fromkeys(RESULT_COLUMNS)
-    row.update(run)
-    return row
-
-
 def _failed_run(spec: RunSpec, raw: Signal, cond: Signal, det: Any, i: int) -> RunComparison:
     warning = (
         f"{spec.run_id}: no bump event found in channel {spec.channel!r} "
         f"(threshold {det.threshold:.3g} m/s^2)"
     )
-    row = _row(
-        {
-            "run_id": spec.run_id,
-            "speed_kmh": spec.speed_kmh,
-            "speed_used_kmh": spec.speed_kmh,
-            "verdict": "not compared",
-            "warnings": warning,
-        }
-    )
     return RunComparison(
         run_id=spec.run_id,
         speed_kmh=spec.speed_kmh,
-        speed_measured_kmh=None,
-        speed_used_kmh=spec.speed_kmh,
         raw=raw,
-        detection=det,
-        measured_conditioned=cond,
-        measured=None,
-        simulated=None,
-        simulated_full_car=None,
-        alignment=None,
-        peaks_measured=None,
-        peaks_simulated=None,
-        peak=None,
-        errors=None,
-        sprague_geers=None,
-        russell=None,
-        iso18571=None,
-        comfort_measured=None,
-        comfort_simulated=None,
-        lift_off=None,
+        detected=Detected(conditioned=cond, detection=det),
         raw_file=_raw_info(spec, i),
         warnings=(warning,),
-        passed=None,
-        row=row,
     )
 
 
@@ -205,114 +177,67 @@ def make_run(
         history=(*simulated.history, Step(name="window", params={"n": n})),
     )
     full = None
-    full_peak = None
     if full_car is not None:
         dff = simulate(full_car, BUMP, spec.speed_kmh, fs=FS, duration=SIM_DURATION)
         full = _sim_signal(dff["sensor_acceleration"].to_numpy()[:n], "full car")
-        full_peak = float(np.max(np.abs(full.data)))
-    pk = metrics.peak_error(measured.data, simulated.data, FS)
-    err = metrics.error_metrics(measured.data, simulated.data)
-    sg = metrics.sprague_geers(measured.data, simulated.data)
-    ru = metrics.russell(measured.data, simulated.data)
-    iso = metrics.iso18571(measured.data, simulated.data, FS)
-    cm = comfort.evaluate(measured.data, FS)
-    cs = comfort.evaluate(simulated.data, FS)
+    values, notes = evaluate_metrics(
+        MetricInput(measured=measured.data, simulated=simulated.data, fs=FS)
+    )
+    assert not notes
     lift = tire_lift_off(df, params)
     warnings: list[str] = []
     if lift.lifted:
         warnings.append(f"tire lift-off in the simulation at {lift.intervals[0][0]:.3f} s")
     if al.at_search_limit:
         warnings.append("alignment lag at the search limit")
-    failures = []
-    if abs(pk.relative_error) > ACCEPTANCE["peak_error_rel"]:
-        failures.append(f"|peak error| {abs(pk.relative_error):.3g} > 0.15")
-    if iso.overall < ACCEPTANCE["iso18571_min"]:
-        failures.append(f"ISO 18571 {iso.overall:.3g} < 0.58")
+    failures = failed_criteria(values.values, ACCEPTANCE)
     speed_measured = spec.speed_kmh * (1.0 + 0.01 * ((i % 5) - 2))
-    row = _row(
-        {
-            "run_id": spec.run_id,
-            "speed_kmh": spec.speed_kmh,
-            "speed_measured_kmh": speed_measured,
-            "speed_used_kmh": spec.speed_kmh,
-            "measured_peak": pk.measured_peak,
-            "simulated_peak": pk.simulated_peak,
-            "peak_error_rel": pk.relative_error,
-            "peak_time_diff_s": pk.time_difference_s,
-            "rmse": err.rmse,
-            "nrmse": err.nrmse,
-            "correlation": err.correlation,
-            "theil_u": err.theil_u,
-            "sprague_geers_m": sg.magnitude,
-            "sprague_geers_p": sg.phase,
-            "sprague_geers_c": sg.comprehensive,
-            "russell_m": ru.magnitude,
-            "russell_p": ru.phase,
-            "russell_c": ru.comprehensive,
-            "iso18571": iso.overall,
-            "iso18571_corridor": iso.corridor,
-            "iso18571_phase": iso.phase,
-            "iso18571_magnitude": iso.magnitude,
-            "iso18571_slope": iso.slope,
-            "iso18571_grade": iso.grade,
-            "lag_s": al.lag_s,
-            "a_w_measured": cm.a_w,
-            "a_w_simulated": cs.a_w,
-            "vdv_measured": cm.vdv,
-            "vdv_simulated": cs.vdv,
-            "full_car_peak": full_peak,
-            "passed": not failures,
-            "verdict": "fail" if failures else "pass",
-            "warnings": "; ".join(warnings),
-        }
+    windows = AlignedWindows(
+        measured=measured, simulated=simulated, alignment=al, bump_time_s=al.start_time_s
+    )
+    extras = ModelExtras(
+        lift_off=lift,
+        peaks_measured=event_peaks(measured.data, FS),
+        peaks_simulated=event_peaks(simulated.data, FS),
+        simulated_full_car=full,
     )
     return RunComparison(
         run_id=spec.run_id,
         speed_kmh=spec.speed_kmh,
-        speed_measured_kmh=speed_measured,
-        speed_used_kmh=spec.speed_kmh,
         raw=raw,
-        detection=det,
-        measured_conditioned=cond,
-        measured=measured,
-        simulated=simulated,
-        simulated_full_car=full,
-        alignment=al,
-        peaks_measured=event_peaks(measured.data, FS),
-        peaks_simulated=event_peaks(simulated.data, FS),
-        peak=pk,
-        errors=err,
-        sprague_geers=sg,
-        russell=ru,
-        iso18571=iso,
-        comfort_measured=cm,
-        comfort_simulated=cs,
-        lift_off=lift,
+        detected=Detected(conditioned=cond, detection=det),
+        speed=SpeedEstimate(
+            nominal_kmh=spec.speed_kmh,
+            measured_kmh=speed_measured,
+            used_kmh=spec.speed_kmh,
+            method="axle hits",
+        ),
+        compared=ComparedRun(windows=windows, metrics=values, extras=extras),
         raw_file=_raw_info(spec, i),
         warnings=tuple(warnings),
         passed=not failures,
-        failures=tuple(failures),
-        row=row,
+        failures=failures,
     )
 
 
 def make_group(speed: float, runs: Sequence[RunComparison]) -> SpeedGroup:
     """A :class:`SpeedGroup` of the compared runs at one nominal speed."""
-    ok = [r for r in runs if r.peak is not None and r.measured is not None]
-    peaks = tuple(r.peak.measured_peak for r in ok if r.peak is not None)
-    sim_peak = ok[0].peak.simulated_peak if ok and ok[0].peak is not None else math.nan
-    full = [r.row["full_car_peak"] for r in ok if r.row.get("full_car_peak") is not None]
+    ok = [r.compared for r in runs if r.compared is not None]
+    ids = tuple(r.run_id for r in runs if r.compared is not None)
+    peaks = tuple(c.peak.measured_peak for c in ok)
+    sim_peak = ok[0].peak.simulated_peak if ok else math.nan
+    full = [p for c in ok if (p := c.extras.full_car_peak) is not None]
     band = time = inside = unc = None
     if len(ok) >= 2:
-        n = min(r.measured.npts for r in ok if r.measured is not None)
-        band = metrics.corridor([r.measured.data[:n] for r in ok if r.measured is not None])
+        n = min(c.measured.npts for c in ok)
+        band = metrics.corridor([c.measured.data[:n] for c in ok])
         time = np.arange(n) / FS
-        sim = ok[0].simulated.data[:n] if ok[0].simulated is not None else np.zeros(n)
+        sim = ok[0].simulated.data[:n]
         inside = band.fraction_inside(sim)
         unc = metrics.validation_uncertainty(sim_peak, peaks, u_num=0.001, u_input=0.05)
     return SpeedGroup(
         speed_kmh=speed,
-        run_ids=tuple(r.run_id for r in ok),
+        run_ids=ids,
         measured_peaks=peaks,
         measured_peak_mean=float(np.mean(peaks)) if peaks else math.nan,
         measured_peak_std=float(np.std(peaks, ddof=1)) if len(peaks) >= 2 else None,

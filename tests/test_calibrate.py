@@ -172,7 +172,7 @@ def test_start_residual_is_the_reports_comparison(campaign, two_param):
     """Same chain, same speed, same alignment: the cost at the start is the report's."""
     result, _ = two_param
     report = compare(campaign)
-    runs = [r for r in report.runs if r.measured is not None]
+    runs = [r.compared for r in report.runs if r.compared is not None]
     cost = sum(0.5 * float(np.sum((r.measured.data - r.simulated.data) ** 2)) for r in runs)
     assert result.cost_before == pytest.approx(cost, rel=1e-4)
     table = report.table.dropna(subset=["peak_error_rel"])
@@ -390,7 +390,7 @@ def test_start_residual_is_the_reports_comparison_with_a_resampling_chain(tmp_pa
     )
     root = synthetic_campaign(tmp_path / "rs", [25, 45], seed=3, duration=4.0, extra=chain)
     report = compare(root)
-    runs = [r for r in report.runs if r.measured is not None]
+    runs = [r.compared for r in report.runs if r.compared is not None]
     assert runs and all(r.measured.fs == 1024.0 for r in runs)  # 512 Hz, then the analysis rate
     cost = sum(0.5 * float(np.sum((r.measured.data - r.simulated.data) ** 2)) for r in runs)
     result = calibrate(root, max_nfev=2)

@@ -10,7 +10,7 @@ import pytest
 
 from _campaigns import FS, model_record, write_campaign
 from validate.campaign import ingest
-from validate.campaign.compare import compare, write_results
+from validate.campaign.compare import compare
 from validate.campaign.results import RESULT_COLUMNS
 from validate.errors import CampaignError
 
@@ -84,7 +84,7 @@ def test_every_metric_column_filled(two_hit_campaign):
 
 def test_results_files(two_hit_campaign, tmp_path):
     _, _, result = two_hit_campaign
-    csv_path, json_path = write_results(result, tmp_path / "out")
+    csv_path, json_path = result.save(tmp_path / "out")
     table = pd.read_csv(csv_path)
     assert list(table.columns) == list(RESULT_COLUMNS)
     np.testing.assert_allclose(table["measured_peak"], result.table["measured_peak"], rtol=1e-9)
@@ -139,7 +139,7 @@ def test_failing_criteria_and_a_run_without_event(tmp_path):
     assert strong.passed is False
     assert strong.failures and "peak error" in strong.failures[0]
     assert strong.row["peak_error_rel"] == pytest.approx(1 / 1.5 - 1, abs=0.02)
-    assert silent.measured is None and silent.passed is None
+    assert silent.compared is None and silent.passed is None
     assert any("no event found above the noise floor" in w for w in silent.warnings)
     row = result.table.set_index("run_id").loc["quiet"]
     assert pd.isna(row["measured_peak"]) and "no event found" in row["warnings"]
@@ -159,13 +159,13 @@ def test_not_ingested(tmp_path):
 def test_parallel_runs_give_identical_results(two_hit_campaign, tmp_path):
     root, _, serial = two_hit_campaign
     parallel = compare(root, jobs=2)
-    one = write_results(serial, tmp_path / "one")[1].read_text().splitlines()
-    two = write_results(parallel, tmp_path / "two")[1].read_text().splitlines()
+    one = serial.save(tmp_path / "one")[1].read_text().splitlines()
+    two = parallel.save(tmp_path / "two")[1].read_text().splitlines()
     # byte for byte, apart from the one timestamp field
     assert [x for x in one if '"created_at"' not in x] == [
         x for x in two if '"created_at"' not in x
     ]
-    again = write_results(compare(root), tmp_path / "again")[1].read_text().splitlines()
+    again = compare(root).save(tmp_path / "again")[1].read_text().splitlines()
     assert [x for x in one if '"created_at"' not in x] == [
         x for x in again if '"created_at"' not in x
     ]
@@ -210,7 +210,7 @@ def test_calibrated_parameters_compared_side_by_side(tmp_path):
     assert not np.allclose(result.table["peak_error_rel"], expected["peak_error_rel"])
     html = render(result)
     assert 'id="calibration"' in html and "calibrated.toml" in html
-    doc = json.loads(write_results(result, tmp_path / "out")[1].read_text())
+    doc = json.loads(result.save(tmp_path / "out")[1].read_text())
     assert len(doc["calibrated"]["runs"]) == 2
     shutil.rmtree(stiff)
     (root / "calibrated.toml").write_text("[vehicle]\nsprung_mass = -1\n")

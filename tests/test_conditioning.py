@@ -15,7 +15,7 @@ import pytest
 from _campaigns import FS, model_record, write_campaign
 from validate.campaign import ingest
 from validate.campaign.compare import compare
-from validate.campaign.compare_run import ANALYSIS_FS_MIN
+from validate.campaign.simulated import ANALYSIS_FS_MIN
 from validate.campaign.manifest import load_manifest
 from validate.errors import ManifestError
 
@@ -71,10 +71,10 @@ def test_a_resample_step_changes_no_verdict_and_no_metric(campaign, rate):
     _manifest(root, CHAIN.format(corner=CORNER) + f', {{ step = "resample", fs = {rate} }}')
     resampled = compare(root)
     for a, b in zip(base.runs, resampled.runs, strict=True):
-        assert b.measured is not None, b.warnings
-        steps = {step.name: step.params for step in b.measured_conditioned.history}
+        assert b.compared is not None, b.warnings
+        steps = {step.name: step.params for step in b.detected.conditioned.history}
         assert steps["resample"]["fs"] == rate
-        assert b.measured_conditioned.fs >= ANALYSIS_FS_MIN
+        assert b.detected.conditioned.fs >= ANALYSIS_FS_MIN
         assert b.verdict == a.verdict
         assert [f.split(" not ")[0].rsplit(" ", 1)[0] for f in b.failures] == [
             f.split(" not ")[0].rsplit(" ", 1)[0] for f in a.failures

@@ -17,7 +17,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("cli", "__main__"),
     ("report",),
     ("campaign",),
-    ("metrics", "iso18571", "alignment", "repeated"),
+    ("metric_table", "metrics", "iso18571", "alignment", "repeated"),
     ("events", "axle"),
     ("comfort", "chain", "spectra"),
     ("bondgraph",),

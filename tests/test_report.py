@@ -169,7 +169,7 @@ def test_one_summary_row_per_run(comparison: CampaignComparison, page: Page) -> 
 def test_summary_numbers_equal_the_table(comparison: CampaignComparison, page: Page) -> None:
     assert SIGNIFICANT_DIGITS == 4
     for row, record in zip(page.rows, comparison.table.to_dict("records"), strict=True):
-        for col, _ in SUMMARY_COLUMNS:
+        for col in (c.column for c in SUMMARY_COLUMNS):
             value, shown = record[col], row[col]
             if col == "iso18571_grade":
                 assert shown == (MISSING if not isinstance(value, str) else value)
@@ -181,7 +181,7 @@ def test_summary_numbers_equal_the_table(comparison: CampaignComparison, page: P
 
 
 def test_failed_run_shows_dashes_and_warning(comparison: CampaignComparison, page: Page) -> None:
-    failed = [i for i, r in enumerate(comparison.runs) if r.measured is None]
+    failed = [i for i, r in enumerate(comparison.runs) if r.compared is None]
     assert failed
     for i in failed:
         row = page.rows[i]
@@ -284,40 +284,45 @@ def test_run_sections(comparison: CampaignComparison, html: str) -> None:
     anchors = anchor_ids(r.run_id for r in comparison.runs)
     for run, anchor in zip(comparison.runs, anchors, strict=True):
         part = _section(html, anchor)
-        if run.measured is None:
+        if run.compared is None:
             assert part.count("<svg") == 1  # the raw record only
             assert "could not be compared" in part
             for w in run.warnings:
                 assert w.replace("'", "&#39;").replace("<", "&lt;").replace(">", "&gt;") in part
             continue
         assert part.count("<svg") == 4  # raw, overlay + residual, ISO 18571, spectra
-        for step in (*run.measured.history, *run.simulated.history):
+        for step in (*run.compared.measured.history, *run.compared.simulated.history):
             assert f"<code>{step.name}</code>" in part
-        assert format_number(run.alignment.lag_s) in part
-        assert format_number(run.comfort_measured.vdv) in part
-        assert run.comfort_measured.comfort in part
-        assert ("Tire lift-off" in part) == run.lift_off.lifted
-        assert ("full-car simulation" in part) == (run.simulated_full_car is not None)
+        assert format_number(run.compared.alignment.lag_s) in part
+        assert format_number(run.compared.comfort.measured.vdv) in part
+        assert run.compared.comfort.measured.comfort in part
+        assert ("Tire lift-off" in part) == run.compared.extras.lift_off.lifted
+        assert ("full-car simulation" in part) == (
+            run.compared.extras.simulated_full_car is not None
+        )
 
 
 def test_lift_off_warning_shown(comparison: CampaignComparison) -> None:
     """Each run whose simulation lifts the tire shows the lift-off box; the others do not."""
-    lifted = [r for r in comparison.runs if r.lift_off is not None and r.lift_off.lifted]
-    kept = [r for r in comparison.runs if r.lift_off is not None and not r.lift_off.lifted]
+    compared = [r for r in comparison.runs if r.compared is not None]
+    lifted = [r for r in compared if r.compared.extras.lift_off.lifted]
+    kept = [r for r in compared if not r.compared.extras.lift_off.lifted]
     assert lifted and kept  # the fixture has both, so both branches are tested
     for run in lifted:
         html = render_run(run, "run-x")
         assert "Tire lift-off in the simulation." in html
-        assert format_number(run.lift_off.peak_force) in html
+        assert format_number(run.compared.extras.lift_off.peak_force) in html
     for run in kept:
         assert "Tire lift-off in the simulation." not in render_run(run, "run-x")
 
 
 def test_alignment_at_search_limit_flagged(comparison: CampaignComparison) -> None:
     run = comparison.runs[0]
-    flagged = dataclasses.replace(
-        run, alignment=dataclasses.replace(run.alignment, at_search_limit=True)
+    c = run.compared
+    windows = dataclasses.replace(
+        c.windows, alignment=dataclasses.replace(c.alignment, at_search_limit=True)
     )
+    flagged = dataclasses.replace(run, compared=dataclasses.replace(c, windows=windows))
     assert "at the search limit" in render_run(flagged, "run-x")
     assert "at the search limit" not in render_run(run, "run-x")
 
@@ -332,7 +337,7 @@ def test_provenance(comparison: CampaignComparison, html: str) -> None:
     assert "N·s/m" in method
     assert "kg·m²" in method  # full car
     assert "validate report data/synthetic" in method
-    assert "peak_error_rel" in method  # acceptance criteria
+    assert "peak_error_max" in method  # acceptance criteria
 
 
 def test_render_is_deterministic(comparison: CampaignComparison, html: str) -> None:

@@ -24,6 +24,12 @@ Chain steps and their parameters (defaults in brackets):
 ``trim``      ``start``, ``end`` (s, in the signal's time base)
 
 Event and peak detection live in :mod:`validate.events`.
+
+Importing this module registers :func:`apply_step` with
+:func:`validate.signal.register_step_applier`, which is what :meth:`Signal.apply
+<validate.signal.Signal.apply>` and :meth:`Signal.filter <validate.signal.Signal.filter>` call:
+``signal.py`` is a lower layer and cannot import this module, so the chain hands its step
+runner down (dependency inversion) and a method call runs exactly the code of a chain step.
 """
 
 from __future__ import annotations
@@ -47,7 +53,7 @@ from validate.processing import (
     time_to_index,
     zero_phase,
 )
-from validate.signal import Signal, Step
+from validate.signal import Signal, Step, register_step_applier
 
 __all__ = ["CHAIN_STEPS", "apply_chain", "apply_step", "validate_chain"]
 
@@ -246,3 +252,6 @@ def apply_chain(signal: Signal, chain: Sequence[Mapping[str, Any]]) -> Signal:
 
 def _step(name: str, params: Mapping[str, Any], **extra: Any) -> Step:
     return Step(name=name, params={**params, **extra})
+
+
+register_step_applier(apply_step)  # Signal.apply / Signal.filter run the chain's steps

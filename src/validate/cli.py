@@ -354,7 +354,7 @@ def _check_report_dir(out: Path, campaign: Path) -> None:
 
 
 def _write_report(comparison: Any, out: Path, campaign: Path) -> Path:
-    from validate.campaign.compare import results_files
+    from validate.campaign.results import results_files
     from validate.campaign.outputs import prepare_report_dir, write_file
     from validate.report import render
 

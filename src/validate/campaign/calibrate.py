@@ -86,7 +86,6 @@ from scipy.optimize import least_squares
 from validate.alignment import Alignment
 from validate.campaign.calibrate_result import (
     CALIBRATED_NAME,
-    PARAMETER_UNITS,
     CalibrationMetrics,
     CalibrationResult,
     FittedParameter,
@@ -95,12 +94,12 @@ from validate.campaign.calibrate_result import (
     write_calibrated_toml,
 )
 from validate.campaign.compare import RunTask, compare_runs, ingested_runs
-from validate.campaign.compare_run import condition, rear_axle_delay
 from validate.campaign.manifest import Manifest, load_manifest
 from validate.campaign.results import RunComparison
+from validate.campaign.simulated import condition, simulated_record, simulation_duration
+from validate.campaign.speed import rear_axle_delay
 from validate.errors import CampaignError, ValidateError
-from validate.model import QuarterCarParams, simulate_sweep
-from validate.signal import Signal
+from validate.model import VEHICLE_PARAMETERS, QuarterCarParams, simulate_sweep
 
 __all__ = [
     "BOUND_FACTOR",
@@ -117,8 +116,8 @@ __all__ = [
     "write_calibrated_toml",
 ]
 
-PARAMETERS = tuple(PARAMETER_UNITS)
-"""Names of the quarter-car parameters that can be fitted."""
+PARAMETERS = tuple(p.name for p in QuarterCarParams.parameters())
+"""Names of the quarter-car parameters that can be fitted (the ``[vehicle]`` keys)."""
 
 DEFAULT_PARAMS = ("suspension_stiffness", "suspension_damping")
 """Fitted unless told otherwise."""
@@ -148,8 +147,8 @@ class _Run:
     """Rate of the aligned windows (the analysis rate of :func:`condition`)."""
     fs_sim: float
     """Rate the simulation is sampled at: the raw record's, as in compare_run."""
-    n_pre: int
-    """Samples at rest before the bump, at ``fs_sim``."""
+    pre: float
+    """Seconds at rest before the bump (``window_pre``)."""
     length: int
     onset: int
     lag0: float
@@ -241,13 +240,13 @@ def _rear(manifest: Manifest, speed_kmh: float, alignment: Alignment) -> tuple[i
 
 
 def _prepare(manifest: Manifest, comparison: RunComparison, warnings: list[str]) -> _Run | None:
-    alignment = comparison.alignment
-    if alignment is None or comparison.measured_conditioned is None:
+    if comparison.compared is None or comparison.detected is None:
         why = "; ".join(w for w in comparison.warnings if "compared" in w) or "not compared"
         warnings.append(f"run {comparison.run_id!r} left out of the fit: {why}")
         return None
+    alignment = comparison.compared.alignment
     proc = manifest.processing
-    m = comparison.measured_conditioned.data
+    m = comparison.detected.conditioned.data
     fs = alignment.fs
     onset = round(alignment.start_index - alignment.lag_samples)
     length = alignment.measured.size
@@ -263,7 +262,7 @@ def _prepare(manifest: Manifest, comparison: RunComparison, warnings: list[str])
         speed_kmh=comparison.speed_used_kmh,
         fs=fs,
         fs_sim=comparison.raw.fs,
-        n_pre=round(proc["window_pre"] * comparison.raw.fs),
+        pre=proc["window_pre"],
         length=length,
         onset=onset,
         lag0=float(np.clip(alignment.lag_samples, lo + margin, hi - margin)),
@@ -288,7 +287,7 @@ class _Model:
         self.log_start = np.log([getattr(self.start, n) for n in names])
         proc = manifest.processing
         self.chain = proc["chain"]
-        self.duration = proc["window_post"] + proc["max_lag_s"] + 0.5  # as compare_run
+        self.duration = simulation_duration(proc)
         self.groups: dict[float, list[int]] = {}
         for i, run in enumerate(runs):
             self.groups.setdefault(run.fs_sim, []).append(i)
@@ -312,15 +311,13 @@ class _Model:
             )
             for i in members:
                 run = self.runs[i]
-                data = np.concatenate([np.zeros(run.n_pre), rows[speeds.index(run.speed_kmh)]])
-                sim = Signal(
-                    data=data,
-                    fs=fs,
-                    t0=-run.n_pre / fs,
-                    name="simulated (QuarterCarParams)",
-                    unit="m/s^2",
-                    quantity="acceleration",
-                    source="simulation",
+                sim = simulated_record(
+                    rows[speeds.index(run.speed_kmh)],
+                    fs,
+                    pre=run.pre,
+                    model=type(params).__name__,
+                    speed_kmh=run.speed_kmh,
+                    duration=self.duration,
                 )
                 window = condition(sim, self.chain).data
                 out[i] = window[: run.length]
@@ -401,7 +398,7 @@ def _vehicle_as_written(manifest: Manifest) -> dict[str, float]:
 
 
 def _metrics(comparisons: Sequence[RunComparison]) -> CalibrationMetrics:
-    rows = [c.row for c in comparisons if c.row]
+    rows = [c.row for c in comparisons if c.compared is not None]
     if not rows:
         return CalibrationMetrics(peak_error_mean_abs=math.nan, iso18571_mean=math.nan, runs=0)
     return CalibrationMetrics(
@@ -604,7 +601,7 @@ def calibrate(
         if at_bound:
             ok = False
             warnings.append(
-                f"{name} ended at its bound {value:.5g} {PARAMETER_UNITS[name]} of "
+                f"{name} ended at its bound {value:.5g} {VEHICLE_PARAMETERS[name].unit} of "
                 f"[{limits[i][0]:.5g}, {limits[i][1]:.5g}]: the data want a value outside; "
                 "its interval is not reliable"
             )
@@ -617,7 +614,7 @@ def calibrate(
         fitted.append(
             FittedParameter(
                 name=name,
-                unit=PARAMETER_UNITS[name],
+                unit=VEHICLE_PARAMETERS[name].unit,
                 start=start[name],
                 value=value,
                 bounds=limits[i],

@@ -19,10 +19,10 @@ import numpy as np
 from validate.campaign.manifest import MANIFEST_NAME
 from validate.campaign.outputs import check_output_file, write_file
 from validate.errors import CampaignError
+from validate.model import QuarterCarParams
 
 __all__ = [
     "CALIBRATED_NAME",
-    "PARAMETER_UNITS",
     "CalibrationMetrics",
     "CalibrationResult",
     "FittedParameter",
@@ -33,15 +33,6 @@ __all__ = [
 
 CALIBRATED_NAME = "calibrated.toml"
 """File written beside the manifest by :func:`write_calibrated_toml`."""
-
-PARAMETER_UNITS = {
-    "sprung_mass": "kg",
-    "unsprung_mass": "kg",
-    "suspension_stiffness": "N/m",
-    "suspension_damping": "N·s/m",
-    "tire_stiffness": "N/m",
-}
-"""The quarter-car parameters that can be fitted, with their units (the ``[vehicle]`` keys)."""
 
 
 def _num(value: float | None) -> float | None:
@@ -364,13 +355,12 @@ def write_calibrated_toml(
     lines += [f"# warning: {w}" for w in result.warnings]
     lines += ["", "[vehicle]"]
     fitted = {p.name for p in result.parameters}
-    for key in PARAMETER_UNITS:
+    declared = {p.name: p for p in QuarterCarParams.parameters()}
+    for key, parameter in declared.items():
         note = "fitted" if key in fitted else "as in campaign.toml"
-        lines.append(
-            f"{key} = {_toml_float(result.vehicle[key])}  # {PARAMETER_UNITS[key]}, {note}"
-        )
+        lines.append(f"{key} = {_toml_float(result.vehicle[key])}  # {parameter.unit}, {note}")
     for key, value in result.vehicle.items():
-        if key not in PARAMETER_UNITS:
+        if key not in declared:
             lines.append(f"{key} = {_toml_float(value)}")
     path = check_output_file(folder / CALIBRATED_NAME, campaigns=[folder])
     write_file(path, "\n".join(lines) + "\n")

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import datetime as dt
-import json
 import math
 import multiprocessing
 import os
@@ -26,9 +25,8 @@ import pandas as pd
 
 from validate._version import __version__
 from validate.campaign.calibrate_result import CALIBRATED_NAME
-from validate.campaign.compare_run import compare_run, condition, simulated_signal
+from validate.campaign.compare_run import compare_run
 from validate.campaign.manifest import Manifest, load_manifest
-from validate.campaign.outputs import write_file
 from validate.campaign.results import (
     RESULT_COLUMNS,
     CalibratedComparison,
@@ -38,6 +36,7 @@ from validate.campaign.results import (
     RunComparison,
     SpeedGroup,
 )
+from validate.campaign.simulated import condition, simulated_signal
 from validate.campaign.store import SignalRecord, Store, load_signal
 from validate.errors import CampaignError, ValidateError
 from validate.metrics import PeakError, corridor, validation_uncertainty
@@ -50,8 +49,6 @@ __all__ = [
     "compare",
     "compare_runs",
     "ingested_runs",
-    "results_files",
-    "write_results",
 ]
 
 RunTask = tuple[str, SignalRecord, RawFileInfo]
@@ -291,37 +288,21 @@ def compare_runs(
 
 
 def _table(runs: list[RunComparison]) -> pd.DataFrame:
-    rows = []
-    for run in runs:
-        row = dict.fromkeys(RESULT_COLUMNS)
-        row.update(
-            {
-                "run_id": run.run_id,
-                "speed_kmh": run.speed_kmh,
-                "speed_used_kmh": run.speed_used_kmh,
-                "speed_measured_kmh": run.speed_measured_kmh,
-            }
-        )
-        row.update(run.row)
-        row["passed"] = run.passed
-        row["verdict"] = run.verdict
-        row["warnings"] = "; ".join(run.warnings)
-        rows.append(row)
-    return pd.DataFrame(rows, columns=list(RESULT_COLUMNS))
+    return pd.DataFrame([run.row for run in runs], columns=list(RESULT_COLUMNS))
 
 
 def _windows(run: RunComparison) -> tuple[Signal, Signal, PeakError]:
     """The aligned measured and simulated windows and the peak error of a compared run."""
-    if run.measured is None or run.simulated is None or run.peak is None:
+    if run.compared is None:
         msg = f"run {run.run_id!r}: no aligned measured and simulated windows to group"
         raise CampaignError(msg)
-    return run.measured, run.simulated, run.peak
+    return run.compared.measured, run.compared.simulated, run.compared.peak
 
 
 def _groups(manifest: Manifest, runs: list[RunComparison]) -> tuple[SpeedGroup, ...]:
     by_speed: dict[float, list[RunComparison]] = {}
     for run in runs:
-        if run.measured is not None:
+        if run.compared is not None:
             by_speed.setdefault(run.speed_kmh, []).append(run)
     groups = []
     for speed in sorted(by_speed):
@@ -330,7 +311,7 @@ def _groups(manifest: Manifest, runs: list[RunComparison]) -> tuple[SpeedGroup, 
         peaks = tuple(peak.measured_peak for _, _, peak in windows)
         sim_peaks = [peak.simulated_peak for _, _, peak in windows]
         simulated_peak = float(np.mean(sim_peaks))
-        full = [r.row["full_car_peak"] for r in members if r.row.get("full_car_peak")]
+        full = [peak for r in members if r.compared and (peak := r.compared.extras.full_car_peak)]
         band = inside = time = None
         same_grid = len({(m.npts, m.fs) for m, _, _ in windows}) == 1
         if len(members) >= 2 and same_grid:
@@ -399,7 +380,7 @@ def _trend(manifest: Manifest, runs: list[RunComparison]) -> pd.DataFrame:
     chain cannot be applied at that rate, e.g. no run could be compared)."""
     speeds = [r.speed_kmh for r in runs]
     grid = np.linspace(0.9 * min(speeds), 1.1 * max(speeds), TREND_POINTS)
-    compared = [r for r in runs if r.measured is not None] or runs
+    compared = [r for r in runs if r.compared is not None] or runs
     fs = max(r.raw.fs for r in compared)
 
     def peak(params: Any, speed: float, **where: Any) -> float:
@@ -416,63 +397,3 @@ def _trend(manifest: Manifest, runs: list[RunComparison]) -> pd.DataFrame:
             peak(spec.params, float(v), sensor=spec.sensor, track=spec.bump_track) for v in grid
         ]
     return pd.DataFrame(columns)
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, float | np.floating):
-        return None if not math.isfinite(value) else float(value)
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
-
-
-def _records(table: pd.DataFrame) -> list[dict[str, Any]]:
-    """Rows as JSON-ready dicts: NaN and None as null, numpy scalars as Python numbers."""
-    return [
-        {str(k): _jsonable(v) for k, v in row.items()}
-        for row in table.astype(object).where(table.notna(), None).to_dict(orient="records")
-    ]
-
-
-def results_files(comparison: CampaignComparison) -> dict[str, bytes]:
-    """The contents of ``results.csv`` and ``results.json``, by file name.
-
-    ``results.json`` is ``{"campaign", "title", "software_version", "created_at", "runs":
-    [row, ...], "calibrated": null | {"source", "vehicle", "runs"}}``; everything but
-    ``created_at`` is the same for the same inputs.
-    """
-    csv_text = comparison.table.to_csv(index=False, float_format="%.10g")
-    calibrated = None
-    if comparison.calibrated is not None:
-        calibrated = {
-            "source": comparison.calibrated.source,
-            "vehicle": comparison.calibrated.vehicle,
-            "runs": _records(comparison.calibrated.table),
-        }
-    doc = {
-        "campaign": comparison.name,
-        "title": comparison.title,
-        "software_version": comparison.software_version,
-        "created_at": comparison.created_at,
-        "runs": _records(comparison.table),
-        "calibrated": calibrated,
-    }
-    return {
-        "results.csv": csv_text.encode("utf-8"),
-        "results.json": (json.dumps(doc, indent=2, allow_nan=False) + "\n").encode("utf-8"),
-    }
-
-
-def write_results(comparison: CampaignComparison, out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write :func:`results_files` into ``out_dir`` (created if need be), each file
-    atomically and without following a symlink (:func:`~validate.campaign.outputs.write_file`).
-    """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, payload in results_files(comparison).items():
-        write_file(out / name, payload)
-        paths.append(out / name)
-    return paths

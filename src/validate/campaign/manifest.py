@@ -20,6 +20,7 @@ from validate.campaign.sections import (
     FullCarSpec,
     ReferenceSpec,
     RoadSpec,
+    parameter_value,
     parse_acceptance,
     parse_full_car,
     parse_processing,
@@ -28,16 +29,8 @@ from validate.campaign.sections import (
 )
 from validate.errors import ManifestError
 from validate.io import FORMATS
-from validate.limits import (
-    DAMPING_N_S_M,
-    MASS_KG,
-    MAX_NAME_LENGTH,
-    SPEED_KMH,
-    STIFFNESS_N_M,
-    VEHICLE_LENGTH_M,
-    Range,
-)
-from validate.model import QuarterCarParams, Road
+from validate.limits import MAX_NAME_LENGTH, SPEED_KMH
+from validate.model import VEHICLE_PARAMETERS, QuarterCarParams, Road
 
 __all__ = ["MANIFEST_NAME", "Manifest", "RunSpec", "load_manifest"]
 
@@ -45,14 +38,7 @@ MANIFEST_NAME = "campaign.toml"
 
 _NAME = re.compile(r"[a-z0-9_-]+")
 _RUN_ID = re.compile(r"[A-Za-z0-9_.-]+")
-_VEHICLE_LIMITS: dict[str, Range] = {
-    "sprung_mass": MASS_KG,
-    "unsprung_mass": MASS_KG,
-    "suspension_stiffness": STIFFNESS_N_M,
-    "suspension_damping": DAMPING_N_S_M,
-    "tire_stiffness": STIFFNESS_N_M,
-}
-_VEHICLE_KEYS = tuple(_VEHICLE_LIMITS)
+_WHEELBASE = VEHICLE_PARAMETERS["wheelbase"]
 _RUN_KEYS = {"id", "speed_kmh", "file", "channel", "unit", "format"}
 _SECTIONS = {
     "campaign",
@@ -189,21 +175,22 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
     title = string(path, "[campaign]", "title", campaign.get("title", name))
 
     vehicle_table = table(path, "[vehicle]", doc["vehicle"])
-    check_keys(path, "[vehicle]", vehicle_table, {*_VEHICLE_KEYS, "wheelbase"}, _VEHICLE_KEYS)
+    declared = QuarterCarParams.parameters()
+    check_keys(
+        path,
+        "[vehicle]",
+        vehicle_table,
+        {*(p.name for p in declared), _WHEELBASE.name},
+        [p.name for p in declared if p.required],
+    )
     vehicle = {
-        key: number(
-            path,
-            "[vehicle]",
-            key,
-            vehicle_table[key],
-            allow_zero=key == "suspension_damping",
-            limit=limit,
-        )
-        for key, limit in _VEHICLE_LIMITS.items()
+        p.name: parameter_value(path, "[vehicle]", p, vehicle_table[p.name])
+        for p in declared
+        if p.name in vehicle_table
     }
     wheelbase = (
-        number(path, "[vehicle]", "wheelbase", vehicle_table["wheelbase"], limit=VEHICLE_LENGTH_M)
-        if "wheelbase" in vehicle_table
+        parameter_value(path, "[vehicle]", _WHEELBASE, vehicle_table[_WHEELBASE.name])
+        if _WHEELBASE.name in vehicle_table
         else None
     )
     quarter_car = build(path, "[vehicle]", QuarterCarParams, vehicle)

@@ -8,21 +8,25 @@ report renders them; neither side needs the other's internals.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import html
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
-from validate.comfort import ComfortResult
+from validate.campaign.outputs import check_output_file, write_file
 from validate.events import EventDetection, EventPeaks
+from validate.metric_table import METRICS, Column, ComfortPair, MetricResults
 from validate.metrics import (
     Alignment,
     Corridor,
-    ErrorMetrics,
     ISO18571Result,
     PeakError,
-    Russell,
-    SpragueGeers,
     ValidationUncertainty,
 )
 from validate.model import LiftOff
@@ -31,59 +35,57 @@ from validate.signal import Signal
 __all__ = [
     "EXIT_VERDICTS_OK",
     "RESULT_COLUMNS",
+    "RESULT_TABLE",
+    "RUN_FACTS_AFTER",
+    "RUN_FACTS_BEFORE",
     "VERDICTS",
+    "AlignedWindows",
     "CalibratedComparison",
     "CampaignComparison",
+    "ComparedRun",
+    "Detected",
+    "ModelExtras",
     "RawFileInfo",
     "Reference",
     "RunComparison",
+    "SpeedEstimate",
     "SpeedGroup",
+    "result_row",
+    "results_files",
     "run_verdict",
 ]
 
-RESULT_COLUMNS = (
-    "run_id",
-    "speed_kmh",
-    "speed_measured_kmh",
-    "speed_used_kmh",
-    "measured_peak",
-    "simulated_peak",
-    "peak_error_rel",
-    "peak_time_diff_s",
-    "rmse",
-    "nrmse",
-    "correlation",
-    "theil_u",
-    "sprague_geers_m",
-    "sprague_geers_p",
-    "sprague_geers_c",
-    "russell_m",
-    "russell_p",
-    "russell_c",
-    "iso18571",
-    "iso18571_corridor",
-    "iso18571_phase",
-    "iso18571_magnitude",
-    "iso18571_slope",
-    "iso18571_grade",
-    "lag_s",
-    "bump_time_s",
-    "a_w_measured",
-    "a_w_simulated",
-    "vdv_measured",
-    "vdv_simulated",
-    "full_car_peak",
-    "passed",
-    "verdict",
-    "warnings",
+RUN_FACTS_BEFORE: tuple[Column, ...] = (
+    Column(column="run_id", label="run", text=True),
+    Column(column="speed_kmh", label="nominal speed", unit="km/h", summary=True),
+    Column(column="speed_measured_kmh", label="measured speed", unit="km/h", summary=True),
+    Column(column="speed_used_kmh", label="simulated at", unit="km/h"),
 )
+"""Columns before the metrics: the run and its speeds."""
+
+RUN_FACTS_AFTER: tuple[Column, ...] = (
+    Column(column="lag_s", label="alignment lag", unit="s"),
+    Column(column="bump_time_s", label="bump met at", unit="s"),
+    Column(
+        column="full_car_peak", label="full-car peak", unit="m/s^2", summary=True, optional=True
+    ),
+    Column(column="passed", label="passed", text=True),
+    Column(column="verdict", label="verdict", text=True),
+    Column(column="warnings", label="warnings", text=True),
+)
+"""Columns after the metrics: alignment, the full car, the verdict."""
+
+RESULT_TABLE: tuple[Column, ...] = (*RUN_FACTS_BEFORE, *METRICS, *RUN_FACTS_AFTER)
+"""Every column of the results table, in order: run facts, then :data:`~validate.metric_table.
+METRICS`, then alignment and verdict."""
+
+RESULT_COLUMNS: tuple[str, ...] = tuple(c.column for c in RESULT_TABLE)
 """Columns of ``results.csv`` in order. Scripts rely on ``run_id``, ``speed_kmh``,
 ``measured_peak``, ``simulated_peak``, ``peak_error_rel`` (signed, (S − M)/M), ``iso18571``,
 ``iso18571_grade``, ``sprague_geers_c``, ``russell_c``, ``lag_s`` (alignment lag relative to
 the detected onset, s), ``bump_time_s`` (where in the raw record the bump is met, s),
-``a_w_measured``,
-``a_w_simulated``, ``passed`` (True/False, empty without criteria or when not compared),
-``verdict`` (one of :data:`VERDICTS`) and ``warnings`` (``"; "`` separated)."""
+``a_w_measured``, ``a_w_simulated``, ``passed`` (True/False, empty without criteria or when not
+compared), ``verdict`` (one of :data:`VERDICTS`) and ``warnings`` (``"; "`` separated)."""
 
 VERDICTS = ("pass", "fail", "not compared", "no criteria")
 """A run's verdict: ``pass``/``fail`` against the manifest's ``[acceptance]`` criteria;
@@ -133,51 +135,170 @@ class Reference:
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
-class RunComparison:
-    """One run: its signals at every stage, the alignment, each metric, warnings, verdict.
+class Detected:
+    """Stage 1: the conditioned record and the bump events found in it."""
 
-    Metric fields are None when the run could not be compared (no event found, ...); then
-    ``warnings`` says why.
+    conditioned: Signal
+    """The whole measured record after the processing chain (at the analysis rate)."""
+    detection: EventDetection
+    """Event detection on ``conditioned`` (times in the raw record's time)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class SpeedEstimate:
+    """Stage 2: the run's speed, nominal, measured (when it could be) and simulated at."""
+
+    nominal_kmh: float
+    measured_kmh: float | None
+    """From the full-car fit or the axle hits; None when neither could estimate it."""
+    used_kmh: float
+    """The speed the compared simulation ran at (``speed_source``)."""
+    method: str
+    """``"full-car fit"``, ``"axle hits"`` or ``"none"``."""
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class AlignedWindows:
+    """Stage 3: the measured and simulated windows on one time base."""
+
+    measured: Signal
+    """The aligned measured window (t0 = -window_pre: time 0 is the bump instant)."""
+    simulated: Signal
+    """The simulated window on the same time base, through the same chain."""
+    alignment: Alignment
+    bump_time_s: float
+    """Where in the raw record the bump is met (s)."""
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class ModelExtras:
+    """Stage 5: what the model side adds beyond the metrics."""
+
+    lift_off: LiftOff
+    """When the quarter car's linear tire would leave the road."""
+    peaks_measured: EventPeaks
+    peaks_simulated: EventPeaks
+    simulated_full_car: Signal | None
+    """The full car's sensor response on the same window (None: no ``[full_car]``)."""
+
+    @property
+    def full_car_peak(self) -> float | None:
+        """max |a| of the full car's window."""
+        if self.simulated_full_car is None:
+            return None
+        return float(np.max(np.abs(self.simulated_full_car.data)))
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class ComparedRun:
+    """Everything a compared run produced, stage by stage (none of it optional)."""
+
+    windows: AlignedWindows
+    metrics: MetricResults
+    """Stage 4: every family of the metric table and each metric's value."""
+    extras: ModelExtras
+
+    @property
+    def measured(self) -> Signal:
+        return self.windows.measured
+
+    @property
+    def simulated(self) -> Signal:
+        return self.windows.simulated
+
+    @property
+    def alignment(self) -> Alignment:
+        return self.windows.alignment
+
+    @property
+    def peak(self) -> PeakError:
+        """The peak-error family's result."""
+        result: PeakError = self.metrics.results["peak"]
+        return result
+
+    @property
+    def iso18571(self) -> ISO18571Result:
+        result: ISO18571Result = self.metrics.results["iso18571"]
+        return result
+
+    @property
+    def comfort(self) -> ComfortPair | None:
+        """ISO 2631-1 of both windows (None when it could not be evaluated)."""
+        result: ComfortPair | None = self.metrics.results["comfort"]
+        return result
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class RunComparison:
+    """One run: the stages it passed, warnings, verdict.
+
+    A run stops at the first stage that cannot be done (no event found, window outside the
+    record, ...): the later stages are None and ``warnings`` says why.
     """
 
     run_id: str
     speed_kmh: float
-    speed_measured_kmh: float | None
-    speed_used_kmh: float
     raw: Signal
     """The measured signal as stored (SI, empty history)."""
-    detection: EventDetection | None
-    """Event detection on the conditioned measured signal (times in the raw record's time)."""
-    measured_conditioned: Signal | None
-    """The whole measured record after the processing chain."""
-    measured: Signal | None
-    """The aligned measured window (t0 = 0 at the simulation's bump instant)."""
-    simulated: Signal | None
-    """The simulated window on the same time base, through the same chain."""
-    simulated_full_car: Signal | None
-    alignment: Alignment | None
-    peaks_measured: EventPeaks | None
-    peaks_simulated: EventPeaks | None
-    peak: PeakError | None
-    errors: ErrorMetrics | None
-    sprague_geers: SpragueGeers | None
-    russell: Russell | None
-    iso18571: ISO18571Result | None
-    comfort_measured: ComfortResult | None
-    comfort_simulated: ComfortResult | None
-    lift_off: LiftOff | None
     raw_file: RawFileInfo
+    detected: Detected | None = None
+    speed: SpeedEstimate | None = None
+    compared: ComparedRun | None = None
     warnings: tuple[str, ...] = ()
     passed: bool | None = None
     failures: tuple[str, ...] = ()
     """The acceptance criteria this run fails, in words."""
-    row: dict[str, Any] = field(default_factory=dict)
-    """This run's row of the results table (empty when the run could not be compared)."""
 
     @property
     def verdict(self) -> str:
         """One of :data:`VERDICTS`."""
-        return run_verdict(compared=self.measured is not None, passed=self.passed)
+        return run_verdict(compared=self.compared is not None, passed=self.passed)
+
+    @property
+    def speed_measured_kmh(self) -> float | None:
+        return None if self.speed is None else self.speed.measured_kmh
+
+    @property
+    def speed_used_kmh(self) -> float:
+        return self.speed_kmh if self.speed is None else self.speed.used_kmh
+
+    @property
+    def row(self) -> dict[str, Any]:
+        """This run's row of the results table: a value (or None) for every column of
+        :data:`RESULT_COLUMNS`, none other."""
+        return result_row(self)
+
+
+def result_row(run: RunComparison) -> dict[str, Any]:
+    """The row of :data:`RESULT_COLUMNS` for ``run``.
+
+    Raises
+    ------
+    RuntimeError
+        When a computed value has no column or a column has no source (a defect of the
+        tables, caught by every test that compares a run).
+    """
+    c = run.compared
+    facts: dict[str, Any] = {
+        "run_id": run.run_id,
+        "speed_kmh": run.speed_kmh,
+        "speed_measured_kmh": run.speed_measured_kmh,
+        "speed_used_kmh": run.speed_used_kmh,
+        "lag_s": c.alignment.lag_s if c else None,
+        "bump_time_s": c.windows.bump_time_s if c else None,
+        "full_car_peak": c.extras.full_car_peak if c else None,
+        "passed": run.passed,
+        "verdict": run.verdict,
+        "warnings": "; ".join(run.warnings),
+    }
+    values = dict.fromkeys(m.column for m in METRICS) if c is None else dict(c.metrics.values)
+    if set(facts) & set(values) or set(facts) | set(values) != set(RESULT_COLUMNS):
+        extra = sorted((set(facts) | set(values)) - set(RESULT_COLUMNS))
+        missing = sorted(set(RESULT_COLUMNS) - set(facts) - set(values))
+        msg = f"results table out of step: no column for {extra}, no value for {missing}"
+        raise RuntimeError(msg)
+    merged = {**facts, **values}
+    return {column: merged[column] for column in RESULT_COLUMNS}
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -239,3 +360,107 @@ class CampaignComparison:
     calibrated: CalibratedComparison | None = None
     """Present when ``calibrated.toml`` (from ``validate calibrate --write``) lies beside the
     manifest: the report then shows nominal and calibrated results side by side."""
+
+    def save(self, folder: str | os.PathLike[str]) -> list[Path]:
+        """Write ``results.csv`` and ``results.json`` (:func:`results_files`) into ``folder``
+        (created if need be), each atomically, never through a symlink nor into a campaign's
+        ``raw/`` or ``.validate/`` folder or over its manifest. The HTML report is
+        ``validate.render(comparison)``.
+
+        Returns
+        -------
+        list of Path
+            The files written.
+
+        Raises
+        ------
+        OutputError
+            When a file may not or cannot be written there.
+        """
+        out = Path(folder)
+        out.mkdir(parents=True, exist_ok=True)
+        paths = []
+        for name, payload in results_files(self).items():
+            path = check_output_file(out / name)
+            write_file(path, payload)
+            paths.append(path)
+        return paths
+
+    def _repr_html_(self) -> str:
+        """The verdict counts and the summary columns per run, as an HTML table (notebooks)."""
+        return summary_html(self)
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, float | np.floating):
+        return None if not math.isfinite(value) else float(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def _records(table: pd.DataFrame) -> list[dict[str, Any]]:
+    """Rows as JSON-ready dicts: NaN and None as null, numpy scalars as Python numbers."""
+    return [
+        {str(k): _jsonable(v) for k, v in row.items()}
+        for row in table.astype(object).where(table.notna(), None).to_dict(orient="records")
+    ]
+
+
+def results_files(comparison: CampaignComparison) -> dict[str, bytes]:
+    """The contents of ``results.csv`` and ``results.json``, by file name.
+
+    ``results.json`` is ``{"campaign", "title", "software_version", "created_at", "runs":
+    [row, ...], "calibrated": null | {"source", "vehicle", "runs"}}``; everything but
+    ``created_at`` is the same for the same inputs.
+    """
+    csv_text = comparison.table.to_csv(index=False, float_format="%.10g")
+    calibrated = None
+    if comparison.calibrated is not None:
+        calibrated = {
+            "source": comparison.calibrated.source,
+            "vehicle": comparison.calibrated.vehicle,
+            "runs": _records(comparison.calibrated.table),
+        }
+    doc = {
+        "campaign": comparison.name,
+        "title": comparison.title,
+        "software_version": comparison.software_version,
+        "created_at": comparison.created_at,
+        "runs": _records(comparison.table),
+        "calibrated": calibrated,
+    }
+    return {
+        "results.csv": csv_text.encode("utf-8"),
+        "results.json": (json.dumps(doc, indent=2, allow_nan=False) + "\n").encode("utf-8"),
+    }
+
+
+def summary_html(comparison: CampaignComparison) -> str:
+    """A plain HTML summary of ``comparison``: title, verdict counts, and per run its verdict and
+    the summary columns of :data:`RESULT_TABLE` (the full report is ``validate.render``)."""
+    counts = {v: sum(r.verdict == v for r in comparison.runs) for v in VERDICTS}
+    columns = [c for c in RESULT_TABLE if c.summary]
+    head = "".join(f"<th>{html.escape(c.header)}</th>" for c in columns)
+    body = []
+    for run in comparison.runs:
+        row = run.row
+        cells = "".join(f"<td>{html.escape(_short(row[c.column]))}</td>" for c in columns)
+        body.append(
+            f"<tr><th>{html.escape(run.run_id)}</th><td>{html.escape(run.verdict)}</td>{cells}</tr>"
+        )
+    tally = ", ".join(f"{n} {v}" for v, n in counts.items() if n)
+    return (
+        f"<p><strong>{html.escape(comparison.title)}</strong> ({html.escape(comparison.name)}): "
+        f"{html.escape(tally)} of {len(comparison.runs)} runs</p>"
+        f"<table><thead><tr><th>run</th><th>verdict</th>{head}</tr></thead>"
+        f"<tbody>{''.join(body)}</tbody></table>"
+    )
+
+
+def _short(value: Any) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "—"
+    return f"{value:.4g}" if isinstance(value, float) else str(value)

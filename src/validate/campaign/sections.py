@@ -14,21 +14,9 @@ from validate.campaign._checks import build, check_keys, fail, inside, number, s
 from validate.chain import validate_chain
 from validate.errors import ValidateError
 from validate.events import DETECTION_LIMITS, detect_events
-from validate.limits import (
-    DAMPING_N_S_M,
-    HEIGHT_M,
-    INERTIA_KG_M2,
-    LENGTH_M,
-    MASS_KG,
-    MAX_WINDOW_S,
-    ROLL_STIFFNESS_N_M_RAD,
-    SPEED_KMH,
-    STIFFNESS_N_M,
-    TIME_PARAMETER_S,
-    VEHICLE_LENGTH_M,
-    Range,
-)
-from validate.model import FullCarParams, HalfSineBump, Road, RoadProfile, TrapezoidalBump
+from validate.limits import MAX_WINDOW_S, SPEED_KMH, TIME_PARAMETER_S, VEHICLE_LENGTH_M
+from validate.metric_table import ACCEPTANCE_KEYS, criterion
+from validate.model import ROADS, FullCarParams, Parameter, Road
 from validate.model.simulate import Track
 
 __all__ = [
@@ -39,6 +27,7 @@ __all__ = [
     "FullCarSpec",
     "ReferenceSpec",
     "RoadSpec",
+    "parameter_value",
     "parse_acceptance",
     "parse_full_car",
     "parse_processing",
@@ -46,45 +35,7 @@ __all__ = [
     "parse_road",
 ]
 
-_ROAD_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {  # required, optional
-    "half_sine_bump": (("height", "length"), ()),
-    "trapezoidal_bump": (("height", "ramp_length", "plateau_length"), ("rounded",)),
-    "profile": (("file",), ()),
-}
-_ROAD_LIMITS: dict[str, Range] = {
-    "height": HEIGHT_M,
-    "length": LENGTH_M,
-    "ramp_length": LENGTH_M,
-    "plateau_length": LENGTH_M,
-}
-_FULL_CAR_LIMITS: dict[str, Range] = {
-    "sprung_mass": MASS_KG,
-    "pitch_inertia": INERTIA_KG_M2,
-    "roll_inertia": INERTIA_KG_M2,
-    "cg_to_front": VEHICLE_LENGTH_M,
-    "cg_to_rear": VEHICLE_LENGTH_M,
-    "track": VEHICLE_LENGTH_M,
-    "unsprung_mass": MASS_KG,
-    "suspension_stiffness": STIFFNESS_N_M,
-    "suspension_damping": DAMPING_N_S_M,
-    "tire_stiffness": STIFFNESS_N_M,
-    "anti_roll_front": ROLL_STIFFNESS_N_M_RAD,
-    "anti_roll_rear": ROLL_STIFFNESS_N_M_RAD,
-    "cg_height": VEHICLE_LENGTH_M,
-}
-_FULL_CAR_NUMBERS = tuple(_FULL_CAR_LIMITS)
-_FULL_CAR_REQUIRED = _FULL_CAR_NUMBERS[:10]
-_MAY_BE_ZERO = {"suspension_damping", "anti_roll_front", "anti_roll_rear", "cg_height"}
-ACCEPTANCE_KEYS = (
-    "peak_error_max",
-    "iso18571_min",
-    "sprague_geers_max",
-    "russell_max",
-    "correlation_min",
-)
-"""Criteria: ``|peak_error_rel| <= peak_error_max``, ``iso18571 >= iso18571_min``,
-``sprague_geers_c <= sprague_geers_max``, ``russell_c <= russell_max``,
-``correlation >= correlation_min``."""
+_FULL_CAR_OPTIONS = ("preset", "sensor", "bump_track")
 _REFERENCE_KEYS = {"source", "speed_kmh", "value", "kind", "unit", "model", "note"}
 _DETECTION_KEYS = tuple(
     name
@@ -157,37 +108,75 @@ class ReferenceSpec:
     note: str = ""
 
 
+def parameter_value(path: Path, where: str, parameter: Parameter, value: Any) -> Any:
+    """A manifest value checked against its declaration (:class:`validate.model.Parameter`).
+
+    A ``number`` must be finite, > 0 (>= 0 when ``zero``, of either sign when ``signed``) and
+    within ``limit``; an ``integer`` an integer >= 0 (> 0 unless ``zero``); a ``flag`` true or
+    false; a ``choice`` one of ``choices``; a ``file`` a string (the caller resolves it).
+
+    Raises
+    ------
+    ManifestError
+        ``"<file>: <where>: <key> must be ..., found ..."``.
+    """
+    p = parameter
+    if p.kind == "number":
+        return number(
+            path, where, p.name, value, positive=not p.signed, allow_zero=p.zero, limit=p.limit
+        )
+    if p.kind == "integer":
+        lowest = 0 if p.zero else 1
+        if isinstance(value, bool) or not isinstance(value, int) or value < lowest:
+            raise fail(path, where, f"{p.name} must be an integer >= {lowest}, found {value!r}")
+        return value
+    if p.kind == "flag":
+        if not isinstance(value, bool):
+            raise fail(path, where, f"{p.name} must be true or false, found {value!r}")
+        return value
+    text = string(path, where, p.name, value)
+    if p.kind == "choice" and text not in p.choices:
+        raise fail(path, where, f"{p.name} must be one of {', '.join(p.choices)}, found {text!r}")
+    return text
+
+
 def parse_road(path: Path, root: Path, value: Any) -> tuple[RoadSpec, Road]:
-    """``[road]``: ``half_sine_bump`` (height, length), ``trapezoidal_bump`` (height,
-    ramp_length, plateau_length, rounded) or ``profile`` (file: distance, height CSV)."""
+    """``[road]``: ``type`` names a road of :data:`validate.model.ROADS`; the other keys are that
+    road's declared parameters (:meth:`validate.model.Road.parameters`), each checked by
+    :func:`parameter_value`; a file is resolved inside the campaign folder ``root``."""
     where = "[road]"
     road = table(path, where, value)
     road_type = string(path, where, "type", road.get("type"))
-    if road_type not in _ROAD_KEYS:
-        known = ", ".join(sorted(_ROAD_KEYS))
+    if road_type not in ROADS:
+        known = ", ".join(sorted(ROADS))
         raise fail(path, where, f"unknown type {road_type!r} (known: {known})")
-    required, optional = _ROAD_KEYS[road_type]
-    check_keys(path, where, road, {"type", *required, *optional}, ("type", *required))
-    if road_type == "profile":
-        file = string(path, where, "file", road["file"])
-        resolved = inside(path, root, where, file)
-        if not resolved.is_file():
-            raise fail(path, where, f"profile file {file!r} not found")
-        try:
-            model: Road = RoadProfile.from_csv(resolved)
-        except ValidateError as exc:
-            raise fail(path, where, str(exc)) from None
-        return RoadSpec(type=road_type, params={"file": file}), model
-    params: dict[str, Any] = {
-        k: number(path, where, k, road[k], allow_zero=k == "plateau_length", limit=_ROAD_LIMITS[k])
-        for k in required
+    factory = ROADS[road_type]
+    declared = factory.parameters()
+    required = [p.name for p in declared if p.required]
+    check_keys(path, where, road, {"type", *(p.name for p in declared)}, ("type", *required))
+    params = {
+        p.name: parameter_value(path, where, p, road[p.name]) for p in declared if p.name in road
     }
-    if "rounded" in road:
-        if not isinstance(road["rounded"], bool):
-            raise fail(path, where, f"rounded must be true or false, found {road['rounded']!r}")
-        params["rounded"] = road["rounded"]
-    factory = HalfSineBump if road_type == "half_sine_bump" else TrapezoidalBump
-    return RoadSpec(type=road_type, params=params), build(path, where, factory, params)
+    values = {
+        p.name: _existing_file(path, root, where, p, params[p.name])
+        if p.kind == "file"
+        else params[p.name]
+        for p in declared
+        if p.name in params
+    }
+    try:
+        model = factory.from_parameters(values)
+    except ValidateError as exc:
+        raise fail(path, where, str(exc)) from None
+    return RoadSpec(type=road_type, params=params), model
+
+
+def _existing_file(path: Path, root: Path, where: str, parameter: Parameter, file: str) -> Path:
+    """``file`` resolved inside ``root``; it must exist."""
+    resolved = inside(path, root, where, file)
+    if not resolved.is_file():
+        raise fail(path, where, f"{parameter.quantity} {file!r} not found")
+    return resolved
 
 
 def parse_full_car(path: Path, value: Any) -> FullCarSpec:
@@ -195,24 +184,18 @@ def parse_full_car(path: Path, value: Any) -> FullCarSpec:
     Table 5.1 values, keys given override them), ``sensor = [x, y]``, ``bump_track``."""
     where = "[full_car]"
     section = table(path, where, value)
-    check_keys(path, where, section, {*_FULL_CAR_NUMBERS, "preset", "sensor", "bump_track"})
+    declared = FullCarParams.parameters()
+    check_keys(path, where, section, {*(p.name for p in declared), *_FULL_CAR_OPTIONS})
     values: dict[str, Any] = {}
     preset = section.get("preset")
     if preset is not None:
         if preset != "xuv500":
             raise fail(path, where, f"preset {preset!r} is not known (known: 'xuv500')")
         values = asdict(FullCarParams.xuv500())
-    for key in _FULL_CAR_NUMBERS:
-        if key in section:
-            values[key] = number(
-                path,
-                where,
-                key,
-                section[key],
-                allow_zero=key in _MAY_BE_ZERO,
-                limit=_FULL_CAR_LIMITS[key],
-            )
-    missing = [k for k in _FULL_CAR_REQUIRED if k not in values]
+    for p in declared:
+        if p.name in section:
+            values[p.name] = parameter_value(path, where, p, section[p.name])
+    missing = [p.name for p in declared if p.required and p.name not in values]
     if missing:
         raise fail(path, where, f"missing {', '.join(missing)} (or give preset = 'xuv500')")
     sensor = None
@@ -322,14 +305,16 @@ def parse_processing(path: Path, value: Any) -> dict[str, Any]:
 
 
 def parse_acceptance(path: Path, value: Any) -> dict[str, float]:
-    """``[acceptance]``: the criteria of :data:`ACCEPTANCE_KEYS` that are given."""
+    """``[acceptance]``: the criteria of the metric table (:data:`~validate.metric_table.
+    ACCEPTANCE_KEYS`) that are given."""
     where = "[acceptance]"
     section = table(path, where, value)
     check_keys(path, where, section, ACCEPTANCE_KEYS)
     criteria = {k: number(path, where, k, section[k], allow_zero=True) for k in section}
-    for key in ("iso18571_min", "correlation_min"):
-        if key in criteria and criteria[key] > 1:
-            raise fail(path, where, f"{key} must be <= 1, found {criteria[key]:g}")
+    for key, limit in criteria.items():
+        at_most = criterion(key)[1].at_most
+        if at_most is not None and limit > at_most:
+            raise fail(path, where, f"{key} must be <= {at_most:g}, found {limit:g}")
     return criteria
 
 

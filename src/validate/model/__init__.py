@@ -3,8 +3,11 @@
 Public names::
 
     QuarterCarParams, FullCarParams          frozen, validated parameter objects
+    VEHICLE_PARAMETERS, Parameter            each parameter's key, label, unit and bounds
+    Road                                     the interface of every road input
     HalfSineBump, TrapezoidalBump,           road inputs (height over distance, zero
     RoadProfile, ISO8608Road                 before the bump)
+    ROADS                                    the road registry: [road] type -> class
     state_space(params)                      A, B, C, D with named states and outputs
     simulate(params, road, speed_kmh, ...)   DataFrame indexed by time (s)
     simulate_sweep(params, road, speeds)     (speeds, samples) array, vectorised
@@ -20,22 +23,32 @@ from __future__ import annotations
 from validate.model.contact import LiftOff, simulate_unilateral, tire_lift_off
 from validate.model.full_car import CORNERS
 from validate.model.linear import StateSpace
-from validate.model.params import SEED_ANTI_ROLL_AS_PRINTED, FullCarParams, QuarterCarParams
+from validate.model.params import (
+    SEED_ANTI_ROLL_AS_PRINTED,
+    VEHICLE_PARAMETERS,
+    FullCarParams,
+    Parameter,
+    QuarterCarParams,
+)
 from validate.model.peaks import peak_table
 from validate.model.profile import RoadProfile
 from validate.model.quarter_car import StaticEquilibrium, static_equilibrium
 from validate.model.random_road import ISO8608Road
 from validate.model.road import HalfSineBump, Road, TrapezoidalBump
+from validate.model.roads import ROADS
 from validate.model.simulate import MIN_BUMP_SAMPLES, simulate, simulate_sweep, state_space
 
 __all__ = [
     "CORNERS",
     "MIN_BUMP_SAMPLES",
+    "ROADS",
     "SEED_ANTI_ROLL_AS_PRINTED",
+    "VEHICLE_PARAMETERS",
     "FullCarParams",
     "HalfSineBump",
     "ISO8608Road",
     "LiftOff",
+    "Parameter",
     "QuarterCarParams",
     "Road",
     "RoadProfile",

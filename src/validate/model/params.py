@@ -1,28 +1,197 @@
-"""Vehicle parameter objects: the quarter car and the 7-DOF full car.
+"""Vehicle parameter objects (the quarter car and the 7-DOF full car) and the parameter metadata.
 
-Both are frozen, keyword-only dataclasses validated on construction; a bad value raises
-:class:`~validate.errors.ModelError` naming the field, the value and what would work.
-All values are SI (kg, kg·m², m, N/m, N·s/m, N·m/rad).
+Both parameter objects are frozen, keyword-only dataclasses validated on construction; a bad
+value raises :class:`~validate.errors.ModelError` naming the field, the value and what would
+work. All values are SI (kg, kg·m², m, N/m, N·s/m, N·m/rad).
+
+Every vehicle parameter is declared once, in :data:`VEHICLE_PARAMETERS`: its manifest key, label,
+SI unit and the magnitudes a manifest may give (:mod:`validate.limits`). The models' checks,
+the manifest's ``[vehicle]`` and ``[full_car]`` sections, calibration and the report read it
+from there (``QuarterCarParams.parameters()``, ``FullCarParams.parameters()``). Roads declare
+theirs as :class:`Parameter` metadata on their fields (:mod:`validate.model.road`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from collections.abc import Mapping
+from dataclasses import MISSING, Field, dataclass, fields, replace
 from typing import Any, Literal
 
 from validate.errors import ModelError
+from validate.limits import (
+    DAMPING_N_S_M,
+    INERTIA_KG_M2,
+    MASS_KG,
+    ROLL_STIFFNESS_N_M_RAD,
+    STIFFNESS_N_M,
+    VEHICLE_LENGTH_M,
+    Range,
+)
 from validate.units import STANDARD_GRAVITY
 
 __all__ = [
     "SEED_ANTI_ROLL_AS_PRINTED",
     "STANDARD_GRAVITY",
+    "VEHICLE_PARAMETERS",
     "FullCarParams",
+    "Kind",
+    "Parameter",
     "QuarterCarParams",
     "check_finite",
     "check_non_negative",
     "check_positive",
 ]
+
+Kind = Literal["number", "integer", "flag", "choice", "file"]
+"""What a parameter's value is: a real number, an integer, true/false, one of ``choices``, or
+a file inside the campaign folder."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Parameter:
+    """What is known about one model or road parameter, declared once.
+
+    Parameters
+    ----------
+    name : str
+        Manifest key and keyword of the constructor (``suspension_stiffness``).
+    quantity : str
+        What it is, in words (``suspension stiffness``).
+    symbol : str
+        Its symbol in the equations (``k_s``), or empty.
+    unit : str
+        SI unit (``N/m``); empty for a dimensionless value, a flag or a file.
+    limit : Range or None
+        Magnitudes a manifest may give (one of :mod:`validate.limits`); roads check it on
+        construction as well.
+    zero : bool
+        0 is allowed (no damping, no anti-roll bar, a trapezoid without plateau).
+    signed : bool
+        Negative values are allowed (a bump height: negative for a dip); 0 is not, unless
+        ``zero``.
+    kind : {"number", "integer", "flag", "choice", "file"}
+        See :data:`Kind`.
+    choices : tuple of str
+        The values a ``choice`` may take.
+    default : float, int, bool, str or None
+        The value used when the manifest omits the key; None: the key is required.
+    """
+
+    name: str
+    quantity: str
+    symbol: str = ""
+    unit: str = ""
+    limit: Range | None = None
+    zero: bool = False
+    signed: bool = False
+    kind: Kind = "number"
+    choices: tuple[str, ...] = ()
+    default: float | int | bool | str | None = None
+
+    @property
+    def label(self) -> str:
+        """``"suspension stiffness k_s"``: the quantity and its symbol, for reports."""
+        return f"{self.quantity} {self.symbol}".strip()
+
+    @property
+    def required(self) -> bool:
+        """True when the parameter has no default."""
+        return self.default is None
+
+    def declared_by(self, f: Field[Any]) -> Parameter:
+        """This parameter named after the dataclass field ``f``, with the field's default."""
+        default = None if f.default is MISSING else f.default
+        return replace(self, name=f.name, default=default)
+
+
+def _table(*parameters: Parameter) -> dict[str, Parameter]:
+    return {p.name: p for p in parameters}
+
+
+VEHICLE_PARAMETERS: Mapping[str, Parameter] = _table(
+    Parameter(name="sprung_mass", quantity="sprung mass", symbol="M_s", unit="kg", limit=MASS_KG),
+    Parameter(
+        name="unsprung_mass", quantity="unsprung mass", symbol="M_us", unit="kg", limit=MASS_KG
+    ),
+    Parameter(
+        name="suspension_stiffness",
+        quantity="suspension stiffness",
+        symbol="k_s",
+        unit="N/m",
+        limit=STIFFNESS_N_M,
+    ),
+    Parameter(
+        name="suspension_damping",
+        quantity="suspension damping",
+        symbol="b_s",
+        unit="N·s/m",
+        limit=DAMPING_N_S_M,
+        zero=True,
+    ),
+    Parameter(
+        name="tire_stiffness",
+        quantity="tire stiffness",
+        symbol="k_t",
+        unit="N/m",
+        limit=STIFFNESS_N_M,
+    ),
+    Parameter(
+        name="pitch_inertia",
+        quantity="pitch inertia",
+        symbol="J_p",
+        unit="kg·m²",
+        limit=INERTIA_KG_M2,
+    ),
+    Parameter(
+        name="roll_inertia",
+        quantity="roll inertia",
+        symbol="J_r",
+        unit="kg·m²",
+        limit=INERTIA_KG_M2,
+    ),
+    Parameter(
+        name="cg_to_front",
+        quantity="CG to front axle",
+        symbol="a",
+        unit="m",
+        limit=VEHICLE_LENGTH_M,
+    ),
+    Parameter(
+        name="cg_to_rear", quantity="CG to rear axle", symbol="b", unit="m", limit=VEHICLE_LENGTH_M
+    ),
+    Parameter(name="track", quantity="track width", symbol="w", unit="m", limit=VEHICLE_LENGTH_M),
+    Parameter(
+        name="anti_roll_front",
+        quantity="front anti-roll bar",
+        unit="N·m/rad",
+        limit=ROLL_STIFFNESS_N_M_RAD,
+        zero=True,
+    ),
+    Parameter(
+        name="anti_roll_rear",
+        quantity="rear anti-roll bar",
+        unit="N·m/rad",
+        limit=ROLL_STIFFNESS_N_M_RAD,
+        zero=True,
+    ),
+    Parameter(
+        name="cg_height",
+        quantity="CG height",
+        symbol="h",
+        unit="m",
+        limit=VEHICLE_LENGTH_M,
+        zero=True,
+    ),
+    Parameter(
+        name="wheelbase", quantity="wheelbase", symbol="a + b", unit="m", limit=VEHICLE_LENGTH_M
+    ),
+)
+"""Every vehicle parameter by name: the fields of :class:`QuarterCarParams` and
+:class:`FullCarParams` (the two share the quarter car's five) and ``wheelbase``, an optional
+``[vehicle]`` key (the speed from the axle hits; :attr:`FullCarParams.wheelbase` is a + b).
+Defaults are the dataclass fields' (``QuarterCarParams.parameters()`` fills them in)."""
+
 
 SEED_ANTI_ROLL_AS_PRINTED = 1.5e6
 """The seed's Table 5.1 anti-roll bar stiffness as printed ("1.5 x 10^6 N/m").
@@ -74,15 +243,21 @@ def check_non_negative(owner: str, name: str, value: Any, unit: str = "") -> flo
     return x
 
 
-def _validate(obj: Any, units: dict[str, str], non_negative: frozenset[str]) -> None:
+def _declared(cls: type[QuarterCarParams | FullCarParams]) -> tuple[Parameter, ...]:
+    """The parameters of ``cls`` from :data:`VEHICLE_PARAMETERS`, in field order."""
+    return tuple(VEHICLE_PARAMETERS[f.name].declared_by(f) for f in fields(cls))
+
+
+def _validate(obj: QuarterCarParams | FullCarParams) -> None:
+    """Check every field: a finite number, > 0 (or >= 0 where the parameter allows zero)."""
     owner = type(obj).__name__
-    for f in fields(obj):
-        value = getattr(obj, f.name)
+    for p in obj.parameters():
+        value = getattr(obj, p.name)
         if isinstance(value, bool):
-            msg = f"{owner}.{f.name} must be a number, got {value!r}"
+            msg = f"{owner}.{p.name} must be a number, got {value!r}"
             raise ModelError(msg)
-        check = check_non_negative if f.name in non_negative else check_positive
-        object.__setattr__(obj, f.name, check(owner, f.name, value, units.get(f.name, "")))
+        check = check_non_negative if p.zero else check_positive
+        object.__setattr__(obj, p.name, check(owner, p.name, value, p.unit))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -116,17 +291,12 @@ class QuarterCarParams:
     tire_stiffness: float
 
     def __post_init__(self) -> None:
-        _validate(
-            self,
-            {
-                "sprung_mass": "kg",
-                "unsprung_mass": "kg",
-                "suspension_stiffness": "N/m",
-                "suspension_damping": "N·s/m",
-                "tire_stiffness": "N/m",
-            },
-            frozenset({"suspension_damping"}),
-        )
+        _validate(self)
+
+    @classmethod
+    def parameters(cls) -> tuple[Parameter, ...]:
+        """The declared parameters (:data:`VEHICLE_PARAMETERS`), in field order."""
+        return _declared(cls)
 
     @classmethod
     def seed_table_5_1(cls) -> QuarterCarParams:
@@ -216,26 +386,12 @@ class FullCarParams:
     cg_height: float = 0.55
 
     def __post_init__(self) -> None:
-        units = {
-            "sprung_mass": "kg",
-            "unsprung_mass": "kg",
-            "pitch_inertia": "kg·m²",
-            "roll_inertia": "kg·m²",
-            "cg_to_front": "m",
-            "cg_to_rear": "m",
-            "track": "m",
-            "suspension_stiffness": "N/m",
-            "suspension_damping": "N·s/m",
-            "tire_stiffness": "N/m",
-            "anti_roll_front": "N·m/rad",
-            "anti_roll_rear": "N·m/rad",
-            "cg_height": "m",
-        }
-        _validate(
-            self,
-            units,
-            frozenset({"suspension_damping", "anti_roll_front", "anti_roll_rear", "cg_height"}),
-        )
+        _validate(self)
+
+    @classmethod
+    def parameters(cls) -> tuple[Parameter, ...]:
+        """The declared parameters (:data:`VEHICLE_PARAMETERS`), in field order."""
+        return _declared(cls)
 
     @classmethod
     def xuv500(cls, *, anti_roll_stiffness: float = SEED_ANTI_ROLL_AS_PRINTED) -> FullCarParams:

@@ -5,16 +5,22 @@ from __future__ import annotations
 import csv
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from validate.errors import FormatError, ModelError
 from validate.limits import HEIGHT_M, LENGTH_M, MAX_SAMPLES
+from validate.model.params import Parameter
 from validate.model.road import Road
 
-__all__ = ["RoadProfile"]
+__all__ = ["PROFILE_FILE", "RoadProfile"]
+
+PROFILE_FILE = Parameter(name="file", quantity="profile file", kind="file")
+"""The one manifest key of a profile road: the CSV file, inside the campaign folder."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,6 +77,25 @@ class RoadProfile(Road):
         object.__setattr__(self, "distance", d)
         object.__setattr__(self, "height", h)
         object.__setattr__(self, "_h0", float(np.interp(0.0, d, h)))
+
+    @classmethod
+    def parameters(cls) -> tuple[Parameter, ...]:
+        """``(PROFILE_FILE,)``: a manifest names the file; the points are read from it."""
+        return (PROFILE_FILE,)
+
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, Any]) -> RoadProfile:
+        """The profile read from ``values["file"]`` (a path) by :meth:`from_csv`."""
+        return cls.from_csv(values[PROFILE_FILE.name])
+
+    @classmethod
+    def describe(cls) -> str:
+        return (
+            "A measured or given profile: heights h_i at distances x_i read from the profile "
+            "file (CSV of distance, height), linear between points and taken relative to the "
+            "height at distance 0, r(t) = h(Vt) − h(0) at speed V; the last height is held "
+            "after the last point."
+        )
 
     @classmethod
     def from_csv(cls, path: str | Path) -> RoadProfile:

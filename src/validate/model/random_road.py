@@ -7,13 +7,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from validate.errors import ModelError
-from validate.limits import LENGTH_M, check_range, check_samples
-from validate.model.params import check_non_negative, check_positive
-from validate.model.road import Road
+from validate.limits import LENGTH_M, Range, check_samples
+from validate.model.road import Road, check_declared, declare
 
-__all__ = ["ISO8608_CLASSES", "ISO8608Road"]
+__all__ = ["ISO8608_CLASSES", "SPATIAL_FREQUENCY", "ISO8608Road"]
 
 ISO8608_CLASSES = "ABCDEFGH"
+
+SPATIAL_FREQUENCY = Range(1.0 / LENGTH_M.hi, 1.0 / LENGTH_M.lo, "cycles/m")
+"""Band limits ``n_min``, ``n_max``: the wavelengths of :data:`validate.limits.LENGTH_M`."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -25,15 +27,19 @@ class ISO8608Road(Road):
     road_class : str
         ``"A"`` (very good) to ``"H"`` (very poor).
     length : float
-        Profile length, m (must cover speed × duration).
+        Profile length, m (must cover speed × duration), within
+        :data:`validate.limits.LENGTH_M`.
     spacing : float
-        Distance between profile samples, m (the profile is linear between them).
+        Distance between profile samples, m (the profile is linear between them), within
+        the same limits.
     seed : int
-        Seed of the random phases (``numpy.random.default_rng``).
+        Seed of the random phases (``numpy.random.default_rng``), an integer >= 0.
     n_min, n_max : float
-        Spatial frequency band (cycles/m) holding power; ISO 8608 uses 0.011–2.83.
+        Spatial frequency band (cycles/m) holding power, within :data:`SPATIAL_FREQUENCY`;
+        ISO 8608 uses 0.011–2.83.
     fade_in : float
-        Length (m) of a sin² fade-in from zero height at distance 0, so the run starts at rest.
+        Length (m) of a sin² fade-in from zero height at distance 0, so the run starts at
+        rest: 0 (none) or within :data:`validate.limits.LENGTH_M`.
 
     Notes
     -----
@@ -47,13 +53,27 @@ class ISO8608Road(Road):
     ISO 8608:2016, Mechanical vibration — Road surface profiles — Reporting of measured data.
     """
 
-    road_class: str
-    length: float = 500.0
-    spacing: float = 0.05
-    seed: int = 0
-    n_min: float = 0.011
-    n_max: float = 2.83
-    fade_in: float = 2.0
+    road_class: str = field(
+        metadata=declare("ISO 8608 road class", kind="choice", choices=tuple(ISO8608_CLASSES))
+    )
+    length: float = field(
+        default=500.0, metadata=declare("profile length", "L", "m", limit=LENGTH_M)
+    )
+    spacing: float = field(
+        default=0.05, metadata=declare("sample spacing", "Δx", "m", limit=LENGTH_M)
+    )
+    seed: int = field(default=0, metadata=declare("random seed", kind="integer", zero=True))
+    n_min: float = field(
+        default=0.011,
+        metadata=declare("lowest spatial frequency", "n_min", "cycles/m", limit=SPATIAL_FREQUENCY),
+    )
+    n_max: float = field(
+        default=2.83,
+        metadata=declare("highest spatial frequency", "n_max", "cycles/m", limit=SPATIAL_FREQUENCY),
+    )
+    fade_in: float = field(
+        default=2.0, metadata=declare("fade-in length", "L_f", "m", limit=LENGTH_M, zero=True)
+    )
     _x: np.ndarray = field(init=False, repr=False)
     _h: np.ndarray = field(init=False, repr=False)
 
@@ -63,16 +83,10 @@ class ISO8608Road(Road):
             msg = f"ISO8608Road.road_class must be one of A..H, got {self.road_class!r}"
             raise ModelError(msg)
         object.__setattr__(self, "road_class", cls_)
-        for name in ("length", "spacing", "n_min", "n_max"):
-            object.__setattr__(self, name, check_positive("ISO8608Road", name, getattr(self, name)))
-        object.__setattr__(
-            self, "fade_in", check_non_negative("ISO8608Road", "fade_in", self.fade_in, "m")
-        )
+        check_declared(self)
         if self.n_max <= self.n_min:
             msg = f"ISO8608Road: n_max ({self.n_max}) must exceed n_min ({self.n_min})"
             raise ModelError(msg)
-        for name in ("length", "spacing"):
-            check_range(getattr(self, name), LENGTH_M, f"ISO8608Road.{name}", error=ModelError)
         check_samples(self.length / self.spacing + 1, "ISO8608Road: the profile", error=ModelError)
         n = round(self.length / self.spacing) + 1
         if n < 16:
@@ -93,6 +107,17 @@ class ISO8608Road(Road):
         h = h - h[0]
         object.__setattr__(self, "_x", x)
         object.__setattr__(self, "_h", h)
+
+    @classmethod
+    def describe(cls) -> str:
+        return (
+            "A random road of ISO 8608 road class A (very good) to H (very poor): heights "
+            "with the displacement PSD G_d(n) = G_d(n₀)(n/n₀)⁻², n₀ = 0.1 cycles/m, "
+            "G_d(n₀) = 16·10⁻⁶·4^k m³ for k = 0 (A) … 7 (H), between n_min and n_max; a sum "
+            "of cosines with random phases drawn from the random seed, sampled every Δx over "
+            "the profile length L, linear between samples, faded in from 0 over L_f (sin²); "
+            "r(t) = h(Vt) at speed V."
+        )
 
     @property
     def gd_n0(self) -> float:

@@ -1,70 +1,110 @@
-"""Road inputs: the road base class and the bump shapes.
+"""Road inputs: the road interface and the bump shapes.
 
 Every road is a height profile ``h(x)`` over the distance ``x`` travelled by the wheel (m),
 zero for ``x < 0``: distance 0 is where the wheel reaches the bump (time 0 of a simulation).
 At a constant speed V (m/s — the internal unit; the public ``simulate`` takes km/h) the road
 displacement and velocity under the wheel are ``r(t) = h(V t)`` and ``ṙ(t) = V h'(V t)``.
 Measured profiles are in :mod:`validate.model.profile`, random roads in
-:mod:`validate.model.random_road`.
+:mod:`validate.model.random_road`; :data:`validate.model.roads.ROADS` maps the manifest's
+``[road] type`` to the classes.
+
+Each road declares its manifest keys as :class:`~validate.model.params.Parameter` metadata on
+its dataclass fields (label, unit, bounds; the default is the field's), checked on
+construction by :func:`check_declared`, and says in :meth:`Road.describe` what input it is.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass
+import operator
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from validate.errors import ModelError
-from validate.limits import HEIGHT_M, LENGTH_M, check_range
-from validate.model.params import check_finite, check_non_negative, check_positive
+from validate.limits import HEIGHT_M, LENGTH_M, Range, check_range
+from validate.model.params import (
+    Kind,
+    Parameter,
+    check_finite,
+    check_non_negative,
+    check_positive,
+)
 
-__all__ = ["HalfSineBump", "Road", "TrapezoidalBump"]
+__all__ = ["PARAMETER", "HalfSineBump", "Road", "TrapezoidalBump", "check_declared", "declare"]
+
+PARAMETER = "parameter"
+"""Key of a road field's metadata that holds its :class:`Parameter`."""
 
 
-class Road:
-    """Base class of the road inputs (a height profile over distance).
+def declare(
+    quantity: str,
+    symbol: str = "",
+    unit: str = "",
+    *,
+    limit: Range | None = None,
+    zero: bool = False,
+    signed: bool = False,
+    kind: Kind = "number",
+    choices: tuple[str, ...] = (),
+) -> dict[str, Parameter]:
+    """Field metadata declaring a road parameter (see :class:`Parameter` for the arguments).
 
-    Subclasses implement :meth:`elevation`, :meth:`slope` and the properties below
-    (``max_distance`` and ``breakpoints`` have defaults).
+    ``height: float = field(metadata=declare("bump height", "H", "m", limit=HEIGHT_M))``: the
+    name and the default come from the field.
+    """
+    parameter = Parameter(
+        name="",
+        quantity=quantity,
+        symbol=symbol,
+        unit=unit,
+        limit=limit,
+        zero=zero,
+        signed=signed,
+        kind=kind,
+        choices=choices,
+    )
+    return {PARAMETER: parameter}
 
-    Attributes
-    ----------
-    extent : float
-        Distance (m) after which the height stays at ``end_height``.
-    end_height : float
-        Height after ``extent``, m.
-    max_step_length : float
-        Longest distance step (m) the simulation may take while the road varies, so that
-        its shape is resolved.
-    resolve_length : float or None
-        A length (m) that the output sampling itself must resolve with at least ten
-        samples (the bump length), or None.
-    max_distance : float
-        Longest distance the road is defined over (m).
-    breakpoints : tuple of float
-        Distances where the slope jumps (integrators stop there).
+
+class Road(ABC):
+    """The interface of every road input: a height profile over distance.
+
+    A subclass implements the abstract members below; :attr:`max_distance`,
+    :attr:`breakpoints`, :meth:`parameters` and :meth:`from_parameters` have defaults, and
+    :meth:`displacement` and :meth:`velocity` follow from :meth:`elevation` and :meth:`slope`.
+    A new road type is one such class and one line in :data:`validate.model.roads.ROADS`.
     """
 
     @property
+    @abstractmethod
     def extent(self) -> float:
-        """Distance (m) after which the height stays at :attr:`end_height`."""
-        raise NotImplementedError
+        """Distance (m) after which the height stays at :attr:`end_height`.
+
+        The simulation integrates the road input up to ``extent`` (plus the wheelbase) and
+        solves the rest as a constant input.
+        """
 
     @property
+    @abstractmethod
     def end_height(self) -> float:
-        """Height after :attr:`extent`, m."""
-        raise NotImplementedError
+        """Height after :attr:`extent`, m (0 for a bump)."""
 
     @property
+    @abstractmethod
     def max_step_length(self) -> float:
-        """Longest distance step (m) the simulation may take while the road varies."""
-        raise NotImplementedError
+        """Longest distance step (m) the simulation may take while the road varies, so that
+        its shape is resolved."""
 
     @property
+    @abstractmethod
     def resolve_length(self) -> float | None:
-        """A length (m) the output sampling must resolve with ten samples, or None."""
-        raise NotImplementedError
+        """A length (m) the output sampling itself must resolve with ten samples (the bump
+        length), or None when any sampling will do."""
 
     @property
     def max_distance(self) -> float:
@@ -73,16 +113,27 @@ class Road:
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
-        """Distances (m) where the slope jumps; integrators stop there."""
+        """Distances (m) where the slope jumps; integrators stop there. None by default."""
         return ()
 
+    @abstractmethod
     def elevation(self, x: np.ndarray) -> np.ndarray:
-        """Road height h(x) (m) at distances ``x`` (m), zero before 0."""
-        raise NotImplementedError
+        """Road height h(x) at distances ``x``.
 
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Distances travelled by the wheel, m (0 where it reaches the road feature).
+
+        Returns
+        -------
+        numpy.ndarray
+            Heights, m, zero for ``x < 0``.
+        """
+
+    @abstractmethod
     def slope(self, x: np.ndarray) -> np.ndarray:
-        """Road slope dh/dx at distances ``x`` (m)."""
-        raise NotImplementedError
+        """Road slope dh/dx at distances ``x`` (m), zero for ``x < 0``."""
 
     def displacement(self, t: np.ndarray, *, speed: float) -> np.ndarray:
         """Road displacement r(t) = h(V t) under the wheel, m (speed V in m/s)."""
@@ -91,6 +142,106 @@ class Road:
     def velocity(self, t: np.ndarray, *, speed: float) -> np.ndarray:
         """Road velocity ṙ(t) = V h'(V t) under the wheel, m/s (speed V in m/s)."""
         return speed * self.slope(speed * np.asarray(t, dtype=float))
+
+    @classmethod
+    @abstractmethod
+    def describe(cls) -> str:
+        """What input this road type is, as plain text for the report's method section.
+
+        Returns
+        -------
+        str
+            One or two sentences with the equation, naming every parameter of
+            :meth:`parameters` by its symbol (or, without one, its quantity).
+        """
+
+    @classmethod
+    def parameters(cls) -> tuple[Parameter, ...]:
+        """The manifest keys of this road type, in order.
+
+        Returns
+        -------
+        tuple of Parameter
+            By default the dataclass fields declared with :func:`declare`, named after the
+            field and with its default (None: required).
+        """
+        if not dataclasses.is_dataclass(cls):
+            return ()
+        return tuple(
+            f.metadata[PARAMETER].declared_by(f)
+            for f in dataclasses.fields(cls)
+            if PARAMETER in f.metadata
+        )
+
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, Any]) -> Road:
+        """Build the road from checked manifest values.
+
+        Parameters
+        ----------
+        values : mapping
+            A value for some or all of :meth:`parameters` (missing ones take their default);
+            a ``file`` parameter is given as the resolved path.
+
+        Returns
+        -------
+        Road
+            By default ``cls(**values)``.
+        """
+        return cls(**values)
+
+
+def check_declared(road: Road) -> None:
+    """Check and normalise the declared numbers and integers of a dataclass road in place.
+
+    A number must be finite, > 0 (>= 0 with ``zero``; non-zero of either sign with
+    ``signed``) and within ``limit``; an integer must be >= 0 (> 0 without ``zero``).
+    Flags, choices and files are the class's to check.
+
+    Raises
+    ------
+    ModelError
+        ``"<Class>.<name> must be ..."``, naming the value found.
+    """
+    owner = type(road).__name__
+    for p in type(road).parameters():
+        value = getattr(road, p.name)
+        if p.kind == "number":
+            value = _number(owner, p, value)
+        elif p.kind == "integer":
+            value = _integer(owner, p, value)
+        object.__setattr__(road, p.name, value)
+
+
+def _number(owner: str, p: Parameter, value: Any) -> float:
+    what = f"{owner}.{p.name}"
+    if isinstance(value, bool):
+        msg = f"{what} must be a number, got {value!r}"
+        raise ModelError(msg)
+    if p.signed:
+        x = check_finite(owner, p.name, value)
+        if x == 0.0 and not p.zero:
+            msg = f"{what} is 0 {p.unit}; give a non-zero {p.quantity}".replace("  ", " ")
+            raise ModelError(msg)
+    elif p.zero:
+        x = check_non_negative(owner, p.name, value, p.unit)
+    else:
+        x = check_positive(owner, p.name, value, p.unit)
+    if p.limit is not None:
+        check_range(x, p.limit, what, error=ModelError, zero=p.zero, signed=p.signed)
+    return x
+
+
+def _integer(owner: str, p: Parameter, value: Any) -> int:
+    lowest = 0 if p.zero else 1
+    try:
+        n = operator.index(value)
+    except TypeError:
+        n = None
+    if isinstance(value, bool) or n is None or n < lowest:
+        msg = f"{owner}.{p.name} must be an integer >= {lowest}, got {value!r}"
+        raise ModelError(msg)
+    return n
 
 
 def _inside(x: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray]:
@@ -118,19 +269,19 @@ class HalfSineBump(Road):
     π, which is used here.
     """
 
-    height: float
-    length: float
+    height: float = field(metadata=declare("bump height", "H", "m", limit=HEIGHT_M, signed=True))
+    length: float = field(metadata=declare("bump length", "L", "m", limit=LENGTH_M))
 
     def __post_init__(self) -> None:
-        h = check_finite("HalfSineBump", "height", self.height)
-        if h == 0.0:
-            msg = "HalfSineBump.height is 0 m; give a non-zero height (e.g. 0.05)"
-            raise ModelError(msg)
-        check_range(h, HEIGHT_M, "HalfSineBump.height", error=ModelError, signed=True)
-        object.__setattr__(self, "height", h)
-        length = check_positive("HalfSineBump", "length", self.length, "m")
-        check_range(length, LENGTH_M, "HalfSineBump.length", error=ModelError)
-        object.__setattr__(self, "length", length)
+        check_declared(self)
+
+    @classmethod
+    def describe(cls) -> str:
+        return (
+            "A half-sine bump of height H and length L (seed eq. 5.1/5.2): "
+            "h(x) = H sin(πx/L) for 0 ≤ x ≤ L and 0 elsewhere, so at speed V "
+            "r(t) = H sin(πVt/L) for 0 ≤ t ≤ L/V."
+        )
 
     @property
     def extent(self) -> float:
@@ -187,24 +338,24 @@ class TrapezoidalBump(Road):
     ``[R+P, L]``.
     """
 
-    height: float
-    ramp_length: float
-    plateau_length: float
-    rounded: bool = False
+    height: float = field(metadata=declare("plateau height", "H", "m", limit=HEIGHT_M, signed=True))
+    ramp_length: float = field(metadata=declare("ramp length", "R", "m", limit=LENGTH_M))
+    plateau_length: float = field(
+        metadata=declare("plateau length", "P", "m", limit=LENGTH_M, zero=True)
+    )
+    rounded: bool = field(default=False, metadata=declare("rounded ramps", kind="flag"))
 
     def __post_init__(self) -> None:
-        h = check_finite("TrapezoidalBump", "height", self.height)
-        if h == 0.0:
-            msg = "TrapezoidalBump.height is 0 m; give a non-zero height (e.g. 0.05)"
-            raise ModelError(msg)
-        check_range(h, HEIGHT_M, "TrapezoidalBump.height", error=ModelError, signed=True)
-        object.__setattr__(self, "height", h)
-        r = check_positive("TrapezoidalBump", "ramp_length", self.ramp_length, "m")
-        p = check_non_negative("TrapezoidalBump", "plateau_length", self.plateau_length, "m")
-        check_range(r, LENGTH_M, "TrapezoidalBump.ramp_length", error=ModelError)
-        check_range(p, LENGTH_M, "TrapezoidalBump.plateau_length", error=ModelError, zero=True)
-        object.__setattr__(self, "ramp_length", r)
-        object.__setattr__(self, "plateau_length", p)
+        check_declared(self)
+
+    @classmethod
+    def describe(cls) -> str:
+        return (
+            "A trapezoidal bump of height H: a ramp of length R up, a plateau of length P, "
+            "a ramp of length R down (total length 2R + P), r(t) = h(Vt) at speed V. The "
+            "ramps are straight, or with rounded ramps half-cosines H(1 − cos(πx/R))/2 with "
+            "a continuous slope."
+        )
 
     @property
     def length(self) -> float:

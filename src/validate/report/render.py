@@ -21,6 +21,7 @@ from markupsafe import Markup
 
 from validate.campaign.results import CampaignComparison, RunComparison, SpeedGroup
 from validate.campaign.sections import DEFAULT_PROCESSING
+from validate.model import ROADS
 from validate.report import campaign_figures, run_figures, views
 from validate.report.format import (
     SIGNIFICANT_DIGITS,
@@ -76,8 +77,7 @@ def render_summary(comparison: CampaignComparison, anchors: dict[str, str]) -> M
         "summary.html.j2",
         c=comparison,
         rows=rows,
-        columns=views.SUMMARY_COLUMNS,
-        show_full=any(r["full_car_peak"] is not None for r in rows),
+        columns=views.summary_columns(comparison),
         vehicle=views.parameter_rows(comparison.vehicle),
         road=views.parameter_rows(comparison.road),
     )
@@ -138,8 +138,9 @@ def render_group(
 ) -> Markup:
     """One speed with repeated runs: spread, corridor, V&V 20 (``group.html.j2``)."""
     runs = views.group_runs(comparison, group.run_ids)
-    measured = {r.run_id: np.asarray(r.measured.data) for r in runs if r.measured is not None}
-    sim = next((np.asarray(r.simulated.data) for r in runs if r.simulated is not None), None)
+    compared = [(r.run_id, r.compared) for r in runs if r.compared is not None]
+    measured = {run_id: np.asarray(c.measured.data) for run_id, c in compared}
+    sim = next((np.asarray(c.simulated.data) for _, c in compared), None)
     figure = campaign_figures.group_figure(group, measured, sim, f"fig-group-{index}")
     return _template(
         "group.html.j2",
@@ -165,10 +166,13 @@ def render_run(run: RunComparison, anchor: str) -> Markup:
         "iso": run_figures.iso_figure(run, f"{key}-iso"),
         "spectrum": run_figures.spectrum_figure(run, f"{key}-spectrum"),
     }
-    events = run.detection.events if run.detection is not None else ()
+    events = run.detected.detection.events if run.detected is not None else ()
+    c = run.compared
     return _template(
         "run.html.j2",
         r=run,
+        c=c,
+        metrics=views.metric_rows(c.metrics) if c is not None else [],
         anchor=anchor,
         fig=figures,
         events=[
@@ -182,25 +186,28 @@ def render_run(run: RunComparison, anchor: str) -> Markup:
             }
             for e in events
         ],
-        history_measured=views.step_rows(run.measured.history if run.measured else ()),
-        history_simulated=views.step_rows(run.simulated.history if run.simulated else ()),
+        history_measured=views.step_rows(c.measured.history if c else ()),
+        history_simulated=views.step_rows(c.simulated.history if c else ()),
         history_conditioned=views.step_rows(
-            run.measured_conditioned.history if run.measured_conditioned else ()
+            run.detected.conditioned.history if run.detected else ()
         ),
-        lifted=bool(run.lift_off is not None and run.lift_off.lifted),
+        lifted=bool(c is not None and c.extras.lift_off.lifted),
     )
 
 
 def render_method(comparison: CampaignComparison) -> Markup:
-    """Method and provenance: model, road, chain, metrics, criteria, files, command."""
+    """Method and provenance: model, road (its type's own description), chain, metrics,
+    criteria, files, command."""
     chain = comparison.processing.get("chain", ()) if comparison.processing else ()
     other = {k: v for k, v in (comparison.processing or {}).items() if k != "chain"}
+    road_type = ROADS.get(str(comparison.road.get("type")))
     return _template(
         "method.html.j2",
         c=comparison,
         vehicle=views.parameter_rows(comparison.vehicle),
         full_car=views.parameter_rows(comparison.full_car) if comparison.full_car else [],
         road=views.parameter_rows(comparison.road),
+        road_description=road_type.describe() if road_type is not None else "",
         chain=views.step_rows(chain if isinstance(chain, list | tuple) else ()),
         processing=views.parameter_rows(other),
         weighting=other.get("comfort_weighting", DEFAULT_PROCESSING["comfort_weighting"]),

@@ -35,8 +35,7 @@ def raw_figure(run: RunComparison, key: str) -> Markup:
         fig = new_figure(7.6, 2.7, bottom=0.75)
         ax = fig.add_subplot()
         ax.plot(t[idx], raw.data[idx], color=COLORS["raw"], lw=0.6, label="raw record")
-        det = run.detection
-        events = det.events if det is not None else ()
+        events = run.detected.detection.events if run.detected is not None else ()
         for i, ev in enumerate(events):
             first = i == 0
             ax.axvspan(
@@ -54,15 +53,13 @@ def raw_figure(run: RunComparison, key: str) -> Markup:
             ax.plot(
                 hits, [top] * len(hits), "v", color=COLORS["event"], mec="k", ms=6, label="axle hit"
             )
-        if run.alignment is not None:
-            # the aligned window starts window_pre before the bump; mark the bump itself
-            bump = run.row.get("bump_time_s")
+        if run.compared is not None:
             ax.axvline(
-                raw.t0 + run.alignment.start_time_s if bump is None else bump,
+                run.compared.windows.bump_time_s,
                 color=COLORS["quarter"],
                 lw=1.0,
                 ls="-.",
-                label="aligned window start" if bump is None else "bump (aligned t = 0)",
+                label="bump (aligned t = 0)",
             )
         ax.set_xlabel("time (s)")
         ax.set_ylabel(ACC)
@@ -89,13 +86,14 @@ def _peak_marks(ax: Axes, peaks: EventPeaks | None, marker: str, color: str, lab
 
 def overlay_figure(run: RunComparison, key: str) -> Markup | None:
     """Aligned measured vs simulated (and full car), peaks marked; residual below."""
-    m, s = run.measured, run.simulated
-    if m is None or s is None:
+    if run.compared is None:
         return None
+    c = run.compared
+    m, s = c.measured, c.simulated
     n = min(m.npts, s.npts)
     t = m.time[:n]
     md, sd = m.data[:n], s.data[:n]
-    full = run.simulated_full_car
+    full = c.extras.simulated_full_car
     curves = [md, sd] + ([full.data[: min(n, full.npts)]] if full is not None else [])
     idx = thin(t, *[c for c in curves if c.size == n])
     with report_style():
@@ -114,8 +112,8 @@ def overlay_figure(run: RunComparison, key: str) -> Markup | None:
                 ls="-.",
                 label="full car",
             )
-        _peak_marks(top, run.peaks_measured, "o", COLORS["measured"], "measured peaks")
-        _peak_marks(top, run.peaks_simulated, "s", COLORS["quarter"], "simulated peaks")
+        _peak_marks(top, c.extras.peaks_measured, "o", COLORS["measured"], "measured peaks")
+        _peak_marks(top, c.extras.peaks_simulated, "s", COLORS["quarter"], "simulated peaks")
         top.set_ylabel(ACC)
         top.legend(loc="upper right", ncols=2, framealpha=0.9)
         res = md - sd
@@ -128,8 +126,10 @@ def overlay_figure(run: RunComparison, key: str) -> Markup | None:
 
 def iso_figure(run: RunComparison, key: str) -> Markup | None:
     """ISO/TS 18571 corridors around the measured (reference) signal, 10 kHz arrays."""
-    iso = run.iso18571
-    if iso is None or iso.time.size == 0:
+    if run.compared is None:
+        return None
+    iso = run.compared.iso18571
+    if iso.time.size == 0:
         return None
     idx = thin(iso.time, iso.reference, iso.comparison)
     t = iso.time[idx]
@@ -184,8 +184,10 @@ def _fmax(freq: np.ndarray, *amps: np.ndarray, share: float = 0.01) -> float:
 
 def spectrum_figure(run: RunComparison, key: str) -> Markup | None:
     """Amplitude spectra of the aligned measured and simulated windows (Hann window)."""
-    m, s = run.measured, run.simulated
-    if m is None or s is None or m.npts < 4 or s.npts < 4:
+    if run.compared is None:
+        return None
+    m, s = run.compared.measured, run.compared.simulated
+    if m.npts < 4 or s.npts < 4:
         return None
     res = min(0.25, m.fs / m.npts)
     sm = amplitude_spectrum(m.data, m.fs, resolution=res)

@@ -10,63 +10,87 @@ from __future__ import annotations
 from collections.abc import Hashable, Mapping, Sequence
 from typing import Any
 
-from validate.campaign.results import CampaignComparison, RunComparison
+from validate.campaign.results import RESULT_TABLE, CampaignComparison, RunComparison
+from validate.metric_table import METRICS, Column, MetricResults
+from validate.model import ROADS, VEHICLE_PARAMETERS, Parameter
 from validate.report.format import is_missing
 
 __all__ = [
-    "PARAMETER_UNITS",
     "SUMMARY_COLUMNS",
+    "display_unit",
     "group_runs",
+    "header",
+    "metric_rows",
     "parameter_rows",
     "reference_columns",
     "step_rows",
+    "summary_columns",
     "summary_rows",
     "trend_rows",
 ]
 
-SUMMARY_COLUMNS: tuple[tuple[str, str], ...] = (
-    ("speed_kmh", "nominal speed (km/h)"),
-    ("speed_measured_kmh", "measured speed (km/h)"),
-    ("measured_peak", "measured peak (m/s²)"),
-    ("simulated_peak", "simulated peak (m/s²)"),
-    ("peak_error_rel", "peak error (S − M)/M"),
-    ("iso18571", "ISO 18571 rating R"),
-    ("iso18571_grade", "grade"),
-    ("sprague_geers_c", "Sprague–Geers C"),
-    ("a_w_measured", "a_w measured (m/s²)"),
-    ("a_w_simulated", "a_w simulated (m/s²)"),
-    ("vdv_measured", "VDV measured (m/s^1.75)"),
-    ("vdv_simulated", "VDV simulated (m/s^1.75)"),
-)
-"""Numeric (and grade) columns of the summary table: results-table column, header."""
 
-PARAMETER_UNITS: Mapping[str, tuple[str, str]] = {
-    "sprung_mass": ("sprung mass M_s", "kg"),
-    "unsprung_mass": ("unsprung mass M_us", "kg"),
-    "suspension_stiffness": ("suspension stiffness k_s", "N/m"),
-    "suspension_damping": ("suspension damping b_s", "N·s/m"),
-    "tire_stiffness": ("tire stiffness k_t", "N/m"),
-    "pitch_inertia": ("pitch inertia J_p", "kg·m²"),
-    "roll_inertia": ("roll inertia J_r", "kg·m²"),
-    "cg_to_front": ("CG to front axle a", "m"),
-    "cg_to_rear": ("CG to rear axle b", "m"),
-    "track": ("track width w", "m"),
-    "cg_height": ("CG height h", "m"),
-    "anti_roll_front": ("front anti-roll bar", "N·m/rad"),
-    "anti_roll_rear": ("rear anti-roll bar", "N·m/rad"),
-    "height": ("bump height H", "m"),
-    "length": ("bump length L", "m"),
-}
-"""Known parameter names: label and SI unit (others are shown by name, without a unit)."""
+def display_unit(unit: str) -> str:
+    """An SI unit as printed: ``m/s^2`` → ``m/s²`` (other exponents stay ``^``)."""
+    return unit.replace("^2", "²").replace("^3", "³")
+
+
+def header(column: Column) -> str:
+    """``label (unit)`` with the unit as printed."""
+    return f"{column.label} ({display_unit(column.unit)})" if column.unit else column.label
+
+
+SUMMARY_COLUMNS: tuple[Column, ...] = tuple(
+    c for c in RESULT_TABLE if c.summary and c.column not in ("run_id", "verdict", "warnings")
+)
+"""Columns of the summary table between the verdict and the warnings, from the results table's
+``summary`` flags."""
+
+
+def summary_columns(comparison: CampaignComparison) -> list[dict[str, Any]]:
+    """The summary's columns for this comparison: ``{"col", "header", "text"}``; an optional
+    column (the full car's peak) only when some run has a value."""
+    table = comparison.table
+    return [
+        {"col": c.column, "header": header(c), "text": c.text}
+        for c in SUMMARY_COLUMNS
+        if not c.optional or (c.column in table and table[c.column].notna().any())
+    ]
+
+
+def metric_rows(metrics: MetricResults) -> list[dict[str, Any]]:
+    """The per-run metrics table: ``{"col", "header", "value", "text"}`` for each metric of
+    the metric table shown per run."""
+    return [
+        {"col": m.column, "header": header(m), "value": metrics[m.column], "text": m.text}
+        for m in METRICS
+        if m.per_run
+    ]
 
 
 def parameter_rows(params: Mapping[str, Any] | None) -> list[dict[str, Any]]:
-    """Rows ``{"name", "label", "value", "unit"}`` of a parameter mapping, in its order."""
+    """Rows ``{"name", "label", "value", "unit"}`` of a parameter mapping, in its order.
+
+    Labels and SI units are the declared ones (:class:`validate.model.Parameter`): those of
+    the road type for a ``[road]`` mapping (its ``type`` names a road of
+    :data:`validate.model.ROADS`), :data:`validate.model.VEHICLE_PARAMETERS` for any other.
+    A name declared nowhere (``type``, processing keys) is shown as it is, without a unit.
+    """
+    params = params or {}
+    declared = _declared(params)
     rows = []
-    for name, value in (params or {}).items():
-        label, unit = PARAMETER_UNITS.get(str(name), (str(name), ""))
+    for name, value in params.items():
+        p = declared.get(str(name))
+        label, unit = (p.label, p.unit) if p is not None else (str(name), "")
         rows.append({"name": str(name), "label": label, "value": value, "unit": unit})
     return rows
+
+
+def _declared(params: Mapping[str, Any]) -> Mapping[str, Parameter]:
+    road = ROADS.get(str(params.get("type")))
+    if road is None:
+        return VEHICLE_PARAMETERS
+    return {p.name: p for p in road.parameters()}
 
 
 def step_rows(steps: Sequence[Any]) -> list[dict[str, Any]]:
@@ -112,8 +136,7 @@ def summary_rows(
                 "run_id": run_id,
                 "anchor": anchors.get(run_id),
                 "verdict": _cell(record, "verdict"),
-                "cells": [(col, _cell(record, col)) for col, _ in SUMMARY_COLUMNS],
-                "full_car_peak": _cell(record, "full_car_peak"),
+                "cells": {c.column: _cell(record, c.column) for c in SUMMARY_COLUMNS},
                 "warnings": _warnings(record.get("warnings")),
             }
         )

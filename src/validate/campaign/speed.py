@@ -1,0 +1,107 @@
+"""The run's speed from the record: the rear-axle hit's delay, or the full car's best fit.
+
+Both work on conditioned windows (:func:`~validate.campaign.simulated.condition`): the delay
+between the front and rear axle hits is ``wheelbase / V``; the full car's sensor response holds
+both hits ``(a + b) / V`` apart, so the speed at which it correlates best with the measured
+event is the run's speed as the model sees it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from validate.axle import AxleDelay, two_hit_delay
+from validate.campaign.manifest import Manifest
+from validate.campaign.sections import FullCarSpec
+from validate.campaign.simulated import condition, simulated_signal
+from validate.errors import ValidateError
+from validate.metrics import align
+from validate.signal import Signal
+
+__all__ = ["SPEED_GRID", "SPEED_TOLERANCE", "full_car_speed", "rear_axle_delay"]
+
+SPEED_TOLERANCE = 0.25
+"""A speed from the axle hits further than this fraction from nominal is not trusted."""
+
+SPEED_GRID = np.linspace(1 - SPEED_TOLERANCE / 2, 1 + SPEED_TOLERANCE / 2, 26)
+"""Relative speeds tried (around nominal) by the full-car speed fit before refining."""
+
+
+def rear_axle_delay(
+    nominal_kmh: float, manifest: Manifest, alignment: Any, warnings: list[str]
+) -> AxleDelay | None:
+    """The rear-axle hit's delay and implied speed, from an aligned window (None when the
+    wheelbase is unknown, the rear hit is not seen, or its speed is implausible)."""
+    if manifest.wheelbase is None or alignment is None:
+        return None
+    try:
+        delay = two_hit_delay(
+            alignment.measured,
+            alignment.simulated,
+            alignment.fs,
+            wheelbase=manifest.wheelbase,
+            expected_delay=manifest.wheelbase / (nominal_kmh / 3.6),
+        )
+    except ValidateError as exc:
+        warnings.append(f"speed from the axle hits not estimated ({exc})")
+        return None
+    if not delay.rear_seen or delay.front_gain == 0:
+        return None
+    if abs(delay.speed_kmh / nominal_kmh - 1) > SPEED_TOLERANCE:
+        warnings.append(
+            f"axle hits {delay.delay_s:.3f} s apart imply {delay.speed_kmh:.1f} "
+            f"km/h, too far from the nominal {nominal_kmh:g} km/h: ignored"
+        )
+        return None
+    return delay
+
+
+def full_car_speed(
+    nominal_kmh: float,
+    manifest: Manifest,
+    spec: FullCarSpec,
+    conditioned: Signal,
+    fs_sim: float,
+    *,
+    pre: float,
+    n_window: int,
+    onset_index: int,
+    duration: float,
+) -> float:
+    """The speed at which the full car's sensor response (both axle hits, (a + b)/V apart)
+    correlates best with the measured event: a grid over ±12.5 % of nominal, then a bounded
+    scalar search between the grid neighbours of the best point."""
+    chain = manifest.processing["chain"]
+
+    def cost(speed: float) -> float:
+        sim, _ = simulated_signal(
+            spec.params,
+            manifest,
+            speed,
+            fs_sim,
+            pre=pre,
+            duration=duration,
+            sensor=spec.sensor,
+            track=spec.bump_track,
+        )
+        window = condition(sim, chain).data[:n_window]
+        fit = align(
+            conditioned.data,
+            window,
+            conditioned.fs,
+            onset_index=onset_index,
+            max_lag_s=manifest.processing["max_lag_s"],
+        )
+        return -fit.correlation
+
+    grid = SPEED_GRID * nominal_kmh
+    costs = [cost(float(v)) for v in grid]
+    k = int(np.argmin(costs))
+    low, high = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+    best = minimize_scalar(
+        cost, bounds=(low, high), method="bounded", options={"xatol": 1e-3 * nominal_kmh}
+    )
+    return float(best.x)

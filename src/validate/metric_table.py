@@ -1,0 +1,378 @@
+"""The metric table: every comparison metric declared once.
+
+Each :class:`Metric` names its results-table column, its label and unit, the computation
+(:class:`Family`) whose result it reads, and optionally its acceptance criterion. Everything
+else derives from :data:`METRICS`: the columns of ``results.csv``/``results.json``, the keys of a
+manifest's ``[acceptance]`` table (:data:`ACCEPTANCE_KEYS`), the pass/fail check
+(:func:`failed_criteria`), the report's summary columns and its per-run metrics table.
+
+Adding a metric is one :class:`Metric` entry here (and, for a new computation, its function
+and one :class:`Family` entry)::
+
+    Metric(column="theil_u", family="errors", attribute="theil_u", label="Theil's U")
+
+Every family is computed from the same aligned pair (:class:`MetricInput`): the measured and the
+simulated window, equally sampled, after the same processing chain.
+"""
+
+from __future__ import annotations
+
+import operator
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from validate.comfort import ComfortResult, Weighting, evaluate
+from validate.errors import ProcessingError, ValidateError
+from validate.iso18571 import iso18571
+from validate.metrics import error_metrics, peak_error, russell, sprague_geers
+
+__all__ = [
+    "ACCEPTANCE_KEYS",
+    "FAMILIES",
+    "METRICS",
+    "Column",
+    "ComfortPair",
+    "Criterion",
+    "Family",
+    "Metric",
+    "MetricInput",
+    "MetricResults",
+    "criterion",
+    "evaluate_metrics",
+    "failed_criteria",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, kw_only=True)
+class MetricInput:
+    """The aligned pair every metric is computed from.
+
+    Attributes
+    ----------
+    measured, simulated : ndarray
+        Equally long windows on one time base (measured = reference first).
+    fs : float
+        Their sampling frequency (Hz).
+    comfort_weighting : str
+        ISO 2631-1 frequency weighting for the ride-comfort family.
+    """
+
+    measured: FloatArray
+    simulated: FloatArray
+    fs: float
+    comfort_weighting: Weighting = "Wk"
+
+
+@dataclass(frozen=True, kw_only=True)
+class ComfortPair:
+    """ISO 2631-1 evaluation of each side of the pair."""
+
+    measured: ComfortResult
+    simulated: ComfortResult
+
+
+def _comfort(pair: MetricInput) -> ComfortPair:
+    return ComfortPair(
+        measured=evaluate(pair.measured, pair.fs, pair.comfort_weighting),
+        simulated=evaluate(pair.simulated, pair.fs, pair.comfort_weighting),
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class Family:
+    """One computation on the aligned pair whose result several metrics read.
+
+    Attributes
+    ----------
+    name : str
+        Key of the result in :attr:`MetricResults.results`.
+    title : str
+        What it is, in words (used in warnings).
+    compute : callable
+        ``compute(pair) -> result`` (a frozen dataclass).
+    required : bool
+        True: a failure (a :class:`~validate.errors.ValidateError`) means the run cannot be
+        compared. False: the family's columns stay empty and a warning says why.
+    """
+
+    name: str
+    title: str
+    compute: Callable[[MetricInput], Any]
+    required: bool = True
+
+
+FAMILIES: tuple[Family, ...] = (
+    Family(
+        name="peak", title="peak error", compute=lambda p: peak_error(p.measured, p.simulated, p.fs)
+    ),
+    Family(
+        name="errors",
+        title="error metrics",
+        compute=lambda p: error_metrics(p.measured, p.simulated),
+    ),
+    Family(
+        name="iso18571",
+        title="ISO/TS 18571 rating",
+        compute=lambda p: iso18571(p.measured, p.simulated, p.fs),
+    ),
+    Family(
+        name="sprague_geers",
+        title="Sprague-Geers",
+        compute=lambda p: sprague_geers(p.measured, p.simulated),
+    ),
+    Family(name="russell", title="Russell", compute=lambda p: russell(p.measured, p.simulated)),
+    Family(name="comfort", title="ride comfort", compute=_comfort, required=False),
+)
+"""The computations, in the order they run."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Criterion:
+    """An acceptance criterion: ``value op limit`` (``|value|`` when ``absolute``).
+
+    Attributes
+    ----------
+    key : str
+        Its key in the manifest's ``[acceptance]`` table.
+    op : {"<=", ">="}
+        How the value must compare with the limit to pass.
+    absolute : bool
+        Compare ``|value|`` (a signed error).
+    label : str
+        The value in words, for the failure message.
+    at_most : float or None
+        Largest limit that makes sense (a rating in [0, 1]); None: no upper bound.
+    """
+
+    key: str
+    op: Literal["<=", ">="]
+    label: str
+    absolute: bool = False
+    at_most: float | None = None
+
+    def passes(self, value: float, limit: float) -> bool:
+        """Whether ``value`` meets ``limit``."""
+        compare = operator.le if self.op == "<=" else operator.ge
+        return bool(compare(abs(value) if self.absolute else value, limit))
+
+    def failure(self, value: float, limit: float) -> str:
+        """The failure in words, e.g. ``"|peak error| 0.210 not <= 0.2"``."""
+        shown = abs(value) if self.absolute else value
+        return f"{self.label} {shown:.3f} not {self.op} {limit:g}"
+
+
+@dataclass(frozen=True, kw_only=True)
+class Column:
+    """A column of the results table.
+
+    Attributes
+    ----------
+    column : str
+        Its name in ``results.csv``.
+    label : str
+        Header in the report (the unit is added from ``unit``).
+    unit : str
+        SI unit (``""``: dimensionless).
+    text : bool
+        A text value (a grade), not a number.
+    summary : bool
+        Shown in the report's summary table.
+    optional : bool
+        Shown there only when some run has a value (the full car's, when configured).
+    """
+
+    column: str
+    label: str
+    unit: str = ""
+    text: bool = False
+    summary: bool = False
+    optional: bool = False
+
+    @property
+    def header(self) -> str:
+        """``label (unit)``, or the label of a dimensionless value."""
+        return f"{self.label} ({self.unit})" if self.unit else self.label
+
+
+@dataclass(frozen=True, kw_only=True)
+class Metric(Column):
+    """A metric: a column whose value is ``attribute`` of the result of ``family``.
+
+    Attributes
+    ----------
+    family : str
+        Name of the :class:`Family` that computes it.
+    attribute : str
+        Dotted attribute path in the family's result (``"measured.a_w"``).
+    criterion : Criterion or None
+        Its acceptance criterion, if it has one.
+    per_run : bool
+        Shown in the report's per-run metrics table (comfort has a table of its own).
+    """
+
+    family: str
+    attribute: str
+    criterion: Criterion | None = None
+    per_run: bool = True
+
+    def read(self, result: Any) -> Any:
+        """This metric's value in a family result."""
+        value = result
+        for name in self.attribute.split("."):
+            value = getattr(value, name)
+        return value.item() if isinstance(value, np.generic) else value
+
+
+_MS2 = "m/s^2"
+
+
+def _metric(
+    column: str, family: str, attribute: str, label: str, unit: str = "", **kw: Any
+) -> Metric:
+    return Metric(column=column, family=family, attribute=attribute, label=label, unit=unit, **kw)
+
+
+_COMFORT = {"summary": True, "per_run": False}
+
+METRICS: tuple[Metric, ...] = (
+    _metric("measured_peak", "peak", "measured_peak", "measured peak", _MS2, summary=True),
+    _metric("simulated_peak", "peak", "simulated_peak", "simulated peak", _MS2, summary=True),
+    _metric("peak_error_abs", "peak", "absolute_error", "peak error S − M", _MS2),
+    _metric(
+        "peak_error_rel", "peak", "relative_error", "peak error (S − M)/M", summary=True,
+        criterion=Criterion(key="peak_error_max", op="<=", label="|peak error|", absolute=True),
+    ),
+    _metric("peak_time_diff_s", "peak", "time_difference_s", "peak time difference", "s"),
+    _metric("rmse", "errors", "rmse", "RMSE", _MS2),
+    _metric("nrmse", "errors", "nrmse", "NRMSE"),
+    _metric(
+        "correlation", "errors", "correlation", "correlation r",
+        criterion=Criterion(key="correlation_min", op=">=", label="correlation", at_most=1.0),
+    ),
+    _metric("theil_u", "errors", "theil_u", "Theil's U"),
+    _metric(
+        "iso18571", "iso18571", "overall", "ISO 18571 rating R", summary=True,
+        criterion=Criterion(key="iso18571_min", op=">=", label="ISO 18571 rating", at_most=1.0),
+    ),
+    _metric("iso18571_grade", "iso18571", "grade", "grade", text=True, summary=True),
+    _metric("iso18571_corridor", "iso18571", "corridor", "ISO 18571 corridor Z"),
+    _metric("iso18571_phase", "iso18571", "phase", "ISO 18571 phase E_P"),
+    _metric("iso18571_magnitude", "iso18571", "magnitude", "ISO 18571 magnitude E_M"),
+    _metric("iso18571_slope", "iso18571", "slope", "ISO 18571 slope E_S"),
+    _metric("iso18571_shift_s", "iso18571", "shift_s", "ISO 18571 phase shift", "s"),
+    _metric("sprague_geers_m", "sprague_geers", "magnitude", "Sprague–Geers M"),
+    _metric("sprague_geers_p", "sprague_geers", "phase", "Sprague–Geers P"),
+    _metric(
+        "sprague_geers_c", "sprague_geers", "comprehensive", "Sprague–Geers C", summary=True,
+        criterion=Criterion(key="sprague_geers_max", op="<=", label="Sprague-Geers C"),
+    ),
+    _metric("russell_m", "russell", "magnitude", "Russell RM"),
+    _metric("russell_p", "russell", "phase", "Russell RP"),
+    _metric(
+        "russell_c", "russell", "comprehensive", "Russell RC",
+        criterion=Criterion(key="russell_max", op="<=", label="Russell C"),
+    ),
+    *(
+        _metric(f"{q}_{side}", "comfort", f"{side}.{q}", f"{name} {side}", unit, **_COMFORT)
+        for q, name, unit in (("a_w", "a_w", _MS2), ("vdv", "VDV", "m/s^1.75"))
+        for side in ("measured", "simulated")
+    ),
+)  # fmt: skip
+"""Every metric, in the order of the results table."""
+
+ACCEPTANCE_KEYS: tuple[str, ...] = tuple(m.criterion.key for m in METRICS if m.criterion)
+"""The keys a manifest's ``[acceptance]`` table may hold, one per metric with a criterion."""
+
+
+def criterion(key: str) -> tuple[Metric, Criterion]:
+    """The metric and criterion of an ``[acceptance]`` key (KeyError for an unknown one)."""
+    for metric in METRICS:
+        if metric.criterion is not None and metric.criterion.key == key:
+            return metric, metric.criterion
+    raise KeyError(key)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class MetricResults:
+    """Every family's result on one aligned pair, and the value of each metric.
+
+    Attributes
+    ----------
+    results : mapping
+        Family name → its result; None for an optional family that could not be computed.
+    values : mapping
+        Metric column → its value (None where its family is missing), for every metric of
+        :data:`METRICS`.
+    """
+
+    results: Mapping[str, Any]
+    values: Mapping[str, Any]
+
+    def __getitem__(self, column: str) -> Any:
+        return self.values[column]
+
+
+def evaluate_metrics(pair: MetricInput) -> tuple[MetricResults, tuple[str, ...]]:
+    """Compute every family of :data:`FAMILIES` on ``pair`` and read every metric.
+
+    Returns
+    -------
+    MetricResults, tuple of str
+        The results, and a warning per optional family that could not be computed.
+
+    Raises
+    ------
+    ValidateError
+        When a required family fails (a constant window, too few samples, ...).
+    """
+    results: dict[str, Any] = {}
+    warnings: list[str] = []
+    for family in FAMILIES:
+        try:
+            results[family.name] = family.compute(pair)
+        except ValidateError as exc:
+            if family.required:
+                raise
+            results[family.name] = None
+            warnings.append(f"{family.title} not evaluated: {exc}")
+    values = {
+        m.column: None if results[m.family] is None else m.read(results[m.family]) for m in METRICS
+    }
+    return MetricResults(results=results, values=values), tuple(warnings)
+
+
+def failed_criteria(values: Mapping[str, Any], acceptance: Mapping[str, float]) -> tuple[str, ...]:
+    """The criteria of ``acceptance`` (``[acceptance]`` key → limit) that ``values`` fail.
+
+    A criterion whose metric has no value (its family failed) fails: a verdict is never
+    given on a metric that was not computed.
+    """
+    failures = []
+    for key, limit in acceptance.items():
+        metric, crit = criterion(key)
+        value = values.get(metric.column)
+        if value is None:
+            failures.append(f"{crit.label} not computed (criterion {crit.op} {limit:g})")
+        elif not crit.passes(float(value), limit):
+            failures.append(crit.failure(float(value), limit))
+    return tuple(failures)
+
+
+def _check_table() -> None:
+    """Import-time consistency: unique columns and keys, every family known."""
+    names = {f.name for f in FAMILIES}
+    columns = [m.column for m in METRICS]
+    if len(set(columns)) != len(columns) or len(set(ACCEPTANCE_KEYS)) != len(ACCEPTANCE_KEYS):
+        raise ProcessingError("the metric table repeats a column or an acceptance key")
+    unknown = {m.family for m in METRICS} - names
+    if unknown:
+        raise ProcessingError(f"metrics of unknown families: {sorted(unknown)}")
+
+
+_check_table()

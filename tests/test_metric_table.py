@@ -1,0 +1,228 @@
+"""The metric table is the one place a metric is declared: results columns, ``[acceptance]``,
+the summary and per-run tables all derive from it, and a row can never drop a value."""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from validate.campaign.results import RESULT_COLUMNS, RESULT_TABLE, RunComparison, result_row
+from validate.campaign.sections import parse_acceptance
+from validate.errors import ValidateError
+from validate.metric_table import (
+    ACCEPTANCE_KEYS,
+    FAMILIES,
+    METRICS,
+    Criterion,
+    MetricInput,
+    evaluate_metrics,
+    failed_criteria,
+)
+from validate.metrics import error_metrics, peak_error, russell, sprague_geers
+from validate.report import views
+
+SRC = Path(__file__).resolve().parents[1] / "src" / "validate"
+
+
+def _pair(n: int = 2000, fs: float = 1000.0) -> MetricInput:
+    t = np.arange(n) / fs
+    m = np.exp(-3 * t) * np.sin(2 * np.pi * 2.0 * t)
+    s = 1.1 * np.exp(-3.2 * t) * np.sin(2 * np.pi * 2.05 * t + 0.05)
+    return MetricInput(measured=m, simulated=s, fs=fs)
+
+
+def test_every_metric_gets_a_value_from_its_own_function():
+    """Values read through the table equal the metric functions called directly."""
+    pair = _pair()
+    results, notes = evaluate_metrics(pair)
+    assert notes == ()
+    m, s = pair.measured, pair.simulated
+    direct = {
+        "peak_error_rel": peak_error(m, s, pair.fs).relative_error,
+        "measured_peak": peak_error(m, s, pair.fs).measured_peak,
+        "nrmse": error_metrics(m, s).nrmse,
+        "correlation": error_metrics(m, s).correlation,
+        "sprague_geers_c": sprague_geers(m, s).comprehensive,
+        "russell_p": russell(m, s).phase,
+    }
+    for column, value in direct.items():
+        assert results[column] == pytest.approx(value, rel=1e-12), column
+    for metric in METRICS:
+        value = results[metric.column]
+        assert value is not None, metric.column
+        assert isinstance(value, str) if metric.text else math.isfinite(value), metric.column
+
+
+def test_columns_and_keys_are_unique_and_ordered():
+    assert len(set(RESULT_COLUMNS)) == len(RESULT_COLUMNS)
+    assert len(set(ACCEPTANCE_KEYS)) == len(ACCEPTANCE_KEYS)
+    metric_columns = [m.column for m in METRICS]
+    start = RESULT_COLUMNS.index(metric_columns[0])
+    assert list(RESULT_COLUMNS[start : start + len(metric_columns)]) == metric_columns
+    assert {m.family for m in METRICS} == {f.name for f in FAMILIES}
+
+
+def test_a_row_has_exactly_the_results_columns(two_runs):
+    """Compared and not-compared runs alike: one value (or None) per column, no other key."""
+    compared, stopped = two_runs
+    for run in (compared, stopped):
+        assert list(result_row(run)) == list(RESULT_COLUMNS)
+    row = result_row(compared)
+    assert all(row[m.column] is not None for m in METRICS)
+    assert all(result_row(stopped)[m.column] is None for m in METRICS)
+
+
+def test_a_value_without_column_is_an_error(two_runs, monkeypatch):
+    """Were a metric computed without a column (or a column left without a value), building
+    the row fails loudly instead of pandas dropping the value silently."""
+    compared, _ = two_runs
+    import validate.campaign.results as results
+
+    monkeypatch.setattr(results, "RESULT_COLUMNS", RESULT_COLUMNS[:-1])
+    with pytest.raises(RuntimeError, match="no value for|no column for"):
+        result_row(compared)
+    monkeypatch.setattr(results, "RESULT_COLUMNS", (*RESULT_COLUMNS, "new_metric"))
+    with pytest.raises(RuntimeError, match="new_metric"):
+        result_row(compared)
+
+
+@given(
+    value=st.floats(-10, 10, allow_nan=False),
+    limit=st.floats(0, 10, allow_nan=False),
+    op=st.sampled_from(["<=", ">="]),
+    absolute=st.booleans(),
+)
+def test_criterion_is_the_stated_inequality(value, limit, op, absolute):
+    crit = Criterion(key="k", op=op, label="x", absolute=absolute)
+    shown = abs(value) if absolute else value
+    expected = shown <= limit if op == "<=" else shown >= limit
+    assert crit.passes(value, limit) is expected
+
+
+def test_every_criterion_reaches_the_verdict(tmp_path):
+    """Each ``[acceptance]`` key parses and fails a run that is just beyond its limit."""
+    results, _ = evaluate_metrics(_pair())
+    for metric in METRICS:
+        crit = metric.criterion
+        if crit is None:
+            continue
+        value = float(results[metric.column])
+        shown = abs(value) if crit.absolute else value
+        limit = shown * (0.9 if crit.op == "<=" else 1.1)
+        if crit.at_most is not None:
+            limit = min(limit, crit.at_most)
+        parsed = parse_acceptance(tmp_path / "campaign.toml", {crit.key: limit})
+        if crit.passes(value, limit):  # a rating at its upper bound cannot fail
+            continue
+        (failure,) = failed_criteria(results.values, parsed)
+        assert crit.label in failure
+        assert failed_criteria(results.values, {crit.key: shown}) == ()
+
+
+def test_bounds_of_a_criterion_are_checked(tmp_path):
+    with pytest.raises(ValidateError, match="iso18571_min must be <= 1"):
+        parse_acceptance(tmp_path / "campaign.toml", {"iso18571_min": 1.5})
+    with pytest.raises(ValidateError, match="unknown key"):
+        parse_acceptance(tmp_path / "campaign.toml", {"peak_error_rel": 0.1})
+
+
+def test_a_missing_metric_fails_its_criterion():
+    """An optional family that could not be computed never passes a criterion on it."""
+    results, _ = evaluate_metrics(_pair())
+    values = {**results.values, "correlation": None}
+    (failure,) = failed_criteria(values, {"correlation_min": 0.5})
+    assert "not computed" in failure
+
+
+def test_comfort_failure_is_a_warning_not_a_stop():
+    """At 100 Hz the W_k weighting up to 80 Hz is not possible: comfort columns stay empty."""
+    pair = _pair(n=400, fs=100.0)
+    results, notes = evaluate_metrics(pair)
+    assert len(notes) == 1 and notes[0].startswith("ride comfort not evaluated")
+    assert results["a_w_measured"] is None
+    assert results["iso18571"] is not None
+
+
+def test_report_tables_derive_from_the_table():
+    summary = [c.column for c in views.SUMMARY_COLUMNS]
+    assert summary == [
+        c.column
+        for c in RESULT_TABLE
+        if c.summary and c.column not in ("run_id", "verdict", "warnings")
+    ]
+    results, _ = evaluate_metrics(_pair())
+    rows = views.metric_rows(results)
+    assert [r["col"] for r in rows] == [m.column for m in METRICS if m.per_run]
+
+
+def _string_literals(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    docstrings = {
+        id(node.body[0].value)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Module | ast.FunctionDef | ast.ClassDef)
+        and node.body
+        and isinstance(node.body[0], ast.Expr)
+    }
+    exports = {
+        id(const)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Assign)
+        and any(isinstance(t, ast.Name) and t.id == "__all__" for t in node.targets)
+        for const in ast.walk(node.value)
+    }
+    skip = docstrings | exports
+    return {
+        n.value
+        for n in ast.walk(tree)
+        if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in skip
+    }
+
+
+DECLARATION_SITES = (
+    "campaign/compare_run.py",
+    "campaign/results.py",
+    "campaign/sections.py",
+    "campaign/compare.py",
+    "report/views.py",
+)
+"""Where a metric used to be listed by hand (the row, the criteria, the acceptance keys, the
+summary columns): none of them may name one again."""
+
+
+def test_no_metric_is_declared_a_second_time():
+    """The modules that build the row, the criteria, ``[acceptance]`` and the summary name no
+    metric column or acceptance key, and no template does as a literal or a row field (they
+    loop over the table). Family
+    names (``"iso18571"``) are keys of the results, not declarations, and are left out."""
+    names = ({m.column for m in METRICS} | set(ACCEPTANCE_KEYS)) - {f.name for f in FAMILIES}
+    offenders = {}
+    for site in DECLARATION_SITES:
+        found = names & _string_literals(SRC / site)
+        if found:
+            offenders[site] = sorted(found)
+    for path in (SRC / "report" / "templates").glob("*.j2"):
+        text = path.read_text(encoding="utf-8")
+        found = {n for n in names if f'"{n}"' in text or f"row.{n}" in text}
+        if found:
+            offenders[path.name] = sorted(found)
+    assert offenders == {}
+
+
+@pytest.fixture(scope="module")
+def two_runs():
+    """A compared and a not-compared run from the report fixture (real metric functions)."""
+    from _report_fixture import make_comparison
+
+    comparison = make_comparison()
+    compared = next(r for r in comparison.runs if r.compared is not None)
+    stopped = next(r for r in comparison.runs if r.compared is None)
+    assert isinstance(compared, RunComparison)
+    return compared, dataclasses.replace(stopped)
