@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
+import scipy.stats
 
 from _campaigns import FS, model_record, write_campaign
 from validate.campaign import ingest
@@ -93,6 +94,14 @@ def test_results_files(two_hit_campaign, tmp_path):
     assert [r["run_id"] for r in doc["runs"]] == ["v20", "v30", "v40a", "v40b"]
     assert doc["runs"][0]["iso18571_grade"] in {"excellent", "good", "fair", "poor"}
     assert doc["runs"][0]["passed"] is None
+    groups = {g["speed_kmh"]: g for g in doc["groups"]}
+    assert groups[40.0]["n"] == 2 and groups[40.0]["vv20_verdict"] == "inconclusive"
+    # two repeats: u_D has 1 dof, u_num (exact) adds a little: k = t_0.975(nu_eff) near 12.7
+    assert 1.0 <= groups[40.0]["dof"] < 1.2
+    assert groups[40.0]["coverage_factor"] == pytest.approx(
+        scipy.stats.t.ppf(0.975, groups[40.0]["dof"])
+    )
+    assert groups[20.0]["vv20_verdict"] is None  # one run: no V&V 20 check
 
 
 def test_model_against_itself_scores_perfectly(tmp_path):

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from scipy import stats
 
 from validate.errors import ProcessingError, ValidateError
 from validate.metrics import (
@@ -16,6 +17,7 @@ from validate.metrics import (
     align,
     correlation,
     corridor,
+    effective_dof,
     error_metrics,
     fraction_inside,
     iso18571,
@@ -398,12 +400,46 @@ def test_validation_uncertainty_hand_values() -> None:
     assert got.u_d == pytest.approx(1 / math.sqrt(3))
     u_val = math.sqrt(0.09 + 0.16 + 1 / 3)
     assert got.u_val == pytest.approx(u_val)
-    assert got.expanded == pytest.approx(2 * u_val)  # 1.5275
-    assert got.within
-    assert got.model_error_interval == pytest.approx((1 - 2 * u_val, 1 + 2 * u_val))
-    far = validation_uncertainty(12.0, [9.0, 10.0, 11.0], u_num=0.3, u_input=0.4)
-    assert not far.within
-    assert validation_uncertainty(12.0, [9.0, 10.0, 11.0], u_input=1.0, k=3.0).within
+    # Welch-Satterthwaite by hand: only u_D has finite dof (n - 1 = 2)
+    nu = u_val**4 / ((1 / 3) ** 2 / 2)
+    assert got.dof == pytest.approx(nu)
+    k = stats.t.ppf(0.975, nu)
+    assert got.k == pytest.approx(k)
+    assert got.expanded == pytest.approx(k * u_val)
+    assert got.within and got.verdict == "within"
+    assert got.model_error_interval == pytest.approx((1 - k * u_val, 1 + k * u_val))
+    far = validation_uncertainty(13.0, [9.0, 10.0, 11.0], u_num=0.3, u_input=0.4)
+    assert not far.within and far.verdict == "exceeds"
+    fixed = validation_uncertainty(12.0, [9.0, 10.0, 11.0], u_input=1.0, k=3.0)
+    assert fixed.k == 3.0 and fixed.coverage is None and fixed.within
+
+
+def test_two_repeats_are_inconclusive_with_the_t_factor_of_one_dof() -> None:
+    """n = 2: one degree of freedom, k = t_0.975(1) = 12.71 (GUM Annex G), and whatever the
+    numbers the V&V 20 verdict is inconclusive."""
+    got = validation_uncertainty(5.0, [1.0, 1.1])
+    assert got.dof == pytest.approx(1.0)
+    assert got.k == pytest.approx(12.706204736174705)
+    assert got.verdict == "inconclusive"
+
+
+@given(
+    u=st.lists(st.floats(1e-3, 10.0), min_size=1, max_size=4),
+    nu=st.lists(st.floats(1.0, 50.0), min_size=4, max_size=4),
+)
+def test_effective_dof_bounds(u: list[float], nu: list[float]) -> None:
+    """nu_eff lies between the smallest nu_i and their sum (GUM G.4), and equals nu for one
+    term."""
+    terms = list(zip(u, nu, strict=False))
+    got = effective_dof(terms)
+    assert min(n for _, n in terms) * (1 - 1e-12) <= got <= sum(n for _, n in terms) * (1 + 1e-12)
+    assert effective_dof(terms[:1]) == pytest.approx(terms[0][1])
+
+
+def test_exact_terms_give_the_normal_factor() -> None:
+    got = validation_uncertainty(1.0, [1.0, 1.0, 1.0], u_input=0.1)  # u_D = 0
+    assert math.isinf(got.dof)
+    assert got.k == pytest.approx(stats.norm.ppf(0.975))
 
 
 @pytest.mark.parametrize(
@@ -415,6 +451,8 @@ def test_validation_uncertainty_hand_values() -> None:
         ((1.0, [1.0, 2.0]), {"u_num": -0.1}, "u_num"),
         ((1.0, [1.0, 2.0]), {"u_input": math.nan}, "u_input"),
         ((1.0, [1.0, 2.0]), {"k": -1.0}, "k must"),
+        ((1.0, [1.0, 2.0]), {"coverage": 1.0}, "coverage"),
+        ((1.0, [1.0, 2.0]), {"dof_input": 0.0}, "dof_input"),
     ],
 )
 def test_validation_uncertainty_bad_input(args: tuple, kwargs: dict, match: str) -> None:

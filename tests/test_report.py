@@ -17,7 +17,7 @@ import pytest
 from _report_fixture import HOSTILE, default_specs, make_comparison
 from validate.campaign.results import VERDICTS, CampaignComparison
 from validate.report import MISSING, SIGNIFICANT_DIGITS, format_number, render, run_anchor
-from validate.report.format import anchor_ids, format_value, verdict
+from validate.report.format import anchor_ids, format_uncertain, format_value, verdict
 from validate.report.render import render_run
 from validate.report.views import SUMMARY_COLUMNS
 
@@ -200,6 +200,22 @@ def test_verdicts(comparison: CampaignComparison, page: Page) -> None:
         assert verdict(name) == name
 
 
+@pytest.mark.parametrize(
+    ("value", "u", "text"),
+    [
+        (5.045, 0.08719, "5.045 ± 0.087"),  # the issue's "5.045 ± 0.08719"
+        (12.3456, 1.26, "12.3 ± 1.3"),
+        (0.04906, 0.0996, "0.05 ± 0.10"),  # rounding up adds a digit: still two significant
+        (-0.0004, 0.02, "0.000 ± 0.020"),  # no negative zero
+        (1234.5, 37.0, "1234 ± 37"),
+        (2.5, None, "2.5"),
+        (None, 0.1, "—"),
+    ],
+)
+def test_format_uncertain_follows_gum_7_2_6(value, u, text) -> None:
+    assert format_uncertain(value, u) == text
+
+
 def test_format_number() -> None:
     assert format_number(1.23456) == "1.235"
     assert format_number(-0.0712345) == "-0.07123"
@@ -269,10 +285,13 @@ def test_repeated_runs_section(comparison: CampaignComparison, html: str) -> Non
     group = next(g for g in comparison.groups if len(g.run_ids) >= 2)
     assert group.uncertainty is not None
     part = html[html.index('id="repeats"') : html.index('id="runs"')]
-    assert format_number(group.uncertainty.error) in part
-    assert format_number(group.uncertainty.u_val) in part
+    u = group.uncertainty
+    assert format_uncertain(u.error, u.expanded) in part  # GUM 7.2.6 rounding
+    assert format_number(u.u_val, 2) in part
     assert format_number(100 * group.simulation_inside) in part
-    assert ("no: the model" in part) != group.uncertainty.within
+    assert f'data-vv20="{u.verdict}"' in part
+    assert u.verdict == ("inconclusive" if u.n < 3 else "within" if u.within else "exceeds")
+    assert part.count("data-vv20=") == sum(g.uncertainty is not None for g in comparison.groups)
     assert part.count("<svg") == 1
 
 

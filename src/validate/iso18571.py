@@ -15,7 +15,6 @@ References
 from __future__ import annotations
 
 from dataclasses import dataclass
-from fractions import Fraction
 from typing import Literal
 
 import numpy as np
@@ -23,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import signal as _sps
 
 from validate.errors import ProcessingError
-from validate.processing import check_array, check_fs
+from validate.processing import check_array, check_fs, resample_ratio
 
 __all__ = [
     "ISO18571_FS",
@@ -159,17 +158,12 @@ def iso18571_grade(rating: float) -> Grade:
 
 
 def _resample_to_iso(x: FloatArray, fs: float) -> FloatArray:
-    """Resample `x` from `fs` to 10 kHz with a polyphase anti-aliasing filter."""
+    """Resample `x` from `fs` to 10 kHz with a polyphase anti-aliasing filter (the ratio of
+    :func:`validate.processing.resample_ratio`; the edges padded linearly)."""
     if fs == ISO18571_FS:
         return x
-    ratio = Fraction(ISO18571_FS / fs).limit_denominator(10_000)
-    if abs(float(ratio) * fs - ISO18571_FS) > 1e-6 * ISO18571_FS:
-        msg = (
-            f"fs: cannot resample {fs} Hz to 10 kHz with a rational factor "
-            f"(best {ratio.numerator}/{ratio.denominator} gives {float(ratio) * fs} Hz)"
-        )
-        raise ProcessingError(msg)
-    return _sps.resample_poly(x, ratio.numerator, ratio.denominator, padtype="line")
+    up, down = resample_ratio(fs, ISO18571_FS)
+    return _sps.resample_poly(x, up, down, padtype="line")
 
 
 def _corridor_score(

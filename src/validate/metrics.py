@@ -42,15 +42,20 @@ from validate.iso18571 import (
     iso18571_grade,
 )
 from validate.repeated import (
+    MIN_REPEATS,
+    VV20_VERDICTS,
     Corridor,
     ValidationUncertainty,
     corridor,
+    effective_dof,
     fraction_inside,
     validation_uncertainty,
 )
 
 __all__ = [
     "ISO18571_FS",
+    "MIN_REPEATS",
+    "VV20_VERDICTS",
     "Alignment",
     "Corridor",
     "ErrorMetrics",
@@ -63,6 +68,7 @@ __all__ = [
     "correlation",
     "corridor",
     "dtw_band",
+    "effective_dof",
     "error_metrics",
     "fraction_inside",
     "iso18571",

@@ -10,15 +10,19 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy import stats
 
 from validate.errors import ProcessingError
 
 FloatArray = NDArray[np.float64]
 
 __all__ = [
+    "MIN_REPEATS",
+    "VV20_VERDICTS",
     "Corridor",
     "ValidationUncertainty",
     "corridor",
+    "effective_dof",
     "fraction_inside",
     "validation_uncertainty",
 ]
@@ -74,7 +78,7 @@ class ValidationUncertainty:
     u_val : float
         Validation standard uncertainty √(u_num² + u_input² + u_D²).
     k : float
-        Coverage factor.
+        Coverage factor: the Student-t quantile for ``coverage`` at ``dof`` (or as given).
     expanded : float
         k·u_val.
     model_error_interval : tuple of float
@@ -96,6 +100,13 @@ class ValidationUncertainty:
     expanded: float
     model_error_interval: tuple[float, float]
     within: bool
+    dof: float
+    """Effective degrees of freedom of u_val (Welch–Satterthwaite; inf: all terms exact)."""
+    coverage: float | None
+    """Coverage probability of k·u_val (None when the caller fixed k)."""
+    verdict: str
+    """One of :data:`VV20_VERDICTS`: ``inconclusive`` below :data:`MIN_REPEATS` measurements,
+    else ``within`` (|E| ≤ k·u_val) or ``exceeds``."""
 
 
 def corridor(histories: Sequence[ArrayLike] | NDArray[Any], k: float = 2.0) -> Corridor:
@@ -158,13 +169,49 @@ def fraction_inside(band: Corridor, simulated: ArrayLike) -> float:
     return float(np.mean((s >= band.lower) & (s <= band.upper)))
 
 
+MIN_REPEATS = 3
+"""Fewer repeated measurements than this make the V&V 20 check ``inconclusive``: with two, s
+has one degree of freedom and the 95 % coverage factor is t = 12.7 (GUM Annex G)."""
+
+VV20_VERDICTS = ("within", "exceeds", "inconclusive")
+"""The outcome of the V&V 20 check at one speed."""
+
+
+def effective_dof(terms: Sequence[tuple[float, float]]) -> float:
+    r"""Welch–Satterthwaite effective degrees of freedom of a combined standard uncertainty.
+
+    Parameters
+    ----------
+    terms : sequence of (u_i, nu_i)
+        Each standard uncertainty and its degrees of freedom (``inf`` for a term known
+        exactly, e.g. a Type B estimate taken as reliable).
+
+    Notes
+    -----
+    GUM (JCGM 100:2008) G.4.1:
+
+    .. math::
+        \nu_{eff} = \frac{u_c^4}{\sum_i u_i^4 / \nu_i}, \quad u_c^2 = \sum_i u_i^2 .
+
+    Returns ``inf`` when every term with a finite ν is zero.
+    """
+    total = sum(u * u for u, _ in terms)
+    denominator = sum(u**4 / nu for u, nu in terms if math.isfinite(nu) and u > 0)
+    if denominator == 0:
+        return math.inf
+    return float(total**2 / denominator)
+
+
 def validation_uncertainty(
     simulated_value: float,
     measured_values: ArrayLike,
     *,
     u_num: float = 0.0,
     u_input: float = 0.0,
-    k: float = 2.0,
+    dof_num: float = math.inf,
+    dof_input: float = math.inf,
+    coverage: float = 0.95,
+    k: float | None = None,
 ) -> ValidationUncertainty:
     """Comparison error E and validation uncertainty u_val in the spirit of ASME V&V 20.
 
@@ -179,8 +226,12 @@ def validation_uncertainty(
     u_input : float
         Standard uncertainty of S caused by uncertain inputs (parameters, speed, bump),
         as propagated by the caller.
-    k : float
-        Coverage factor for the check (2 ≈ 95 % for a normal distribution).
+    dof_num, dof_input : float
+        Degrees of freedom of ``u_num`` and ``u_input`` (``inf``: taken as exact).
+    coverage : float
+        Coverage probability of the interval (0.95).
+    k : float, optional
+        A fixed coverage factor instead of the Student-t quantile.
 
     Returns
     -------
@@ -201,14 +252,18 @@ def validation_uncertainty(
     check :math:`|E| \\le k u_{val}` says the model error is within the noise level of the
     validation. Here u_D is the standard uncertainty of the *mean* of the repeated
     measurements (scatter only: no systematic sensor or calibration term unless the caller
-    adds it to `u_input`). Assumptions: the error sources are independent (no correlation
-    terms), normally distributed so that k = 2 is ≈ 95 % coverage, and `u_input` is taken
-    as given (not propagated here).
+    adds it to `u_input`), with n − 1 degrees of freedom. The coverage factor is the
+    Student-t quantile :math:`k = t_{(1+p)/2}(\\nu_{eff})` for the Welch–Satterthwaite
+    degrees of freedom of u_val (:func:`effective_dof`), so a small number of repeats widens
+    the interval as GUM Annex G requires; below :data:`MIN_REPEATS` measurements the verdict
+    is ``inconclusive`` whatever the numbers. The error sources are taken as independent.
 
     References
     ----------
-    .. [1] ASME V&V 20-2009, sections 1–2.
+    .. [1] ASME V&V 20-2009, sections 1–2 and 7.
+    .. [2] JCGM 100:2008 (GUM), Annex G.
     """
+    k_given = k is not None
     d = np.asarray(measured_values, dtype=np.float64).ravel()
     if d.size < 2:
         msg = f"validation_uncertainty: expected at least 2 measured values, found {d.size}"
@@ -217,16 +272,31 @@ def validation_uncertainty(
     if not (np.all(np.isfinite(d)) and np.isfinite(s_val)):
         msg = "validation_uncertainty: the values hold NaN or inf"
         raise ProcessingError(msg)
-    for name, v in (("u_num", u_num), ("u_input", u_input), ("k", k)):
+    for name, v in (("u_num", u_num), ("u_input", u_input), ("k", 0.0 if k is None else k)):
         if not np.isfinite(v) or v < 0:
             msg = f"validation_uncertainty: {name} must be a finite number >= 0, found {v}"
             raise ProcessingError(msg)
+    for name, v in (("dof_num", dof_num), ("dof_input", dof_input)):
+        if math.isnan(v) or v <= 0:
+            msg = f"validation_uncertainty: {name} must be > 0 (inf: exact), found {v}"
+            raise ProcessingError(msg)
+    if not 0 < coverage < 1:
+        msg = f"validation_uncertainty: coverage must lie in (0, 1), found {coverage}"
+        raise ProcessingError(msg)
     mean = float(d.mean())
     std = float(d.std(ddof=1))
     u_d = std / math.sqrt(d.size)
     u_val = math.sqrt(u_num**2 + u_input**2 + u_d**2)
+    dof = effective_dof([(u_d, d.size - 1), (u_num, dof_num), (u_input, dof_input)])
+    if k is None:
+        k = (
+            float(stats.t.ppf((1 + coverage) / 2, dof))
+            if math.isfinite(dof)
+            else float(stats.norm.ppf((1 + coverage) / 2))
+        )
     error = s_val - mean
     expanded = k * u_val
+    within = abs(error) <= expanded
     return ValidationUncertainty(
         simulated=s_val,
         measured_mean=mean,
@@ -240,5 +310,8 @@ def validation_uncertainty(
         k=float(k),
         expanded=expanded,
         model_error_interval=(error - expanded, error + expanded),
-        within=abs(error) <= expanded,
+        within=within,
+        dof=dof,
+        coverage=None if k_given else coverage,
+        verdict="inconclusive" if d.size < MIN_REPEATS else ("within" if within else "exceeds"),
     )

@@ -409,11 +409,34 @@ def _records(table: pd.DataFrame) -> list[dict[str, Any]]:
     ]
 
 
+def group_record(group: SpeedGroup) -> dict[str, Any]:
+    """One speed group of ``results.json``: its runs, peaks and the ASME V&V 20 check
+    (``n``, ``error``, ``u_val``, ``dof`` (null when infinite), ``coverage_factor``,
+    ``vv20_verdict`` — one of
+    :data:`~validate.metrics.VV20_VERDICTS`, null with a single run)."""
+    u = group.uncertainty
+    return {
+        "speed_kmh": group.speed_kmh,
+        "run_ids": list(group.run_ids),
+        "n": len(group.run_ids),
+        "measured_peak_mean": _jsonable(group.measured_peak_mean),
+        "measured_peak_std": _jsonable(group.measured_peak_std),
+        "simulated_peak": _jsonable(group.simulated_peak),
+        "error": None if u is None else _jsonable(u.error),
+        "u_val": None if u is None else _jsonable(u.u_val),
+        "dof": None if u is None else _jsonable(u.dof),
+        "coverage": None if u is None else u.coverage,
+        "coverage_factor": None if u is None else _jsonable(u.k),
+        "vv20_verdict": None if u is None else u.verdict,
+    }
+
+
 def results_files(comparison: CampaignComparison) -> dict[str, bytes]:
     """The contents of ``results.csv`` and ``results.json``, by file name.
 
     ``results.json`` is ``{"campaign", "title", "software_version", "created_at", "runs":
-    [row, ...], "calibrated": null | {"source", "vehicle", "runs"}}``; everything but
+    [row, ...], "groups": [:func:`group_record`, ...], "calibrated": null | {"source",
+    "vehicle", "runs"}}``; everything but
     ``created_at`` is the same for the same inputs.
     """
     csv_text = comparison.table.to_csv(index=False, float_format="%.10g")
@@ -430,6 +453,7 @@ def results_files(comparison: CampaignComparison) -> dict[str, bytes]:
         "software_version": comparison.software_version,
         "created_at": comparison.created_at,
         "runs": _records(comparison.table),
+        "groups": [group_record(g) for g in comparison.groups],
         "calibrated": calibrated,
     }
     return {

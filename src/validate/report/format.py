@@ -19,6 +19,7 @@ __all__ = [
     "anchor_ids",
     "clean_text",
     "format_number",
+    "format_uncertain",
     "format_value",
     "is_missing",
     "run_anchor",
@@ -76,6 +77,33 @@ def format_number(value: Any, digits: int = SIGNIFICANT_DIGITS) -> str:
         return "inf" if x > 0 else "-inf"
     out = format(x, f".{digits}g")
     return "0" if out == "-0" else out
+
+
+def format_uncertain(value: Any, uncertainty: Any, digits: int = 2) -> str:
+    """``value ± uncertainty`` rounded as GUM 7.2.6 asks: the uncertainty to ``digits``
+    significant digits, the value to the same decimal place (``5.045 ± 0.08719`` prints as
+    ``5.045 ± 0.087``; ``12.3456 ± 1.26`` as ``12.3 ± 1.3``).
+
+    A missing value prints :data:`MISSING`; a missing, zero or infinite uncertainty leaves
+    the value at :data:`SIGNIFICANT_DIGITS` and prints the uncertainty as is.
+    """
+    if is_missing(value):
+        return MISSING
+    if is_missing(uncertainty):
+        return format_number(value)
+    u = float(uncertainty)
+    if u == 0 or not math.isfinite(u):
+        return f"{format_number(value)} ± {format_number(u)}"
+    place = digits - 1 - math.floor(math.log10(abs(u)))
+    u_rounded = round(u, place)
+    if u_rounded and math.floor(math.log10(abs(u_rounded))) > math.floor(math.log10(abs(u))):
+        place -= 1  # 0.0996 -> 0.10: still two significant digits
+        u_rounded = round(u, place)
+    decimals = max(place, 0)
+    x = round(float(value), place) + 0.0  # + 0.0: no "-0"
+    if x == 0:
+        x = 0.0
+    return f"{x:.{decimals}f} ± {u_rounded:.{decimals}f}"
 
 
 def format_value(value: Any) -> str:
