@@ -13,6 +13,10 @@ UPSAMPLE = 64
 FS = 2048.0
 PARAMS = QuarterCarParams.seed_table_5_1()
 BUMP = HalfSineBump(height=0.05, length=0.4)
+"""The bump of the synthetic campaigns: the linear tire leaves the road on it (at 20-50 km/h),
+so their runs are ``outside_validity`` unless a test chooses a lower bump (``height``)."""
+LOW_BUMP_HEIGHT = 0.02
+"""A bump the linear tire stays on at 20-50 km/h (unloading at most 3.7 kN of 4.1 kN)."""
 HEAD = """\
 [campaign]
 name = "synthetic"
@@ -28,7 +32,7 @@ wheelbase = {wheelbase}
 
 [road]
 type = "half_sine_bump"
-height = 0.05
+height = {height}
 length = 0.4
 """
 
@@ -43,12 +47,14 @@ def model_record(
     rear: float = 0.0,
     wheelbase: float = 2.85,
     engine: float = 0.0,
+    height: float = BUMP.height,
 ) -> np.ndarray:
     """A record at FS holding the quarter car's sprung acceleration with the bump met at
     ``bump_time`` (any real time: the model is sampled exactly at UPSAMPLE * FS and picked
     at the right fractional offset), plus a rear-axle hit scaled by ``rear``."""
     fine = FS * UPSAMPLE
-    response = simulate(PARAMS, BUMP, speed_kmh, fs=fine, duration=duration)
+    bump = HalfSineBump(height=height, length=BUMP.length)
+    response = simulate(PARAMS, bump, speed_kmh, fs=fine, duration=duration)
     a = response["sprung_acceleration"].to_numpy()
     n = int(duration * FS)
     t = np.arange(n) / FS
@@ -67,12 +73,17 @@ def model_record(
 
 
 def write_campaign(
-    root: Path, runs: list[dict], *, wheelbase: float = 2.85, extra: str = ""
+    root: Path,
+    runs: list[dict],
+    *,
+    wheelbase: float = 2.85,
+    extra: str = "",
+    height: float = BUMP.height,
 ) -> Path:
     """Write NVGate files (in g) for ``runs`` = [{"id", "nominal", "data"}] and the manifest."""
     raw = root / "raw"
     raw.mkdir(parents=True, exist_ok=True)
-    text = HEAD.format(wheelbase=wheelbase) + extra
+    text = HEAD.format(wheelbase=wheelbase, height=height) + extra
     for run in runs:
         name = f"{run['id']}.txt"
         write_text(raw / name, nvgate_text([run["data"] / 9.80665], fs=FS))

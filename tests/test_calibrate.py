@@ -72,7 +72,7 @@ def synthetic_campaign(
     rng = np.random.default_rng(seed)
     raw = root / "raw"
     raw.mkdir(parents=True, exist_ok=True)
-    text = HEAD.format(wheelbase=2.85) + extra
+    text = HEAD.format(wheelbase=2.85, height=BUMP.height) + extra
     records = [
         (
             f"v{k}_{v:g}",
@@ -332,7 +332,8 @@ def test_campaign_without_ingested_runs(tmp_path):
     data = truth_record(TRUTH, 30, bump_time=1.0, duration=4.0, rng=rng, noise=0.05)
     write_text(root / "raw" / "a.txt", nvgate_text([data / 9.80665], fs=FS))
     text = (
-        HEAD.format(wheelbase=2.85) + '\n[[runs]]\nid = "a"\nspeed_kmh = 30\nfile = "raw/a.txt"\n'
+        HEAD.format(wheelbase=2.85, height=BUMP.height)
+        + '\n[[runs]]\nid = "a"\nspeed_kmh = 30\nfile = "raw/a.txt"\n'
     )
     (root / "campaign.toml").write_text(text, encoding="utf-8")
     with pytest.raises(CampaignError, match="nothing ingested"):

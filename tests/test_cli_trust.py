@@ -11,7 +11,7 @@ import warnings
 import numpy as np
 import pytest
 
-from _campaigns import model_record, write_campaign
+from _campaigns import LOW_BUMP_HEIGHT, model_record, write_campaign
 from _files import nvgate_text, write_text
 from validate import cli
 from validate.alignment import align
@@ -75,8 +75,12 @@ def test_a_constant_simulated_window_is_named_as_such():
 
 def test_control_and_bidi_characters_never_reach_the_report(tmp_path):
     """Was: a NUL and U+202E (right-to-left override) from the title in index.html."""
-    record = model_record(30.0, bump_time=1.5, duration=4.0, rng=np.random.default_rng(2))
-    root = write_campaign(tmp_path / "c", [{"id": "v30", "nominal": 30, "data": record}])
+    record = model_record(
+        30.0, bump_time=1.5, duration=4.0, rng=np.random.default_rng(2), height=LOW_BUMP_HEIGHT
+    )
+    root = write_campaign(
+        tmp_path / "c", [{"id": "v30", "nominal": 30, "data": record}], height=LOW_BUMP_HEIGHT
+    )
     manifest = root / "campaign.toml"
     evil = "Synthetic\\u0000 runs \\u202Efdp.exe\\u2066x\\u0007"
     manifest.write_text(manifest.read_text().replace("Synthetic runs from the quarter car", evil))

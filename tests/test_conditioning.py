@@ -12,11 +12,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from _campaigns import FS, model_record, write_campaign
+from _campaigns import FS, LOW_BUMP_HEIGHT, model_record, write_campaign
 from validate.campaign import ingest
 from validate.campaign.compare import compare
-from validate.campaign.simulated import ANALYSIS_FS_MIN
 from validate.campaign.manifest import load_manifest
+from validate.campaign.simulated import ANALYSIS_FS_MIN
 from validate.errors import ManifestError
 
 CORNER = 20.0
@@ -50,16 +50,22 @@ def campaign(tmp_path_factory):
         {
             "id": "v25",
             "nominal": 25,
-            "data": model_record(25.5, bump_time=1.7, duration=4.5, rng=rng),
+            "data": model_record(
+                25.5, bump_time=1.7, duration=4.5, rng=rng, height=LOW_BUMP_HEIGHT
+            ),
         },
         {
             "id": "v45",
             "nominal": 45,
-            "data": model_record(39.0, bump_time=2.1, duration=4.5, rng=rng),
+            "data": model_record(
+                39.0, bump_time=2.1, duration=4.5, rng=rng, height=LOW_BUMP_HEIGHT
+            ),
         },
     ]
     extra = "\n[acceptance]\npeak_error_max = 0.02\niso18571_min = 0.9\n"
-    root = write_campaign(tmp_path_factory.mktemp("cond") / "c", runs, extra=extra)
+    root = write_campaign(
+        tmp_path_factory.mktemp("cond") / "c", runs, extra=extra, height=LOW_BUMP_HEIGHT
+    )
     ingest(root)
     _manifest(root, CHAIN.format(corner=CORNER))
     return root, compare(root)

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from _campaigns import model_record, write_campaign
+from _campaigns import LOW_BUMP_HEIGHT, model_record, write_campaign
 from validate.campaign.results import RESULT_COLUMNS
 from validate.cli import main
 
@@ -73,11 +73,13 @@ def test_report_command(tmp_path, capsys, monkeypatch):
         {
             "id": f"r{k}",
             "nominal": v,
-            "data": model_record(v, bump_time=2.0 + 0.3 * k, duration=5.0, rng=rng),
+            "data": model_record(
+                v, bump_time=2.0 + 0.3 * k, duration=5.0, rng=rng, height=LOW_BUMP_HEIGHT
+            ),
         }
         for k, v in enumerate((20, 40))
     ]
-    root = write_campaign(tmp_path / "camp", runs)
+    root = write_campaign(tmp_path / "camp", runs, height=LOW_BUMP_HEIGHT)
     monkeypatch.chdir(tmp_path)
     assert main(["report", "--quiet", str(root)]) == 0  # ingests first
     index = tmp_path / "reports" / "synthetic" / "index.html"

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from _campaigns import model_record, write_campaign
+from _campaigns import LOW_BUMP_HEIGHT, model_record, write_campaign
 from validate.campaign.results import VERDICTS
 from validate.cli import main
 
@@ -18,7 +18,7 @@ from validate.cli import main
 @pytest.fixture(scope="module")
 def records():
     rng = np.random.default_rng(12)
-    good = model_record(30.0, bump_time=1.6, duration=4.0, rng=rng)
+    good = model_record(30.0, bump_time=1.6, duration=4.0, rng=rng, height=LOW_BUMP_HEIGHT)
     noise = 0.02 * rng.standard_normal(good.size)  # no bump: cannot be compared
     return good, noise
 
@@ -29,7 +29,7 @@ def _campaign(root: Path, records, *, acceptance: str = "", noise_run: bool = Fa
     if noise_run:
         runs.append({"id": "quiet", "nominal": 30, "data": noise})
     extra = f"\n[acceptance]\n{acceptance}\n" if acceptance else ""
-    return write_campaign(root, runs, extra=extra)
+    return write_campaign(root, runs, extra=extra, height=LOW_BUMP_HEIGHT)
 
 
 def _verdicts(out: Path) -> dict[str, str]:
@@ -54,7 +54,7 @@ def test_no_criteria_exits_0(tmp_path, records):
     root = _campaign(tmp_path / "c", records)
     out = tmp_path / "out"
     assert main(["report", "--quiet", "--out", str(out), str(root)]) == 0
-    assert _verdicts(out) == {"v30": "no criteria"}
+    assert _verdicts(out) == {"v30": "no_criteria"}
 
 
 def test_failed_criteria_exit_1_unless_allowed(tmp_path, records, capsys):
@@ -72,16 +72,16 @@ def test_failed_criteria_exit_1_unless_allowed(tmp_path, records, capsys):
 
 @pytest.mark.parametrize("acceptance", ["", "peak_error_max = 0.5"])
 def test_a_run_that_cannot_be_compared_exits_1(tmp_path, records, acceptance, capsys):
-    """Was: verdict "no criteria" and exit 0 although [acceptance] exists."""
+    """Was: verdict "no_criteria" and exit 0 although [acceptance] exists."""
     root = _campaign(tmp_path / "c", records, acceptance=acceptance, noise_run=True)
     out = tmp_path / "out"
     assert main(["report", "--quiet", "--out", str(out), str(root)]) == 1
     verdicts = _verdicts(out)
-    assert verdicts["quiet"] == "not compared"
-    assert verdicts["v30"] == ("pass" if acceptance else "no criteria")
-    assert "1 not compared" in capsys.readouterr().out
+    assert verdicts["quiet"] == "not_compared"
+    assert verdicts["v30"] == ("pass" if acceptance else "no_criteria")
+    assert "1 not_compared" in capsys.readouterr().out
     html = (out / "index.html").read_text(encoding="utf-8")
-    assert "not compared" in html
+    assert "not_compared" in html
 
 
 def test_a_chain_that_fails_on_a_record_is_not_compared(tmp_path, records):
@@ -94,7 +94,7 @@ def test_a_chain_that_fails_on_a_record_is_not_compared(tmp_path, records):
     )
     out = tmp_path / "out"
     assert main(["report", "--quiet", "--out", str(out), str(root)]) == 1
-    assert _verdicts(out) == {"v30": "not compared"}
+    assert _verdicts(out) == {"v30": "not_compared"}
     doc = json.loads((out / "results.json").read_text())
     assert "Nyquist" in doc["runs"][0]["warnings"]
 
@@ -127,8 +127,61 @@ def test_report_jobs_runs_in_worker_processes(tmp_path, records, monkeypatch):
     monkeypatch.setattr(compare_module, "ProcessPoolExecutor", Spy)
     good, _ = records
     runs = [{"id": f"v30{k}", "nominal": 30, "data": good} for k in "ab"]
-    root = write_campaign(tmp_path / "c", runs)
+    root = write_campaign(tmp_path / "c", runs, height=LOW_BUMP_HEIGHT)
     out = tmp_path / "out"
     assert main(["report", "--quiet", "--jobs", "2", "--out", str(out), str(root)]) == 0
     assert pools == [2]
-    assert _verdicts(out) == {"v30a": "no criteria", "v30b": "no criteria"}
+    assert _verdicts(out) == {"v30a": "no_criteria", "v30b": "no_criteria"}
+
+
+@pytest.fixture(scope="module")
+def lifting_record():
+    """A record of the linear quarter car over the 5 cm bump, where its tire would leave the
+    road (unloading 9.3 kN against a static 4.1 kN at 30 km/h)."""
+    return model_record(30.0, bump_time=1.6, duration=4.0, rng=np.random.default_rng(4))
+
+
+def _lifting_campaign(root: Path, record, model: str = "") -> Path:
+    extra = "\n[acceptance]\npeak_error_max = 0.5\n" + (f"\n[model]\n{model}\n" if model else "")
+    return write_campaign(root, [{"id": "v30", "nominal": 30, "data": record}], extra=extra)
+
+
+def test_lift_off_under_the_linear_tire_is_outside_validity(tmp_path, lifting_record, capsys):
+    """Was: "pass" (exit 0) with a warning, although the linear tire pulled the wheel down in
+    the compared window. Now the verdict is outside_validity, exit 1 (0 with --allow-fail), and
+    the summary, results files and exit code agree."""
+    root = _lifting_campaign(tmp_path / "c", lifting_record)
+    out = tmp_path / "out"
+    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 1
+    assert _verdicts(out) == {"v30": "outside_validity"}
+    assert "1 outside_validity" in capsys.readouterr().out
+    html = (out / "index.html").read_text(encoding="utf-8")
+    assert "1 outside_validity" in html and "inside the compared window" in html
+    assert main(["report", "--quiet", "--allow-fail", "--out", str(out), str(root)]) == 0
+
+
+@pytest.mark.parametrize("tire", ["unilateral", "auto"])
+def test_a_tire_that_may_leave_the_road_is_inside_its_validity(tmp_path, lifting_record, tire):
+    """With [model] tire = "unilateral" or "auto" the wheel's contact loss is simulated, the
+    run is compared against its criteria, and the simulated peak differs from the linear one
+    (the unilateral tire cannot pull: the thesis' example drops 13 % at 30 km/h)."""
+    linear = _lifting_campaign(tmp_path / "lin", lifting_record)
+    other = _lifting_campaign(tmp_path / tire, lifting_record, f'tire = "{tire}"')
+    assert (
+        main(["report", "--quiet", "--allow-fail", "--out", str(tmp_path / "o1"), str(linear)]) == 0
+    )
+    assert main(["report", "--quiet", "--out", str(tmp_path / "o2"), str(other)]) == 0
+    assert _verdicts(tmp_path / "o2") == {"v30": "pass"}
+    peaks = [
+        pd.read_csv(tmp_path / o / "results.csv")["simulated_peak"].iloc[0] for o in ("o1", "o2")
+    ]
+    assert peaks[1] < 0.95 * peaks[0]
+    html = (tmp_path / "o2" / "index.html").read_text(encoding="utf-8")
+    assert "unilateral tire" in html
+
+
+def test_an_unknown_tire_is_bad_input(tmp_path, lifting_record, capsys):
+    root = _lifting_campaign(tmp_path / "c", lifting_record, 'tire = "rigid"')
+    assert main(["report", "--quiet", "--out", str(tmp_path / "out"), str(root)]) == 2
+    err = capsys.readouterr().err
+    assert "campaign.toml" in err and "tire must be one of linear, unilateral, auto" in err

@@ -188,13 +188,13 @@ def _string_literals(path: Path) -> set[str]:
 
 DECLARATION_SITES = (
     "campaign/compare_run.py",
-    "campaign/results.py",
     "campaign/sections.py",
     "campaign/compare.py",
     "report/views.py",
 )
-"""Where a metric used to be listed by hand (the row, the criteria, the acceptance keys, the
-summary columns): none of them may name one again."""
+"""Where a metric used to be listed by hand (the criteria, the acceptance keys, the summary
+columns): none of them may name one again. The row (campaign/results.py) is checked at run
+time by :func:`result_row` against :data:`RESULT_COLUMNS`."""
 
 
 def test_no_metric_is_declared_a_second_time():

@@ -188,14 +188,14 @@ def test_failed_run_shows_dashes_and_warning(comparison: CampaignComparison, pag
         for col in ("measured_peak", "simulated_peak", "peak_error_rel", "iso18571"):
             assert row[col] == MISSING
         assert "no bump event found" in row["warnings"]
-        assert row["verdict"] == "not compared"
+        assert row["verdict"] == "not_compared"
 
 
 def test_verdicts(comparison: CampaignComparison, page: Page) -> None:
     for row, run in zip(page.rows, comparison.runs, strict=True):
         assert row["verdict"] == run.verdict
-    assert {r.verdict for r in comparison.runs} >= {"pass", "not compared"}
-    assert verdict(None) == "not compared"
+    assert {r.verdict for r in comparison.runs} >= {"pass", "not_compared"}
+    assert verdict(None) == "not_compared"
     for name in VERDICTS:
         assert verdict(name) == name
 

@@ -30,7 +30,8 @@ __all__ = ["main"]
 EXIT_OK = 0
 """Every run compared and passed (or no criteria)."""
 EXIT_FAILED = 1
-"""A run failed its acceptance criteria or could not be compared."""
+"""A run failed its acceptance criteria, lies outside the model's validity domain or could not
+be compared."""
 EXIT_ERROR = 2
 """Bad input: nothing was stored or changed."""
 EXIT_PIPE = 141
@@ -484,7 +485,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     print(f"report: {index}")
     print(
         f"verdicts: {_verdict_line(comparison)} (the demo exits 0 whatever the example's "
-        "verdicts; `validate report` exits 1 when a run fails or is not compared)"
+        "verdicts; `validate report` exits 1 when a run fails, is outside_validity or "
+        "is not compared)"
     )
     return EXIT_OK
 
@@ -594,7 +596,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--allow-fail",
         action="store_true",
-        help="exit 0 even when a run fails its criteria or is not compared (default: exit 1)",
+        help="exit 0 even when a run fails its criteria, is outside the model's validity "
+        "domain or is not compared (default: exit 1)",
     )
     p.set_defaults(func=_cmd_report)
 

@@ -109,6 +109,8 @@ class _Aligner:
     duration: float
     n_window: int
     onset_index: int
+    tire: str = "linear"
+    """``linear`` or ``unilateral``: the quarter car's tire in every simulation."""
 
     @classmethod
     def for_event(
@@ -126,6 +128,7 @@ class _Aligner:
             duration=simulation_duration(proc),
             n_window=round((pre + proc["window_post"]) * fs),
             onset_index=round((event.onset - pre - conditioned.t0) * fs),
+            tire="unilateral" if manifest.tire == "unilateral" else "linear",
         )
 
     def __call__(
@@ -142,6 +145,7 @@ class _Aligner:
             self.fs_sim,
             pre=self.pre,
             duration=self.duration,
+            unilateral_tire=self.tire == "unilateral",
         )
         sim = condition(sim_raw, proc["chain"])
         if not np.isclose(sim.fs, self.conditioned.fs, rtol=1e-9, atol=0.0):
@@ -210,9 +214,26 @@ def speed_and_align(
             speed_used = speed_measured
             sim, frame, alignment = aligner(speed_used, delay)
     speed = SpeedEstimate(
-        nominal_kmh=run.speed_kmh, measured_kmh=speed_measured, used_kmh=speed_used, method=method
+        nominal_kmh=run.speed_kmh,
+        measured_kmh=speed_measured,
+        used_kmh=speed_used,
+        method=method,
+        axle_delay=delay,
     )
+    if manifest.tire == "auto" and _lifts_off(frame, manifest, manifest.processing["window_post"]):
+        unilateral = replace(aligner, tire="unilateral")
+        sim, frame, alignment = unilateral(speed_used, delay)
+        warnings.append(
+            "tire = 'auto': the linear tire would leave the road in the compared window at "
+            f"{speed_used:.1f} km/h; the unilateral tire (contact loss) was simulated"
+        )
     return speed, sim, frame, alignment
+
+
+def _lifts_off(frame: Any, manifest: Manifest, window_end: float) -> bool:
+    """Whether the quarter car's tire leaves the road before ``window_end`` s after the bump."""
+    lift = tire_lift_off(frame, manifest.quarter_car)
+    return any(start < window_end for start, _ in lift.intervals)
 
 
 def _windows(
@@ -285,12 +306,27 @@ def model_extras(
 ) -> ModelExtras:
     """Stage 5: the quarter car's tire contact, the event peaks of both windows and, when
     configured, the full car's response on the same window."""
+    tire = "unilateral" if frame.attrs.get("unilateral_tire") else "linear"
     lift = tire_lift_off(frame, manifest.quarter_car)
-    if lift.lifted:
+    window_end = windows.measured.t0 + windows.measured.npts / windows.measured.fs
+    assumptions: tuple[str, ...] = ()
+    if tire == "linear" and lift.lifted:
+        inside = [a for a, _ in lift.intervals if a < window_end]
+        where = "inside" if inside else "after"
         warnings.append(
             f"tire lift-off in the quarter car at {speed.used_kmh:.1f} km/h (dynamic "
             f"unloading {lift.peak_force:.0f} N > static load {lift.static_load:.0f}"
-            " N): the linear model is outside its assumptions"
+            f" N) {where} the compared window: the linear model is outside its assumptions"
+        )
+        if inside:
+            assumptions = (
+                f"linear tire: the wheel would leave the road at {inside[0]:.3f} s, inside "
+                "the compared window (choose [model] tire = 'unilateral' or 'auto')",
+            )
+    elif lift.lifted:
+        warnings.append(
+            f"the wheel leaves the road at {lift.intervals[0][0]:.3f} s "
+            f"({speed.used_kmh:.1f} km/h): contact loss simulated by the unilateral tire"
         )
     m, s = windows.measured, windows.simulated
     window = (m.t0, m.t0 + m.npts / m.fs)
@@ -312,7 +348,12 @@ def model_extras(
         conditioned = condition(full_raw, manifest.processing["chain"])
         full = conditioned.with_step(conditioned.data[: m.npts], align_step, t0=m.t0)
     return ModelExtras(
-        lift_off=lift, peaks_measured=peaks_m, peaks_simulated=peaks_s, simulated_full_car=full
+        lift_off=lift,
+        peaks_measured=peaks_m,
+        peaks_simulated=peaks_s,
+        simulated_full_car=full,
+        tire=tire,
+        assumptions=assumptions,
     )
 
 

@@ -23,6 +23,7 @@ from validate.campaign.sections import (
     parameter_value,
     parse_acceptance,
     parse_full_car,
+    parse_model,
     parse_processing,
     parse_references,
     parse_road,
@@ -49,6 +50,7 @@ _SECTIONS = {
     "processing",
     "acceptance",
     "reference",
+    "model",
 }
 
 
@@ -107,6 +109,9 @@ class Manifest:
     references: tuple[ReferenceSpec, ...] = ()
     full_car: FullCarSpec | None = None
     wheelbase: float | None = None
+    tire: str = "linear"
+    """``[model] tire``: the quarter car's tire, one of :data:`~validate.campaign.sections.
+    TIRES` (``linear``, the thesis' model, by default)."""
 
     def run(self, run_id: str) -> RunSpec:
         """Return the run with id ``run_id``."""
@@ -243,6 +248,7 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
         references=parse_references(path, doc.get("reference", [])),
         full_car=full_car,
         wheelbase=wheelbase,
+        tire=parse_model(path, doc.get("model", {}))["tire"],
     )
 
 

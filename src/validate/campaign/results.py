@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from validate.axle import AxleDelay
 from validate.campaign.outputs import check_output_file, write_file
 from validate.events import EventDetection, EventPeaks
 from validate.metric_table import METRICS, Column, ComfortPair, MetricResults
@@ -87,23 +88,33 @@ the detected onset, s), ``bump_time_s`` (where in the raw record the bump is met
 ``a_w_measured``, ``a_w_simulated``, ``passed`` (True/False, empty without criteria or when not
 compared), ``verdict`` (one of :data:`VERDICTS`) and ``warnings`` (``"; "`` separated)."""
 
-VERDICTS = ("pass", "fail", "not compared", "no criteria")
-"""A run's verdict: ``pass``/``fail`` against the manifest's ``[acceptance]`` criteria;
-``not compared`` when no metric could be computed (no event, window outside the record, ...),
-whether or not there are criteria; ``no criteria`` when it was compared and the manifest has no
-``[acceptance]``."""
+VERDICTS = ("pass", "fail", "outside_validity", "not_compared", "no_criteria")
+"""A run's verdict, the one logic behind ``results.csv``/``.json``, the summary and the exit code:
 
-EXIT_VERDICTS_OK = frozenset({"pass", "no criteria"})
+``not_compared``
+    no metric could be computed (no event, window outside the record, ...);
+``outside_validity``
+    compared, but an assumption of the model fails inside the compared window (the linear
+    tire pulls the wheel down where a real tire would leave the road): its numbers do not
+    validate the model, whatever the criteria say;
+``pass`` / ``fail``
+    against the manifest's ``[acceptance]`` criteria;
+``no_criteria``
+    compared and valid, and the manifest has no ``[acceptance]``."""
+
+EXIT_VERDICTS_OK = frozenset({"pass", "no_criteria"})
 """Verdicts that let ``validate report`` exit 0; any other verdict gives exit code 1."""
 
 
-def run_verdict(*, compared: bool, passed: bool | None) -> str:
-    """The verdict of :data:`VERDICTS` for a run that was ``compared`` (or not) and ``passed``
-    its criteria (None: no criteria)."""
+def run_verdict(*, compared: bool, passed: bool | None, valid: bool = True) -> str:
+    """The verdict of :data:`VERDICTS` for a run that was ``compared`` (or not), inside the
+    model's ``valid`` domain (or not) and ``passed`` its criteria (None: no criteria)."""
     if not compared:
-        return "not compared"
+        return "not_compared"
+    if not valid:
+        return "outside_validity"
     if passed is None:
-        return "no criteria"
+        return "no_criteria"
     return "pass" if passed else "fail"
 
 
@@ -155,6 +166,8 @@ class SpeedEstimate:
     """The speed the compared simulation ran at (``speed_source``)."""
     method: str
     """``"full-car fit"``, ``"axle hits"`` or ``"none"``."""
+    axle_delay: AxleDelay | None = None
+    """The rear-axle hit's delay, when it was seen."""
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -175,7 +188,12 @@ class ModelExtras:
     """Stage 5: what the model side adds beyond the metrics."""
 
     lift_off: LiftOff
-    """When the quarter car's linear tire would leave the road."""
+    """When the quarter car's tire leaves the road (or, for the linear tire, would)."""
+    tire: str = "linear"
+    """The quarter car's tire model in the compared simulation: ``linear`` or ``unilateral``."""
+    assumptions: tuple[str, ...] = ()
+    """Model assumptions that fail inside the compared window, in words (the verdict is then
+    ``outside_validity``)."""
     peaks_measured: EventPeaks
     peaks_simulated: EventPeaks
     simulated_full_car: Signal | None
@@ -252,7 +270,12 @@ class RunComparison:
     @property
     def verdict(self) -> str:
         """One of :data:`VERDICTS`."""
-        return run_verdict(compared=self.compared is not None, passed=self.passed)
+        c = self.compared
+        return run_verdict(
+            compared=c is not None,
+            passed=self.passed,
+            valid=c is None or not c.extras.assumptions,
+        )
 
     @property
     def speed_measured_kmh(self) -> float | None:

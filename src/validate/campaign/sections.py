@@ -24,12 +24,14 @@ __all__ = [
     "DEFAULT_CHAIN",
     "DEFAULT_PROCESSING",
     "RECORD_TIME_STEPS",
+    "TIRES",
     "FullCarSpec",
     "ReferenceSpec",
     "RoadSpec",
     "parameter_value",
     "parse_acceptance",
     "parse_full_car",
+    "parse_model",
     "parse_processing",
     "parse_references",
     "parse_road",
@@ -302,6 +304,24 @@ def parse_processing(path: Path, value: Any) -> dict[str, Any]:
             for k, v in detection.items()
         }
     return result
+
+
+TIRES = ("linear", "unilateral", "auto")
+"""``[model] tire``: ``linear`` (the thesis' tire spring, which can pull the wheel down: a run
+where it would leave the road inside the compared window is ``outside_validity``),
+``unilateral`` (the tire cannot pull: contact loss and regain simulated), ``auto`` (linear,
+and unilateral for a run where the linear tire would leave the road in the window)."""
+
+
+def parse_model(path: Path, value: Any) -> dict[str, Any]:
+    """``[model]``: ``tire`` (one of :data:`TIRES`, default ``linear``)."""
+    where = "[model]"
+    section = table(path, where, value)
+    check_keys(path, where, section, ("tire",))
+    tire = string(path, where, "tire", section.get("tire", "linear"))
+    if tire not in TIRES:
+        raise fail(path, where, f"tire must be one of {', '.join(TIRES)}, found {tire!r}")
+    return {"tire": tire}
 
 
 def parse_acceptance(path: Path, value: Any) -> dict[str, float]:

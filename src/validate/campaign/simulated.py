@@ -106,11 +106,21 @@ def simulated_signal(
     duration: float,
     sensor: tuple[float, float] | None = None,
     track: Track = "both",
+    unilateral_tire: bool = False,
 ) -> tuple[Signal, Any]:
     """Simulate a run over the campaign's road and return the sensor acceleration as a
-    :func:`simulated_record`, plus the full simulation DataFrame (for the tire-contact check)."""
+    :func:`simulated_record`, plus the full simulation DataFrame (for the tire-contact check).
+    ``unilateral_tire``: the quarter car's tire may leave the road
+    (:func:`validate.model.simulate_unilateral`)."""
     frame = simulate(
-        params, manifest.road_model, speed_kmh, fs=fs, duration=duration, sensor=sensor, track=track
+        params,
+        manifest.road_model,
+        speed_kmh,
+        fs=fs,
+        duration=duration,
+        sensor=sensor,
+        track=track,
+        unilateral_tire=unilateral_tire,
     )
     signal = simulated_record(
         frame["sprung_acceleration"].to_numpy(),

@@ -167,15 +167,16 @@ def clean_text(text: str) -> str:
 
 
 def verdict(value: str | None) -> str:
-    """A run's verdict as shown: one of ``VERDICTS`` (``"not compared"`` when missing)."""
+    """A run's verdict as shown: one of ``VERDICTS`` (``"not_compared"`` when missing)."""
     if is_missing(value):
-        return "not compared"
+        return "not_compared"
     return str(value)
 
 
 def verdict_class(value: str | None) -> str:
-    """CSS class of a verdict: ``pass``, ``fail`` (failed or not compared) or ``none``."""
+    """CSS class of a verdict: ``pass``, ``fail`` (failed, outside the validity domain or not
+    compared) or ``none`` (no criteria)."""
     shown = verdict(value)
     if shown == "pass":
         return "pass"
-    return "none" if shown == "no criteria" else "fail"
+    return "none" if shown == "no_criteria" else "fail"

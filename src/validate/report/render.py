@@ -21,6 +21,7 @@ from markupsafe import Markup
 
 from validate.campaign.results import CampaignComparison, RunComparison, SpeedGroup
 from validate.campaign.sections import DEFAULT_PROCESSING
+from validate.metrics import MIN_REPEATS
 from validate.model import ROADS
 from validate.report import campaign_figures, run_figures, views
 from validate.report.format import (
@@ -28,6 +29,7 @@ from validate.report.format import (
     anchor_ids,
     clean_text,
     format_number,
+    format_uncertain,
     format_value,
     is_missing,
     verdict,
@@ -50,10 +52,14 @@ def environment() -> jinja2.Environment:
         finalize=_finalize,
     )
     env.filters.update(
-        num=format_number, value=format_value, verdict=verdict, verdict_class=verdict_class
+        num=format_number,
+        uncertain=format_uncertain,
+        value=format_value,
+        verdict=verdict,
+        verdict_class=verdict_class,
     )
     env.tests["missing"] = is_missing
-    env.globals.update(DIGITS=SIGNIFICANT_DIGITS)
+    env.globals.update(DIGITS=SIGNIFICANT_DIGITS, MIN_REPEATS=MIN_REPEATS)
     return env
 
 
@@ -78,6 +84,7 @@ def render_summary(comparison: CampaignComparison, anchors: dict[str, str]) -> M
         c=comparison,
         rows=rows,
         columns=views.summary_columns(comparison),
+        verdict_counts=views.verdict_counts(rows),
         vehicle=views.parameter_rows(comparison.vehicle),
         road=views.parameter_rows(comparison.road),
     )

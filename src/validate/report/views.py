@@ -10,10 +10,10 @@ from __future__ import annotations
 from collections.abc import Hashable, Mapping, Sequence
 from typing import Any
 
-from validate.campaign.results import RESULT_TABLE, CampaignComparison, RunComparison
+from validate.campaign.results import RESULT_TABLE, VERDICTS, CampaignComparison, RunComparison
 from validate.metric_table import METRICS, Column, MetricResults
 from validate.model import ROADS, VEHICLE_PARAMETERS, Parameter
-from validate.report.format import is_missing
+from validate.report.format import is_missing, verdict
 
 __all__ = [
     "SUMMARY_COLUMNS",
@@ -27,6 +27,7 @@ __all__ = [
     "summary_columns",
     "summary_rows",
     "trend_rows",
+    "verdict_counts",
 ]
 
 
@@ -141,6 +142,13 @@ def summary_rows(
             }
         )
     return rows
+
+
+def verdict_counts(rows: Sequence[Mapping[str, Any]]) -> list[tuple[str, int]]:
+    """``(verdict, count)`` for each of :data:`~validate.campaign.results.VERDICTS`, in that
+    order, over :func:`summary_rows` (zero counts included, so that a reader sees each)."""
+    shown = [verdict(r.get("verdict")) for r in rows]
+    return [(v, shown.count(v)) for v in VERDICTS]
 
 
 def _speed_key(speed: float) -> float:
