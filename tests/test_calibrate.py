@@ -340,6 +340,22 @@ def test_campaign_without_ingested_runs(tmp_path):
         calibrate(root)
 
 
+@pytest.mark.parametrize("tire", ["unilateral", "auto"])
+def test_a_tire_the_fit_does_not_simulate_is_refused(tmp_path, tire):
+    """The fit simulates the linear quarter car: with another tire its residual would not be
+    the report's, so it refuses before any work."""
+    root = tmp_path / "c"
+    (root / "raw").mkdir(parents=True)
+    text = (
+        HEAD.format(wheelbase=2.85, height=BUMP.height)
+        + f'\n[model]\ntire = "{tire}"\n'
+        + '\n[[runs]]\nid = "a"\nspeed_kmh = 30\nfile = "raw/a.txt"\n'
+    )
+    (root / "campaign.toml").write_text(text, encoding="utf-8")
+    with pytest.raises(CampaignError, match=f"tire = '{tire}'"):
+        calibrate(root)
+
+
 def test_campaign_where_no_run_has_an_event(tmp_path):
     root = synthetic_campaign(tmp_path / "silent", [30], noise=0.05)
     rng = np.random.default_rng(10)

@@ -498,7 +498,8 @@ def calibrate(
         An unknown or repeated parameter name (the message lists the valid ones), bounds
         that exclude the start value or are not 0 < lo < hi, a start value of zero.
     CampaignError
-        Nothing ingested, or no run that can be compared (no event in any record).
+        Nothing ingested, no run that can be compared (no event in any record), or a
+        ``[model] tire`` other than ``linear`` (the fit simulates the linear quarter car).
     ManifestError
         A missing or bad ``campaign.toml``.
 
@@ -518,6 +519,13 @@ def calibrate(
         msg = f"max_nfev must be a positive integer, got {max_nfev!r}"
         raise ValidateError(msg)
     manifest = load_manifest(campaign_dir)
+    if manifest.tire != "linear":
+        msg = (
+            f"{manifest.path}: calibration fits the linear quarter car, but [model] tire = "
+            f"{manifest.tire!r}; calibrate with tire = 'linear' on runs where the tire stays "
+            "on the road"
+        )
+        raise CampaignError(msg)
     start = manifest.quarter_car.to_dict()
     limits = _check_bounds(names, start, bounds)
     warnings: list[str] = []
