@@ -225,3 +225,50 @@ def test_calibrated_parameters_compared_side_by_side(tmp_path):
     (root / "calibrated.toml").write_text("[vehicle]\nsprung_mass = -1\n")
     with pytest.raises(CampaignError, match=r"calibrated\.toml: \[vehicle\]"):
         compare(root)
+
+
+def test_references_get_the_models_error(tmp_path):
+    """Each [[reference]] gets (model - reference)/reference with the model's conditioned peak
+    at its speed, computed here independently (simulate, the default chain, max |a|); only a
+    reference defined like the compared quantity is like-for-like."""
+    from validate.chain import apply_chain
+    from validate.model import HalfSineBump, QuarterCarParams, simulate
+    from validate.signal import Signal
+
+    rng = np.random.default_rng(21)
+    record = model_record(30.0, bump_time=1.5, duration=4.0, rng=rng)
+    extra = """
+[[reference]]
+source = "like"
+speed_kmh = 30
+value = "3.0"
+kind = "measured"
+quantity = "conditioned_peak"
+
+[[reference]]
+source = "thesis"
+speed_kmh = 40
+value = 3.25
+kind = "measured"
+quantity = "peak |a|, unfiltered, strut top"
+"""
+    root = write_campaign(
+        tmp_path / "c", [{"id": "v30", "nominal": 30, "data": record}], extra=extra
+    )
+    ingest(root)
+    result = compare(root)
+    like, other = result.references
+    for ref, speed in ((like, 30.0), (other, 40.0)):
+        frame = simulate(
+            QuarterCarParams.seed_table_5_1(),
+            HalfSineBump(height=0.05, length=0.4),
+            speed,
+            fs=FS,
+            duration=2.5,
+        )
+        sim = Signal(data=frame["sprung_acceleration"].to_numpy(), fs=FS)
+        chain = [{"step": "detrend", "method": "constant"}, {"step": "lowpass", "cutoff": 20.0}]
+        peak = float(np.max(np.abs(apply_chain(sim, chain).data)))
+        assert ref.model_value == pytest.approx(peak, rel=0.01)
+        assert ref.error_rel == pytest.approx((peak - ref.value) / ref.value, rel=0.02)
+    assert like.like_for_like and not other.like_for_like

@@ -18,7 +18,7 @@ from _report_fixture import HOSTILE, default_specs, make_comparison
 from validate.campaign.results import VERDICTS, CampaignComparison
 from validate.report import MISSING, SIGNIFICANT_DIGITS, format_number, render, run_anchor
 from validate.report.format import anchor_ids, format_uncertain, format_value, verdict
-from validate.report.render import render_run
+from validate.report.render import render_run, render_trend
 from validate.report.views import SUMMARY_COLUMNS
 
 ESCAPED = "&lt;script&gt;alert(1)&lt;/script&gt;"
@@ -271,6 +271,15 @@ def test_reference_values_exactly_as_published(comparison: CampaignComparison, p
     assert sorted(page.ref_values) == sorted(r.text for r in comparison.references)
     assert "2.10000" in page.ref_values  # trailing zeros kept
     assert "1.45e0" in page.ref_values  # notation kept
+
+
+def test_reference_errors_are_shown_and_marked(comparison: CampaignComparison) -> None:
+    ref = comparison.references[0]
+    like = dataclasses.replace(ref, model_value=1.5 * ref.value, like_for_like=True)
+    other = dataclasses.replace(ref, model_value=0.5 * ref.value, like_for_like=False)
+    trend = render_trend(dataclasses.replace(comparison, references=(like, other)))
+    assert '<span class="ref-error" data-like="yes">(model +50 %)</span>' in trend
+    assert '<span class="ref-error" data-like="no">(model -50 %, not like-for-like)</span>' in trend
 
 
 def test_trend_figure_and_table(html: str) -> None:

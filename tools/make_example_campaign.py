@@ -94,15 +94,34 @@ SECTION_5_8 = [(20, "11.2234"), (40, "9.4244"), (60, "11.1872"), (80, "7.2710"),
 def references() -> str:
     blocks = []
     sources = [
-        (TABLE_6_1, "measured", "Thesis Table 6.1 (OROS measurement, quarter car)", "quarter"),
-        (TABLE_6_2, "simulated", "Thesis Table 6.2 (SYMBOLS bond-graph simulation)", "quarter"),
-        (SECTION_5_8, "simulated", "Thesis section 5.8, Figs. 5.26-5.30 (full car)", "full"),
+        (
+            TABLE_6_1,
+            "measured",
+            "Thesis Table 6.1 (OROS measurement, quarter car)",
+            "quarter",
+            "peak |a| at the strut top, filtering not stated",
+        ),
+        (
+            TABLE_6_2,
+            "simulated",
+            "Thesis Table 6.2 (SYMBOLS bond-graph simulation)",
+            "quarter",
+            "peak |a| of the unfiltered simulation",
+        ),
+        (
+            SECTION_5_8,
+            "simulated",
+            "Thesis section 5.8, Figs. 5.26-5.30 (full car)",
+            "full",
+            "peak |a| of the unfiltered simulation",
+        ),
     ]
-    for values, kind, source, model in sources:
+    for values, kind, source, model, quantity in sources:
         for speed, text in values:
             blocks.append(
                 f'\n[[reference]]\nsource = "{source}"\nspeed_kmh = {speed}\n'
                 f'value = "{text}"\nkind = "{kind}"\nmodel = "{model}"\n'
+                f'quantity = "{quantity}"\n'
             )
     return "".join(blocks)
 

@@ -36,6 +36,7 @@ from validate.campaign.results import (
     RunComparison,
     SpeedGroup,
 )
+from validate.campaign.sections import COMPARED_QUANTITY
 from validate.campaign.simulated import condition, simulated_signal
 from validate.campaign.store import SignalRecord, Store, load_signal
 from validate.errors import CampaignError, ValidateError
@@ -104,18 +105,7 @@ def compare(
         runs=tuple(runs),
         groups=_groups(manifest, runs),
         table=table,
-        references=tuple(
-            Reference(
-                source=r.source,
-                speed_kmh=r.speed_kmh,
-                value=r.value,
-                kind=r.kind,
-                text=r.text,
-                unit=r.unit,
-                note=r.note,
-            )
-            for r in manifest.references
-        ),
+        references=_references(manifest, runs),
         vehicle=dict(manifest.vehicle),
         full_car=manifest.full_car.to_dict() if manifest.full_car else None,
         road={"type": manifest.road.type, **manifest.road.params},
@@ -373,6 +363,47 @@ def _numerical_uncertainty(manifest: Manifest, run: RunComparison) -> float:
         for fs in (run.raw.fs, 2 * run.raw.fs)
     )
     return abs(coarse - fine)
+
+
+def _references(manifest: Manifest, runs: list[RunComparison]) -> tuple[Reference, ...]:
+    """The manifest's references, each with the model's conditioned peak at its speed (the
+    quarter car, or the full car for ``model = "full"`` when configured), sampled like the
+    fastest compared record, and whether it is defined like the compared quantity."""
+    compared = [r for r in runs if r.compared is not None] or runs
+    fs = max(r.raw.fs for r in compared)
+    out = []
+    for r in manifest.references:
+        model_value: float | None = None
+        try:
+            if r.model == "full" and manifest.full_car is not None:
+                spec = manifest.full_car
+                model_value = _conditioned_peak(
+                    manifest,
+                    spec.params,
+                    r.speed_kmh,
+                    fs,
+                    sensor=spec.sensor,
+                    track=spec.bump_track,
+                )
+            elif r.model != "full":
+                model_value = _conditioned_peak(manifest, manifest.quarter_car, r.speed_kmh, fs)
+        except ValidateError:
+            model_value = None
+        out.append(
+            Reference(
+                source=r.source,
+                speed_kmh=r.speed_kmh,
+                value=r.value,
+                kind=r.kind,
+                text=r.text,
+                unit=r.unit,
+                note=r.note,
+                quantity=r.quantity,
+                model_value=model_value,
+                like_for_like=r.quantity == COMPARED_QUANTITY and r.unit == "m/s^2",
+            )
+        )
+    return tuple(out)
 
 
 def _trend(manifest: Manifest, runs: list[RunComparison]) -> pd.DataFrame:

@@ -143,6 +143,21 @@ class Reference:
     text: str  # the value exactly as published (e.g. "2.7153")
     unit: str = "m/s^2"
     note: str = ""
+    quantity: str = ""
+    """What the value is, as the manifest states it (empty: not stated)."""
+    model_value: float | None = None
+    """The model's conditioned peak at this speed (the quarter car, or the full car for a
+    reference with ``model = "full"``), m/s²; None when it cannot be computed."""
+    like_for_like: bool = False
+    """The reference is defined like the compared quantity (``quantity =
+    "conditioned_peak"`` in m/s²): only then is :attr:`error_rel` a validation error."""
+
+    @property
+    def error_rel(self) -> float | None:
+        """(model − reference) / reference."""
+        if self.model_value is None or self.value == 0:
+            return None
+        return (self.model_value - self.value) / self.value
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

@@ -21,6 +21,7 @@ from validate.model.simulate import Track
 
 __all__ = [
     "ACCEPTANCE_KEYS",
+    "COMPARED_QUANTITY",
     "DEFAULT_CHAIN",
     "DEFAULT_PROCESSING",
     "RECORD_TIME_STEPS",
@@ -38,7 +39,11 @@ __all__ = [
 ]
 
 _FULL_CAR_OPTIONS = ("preset", "sensor", "bump_track")
-_REFERENCE_KEYS = {"source", "speed_kmh", "value", "kind", "unit", "model", "note"}
+_REFERENCE_KEYS = {"source", "speed_kmh", "value", "kind", "unit", "model", "note", "quantity"}
+COMPARED_QUANTITY = "conditioned_peak"
+"""``[[reference]] quantity`` of a value defined like the compared one: max |a| of the sensor
+signal after the campaign's processing chain, in m/s². Any other quantity (free text, e.g.
+``"peak |a|, unfiltered"``) is shown with the model's error but marked not like-for-like."""
 _DETECTION_KEYS = tuple(
     name
     for name, p in inspect.signature(detect_events).parameters.items()
@@ -108,6 +113,8 @@ class ReferenceSpec:
     unit: str = "m/s^2"
     model: str = ""
     note: str = ""
+    quantity: str = ""
+    """What the value is (:data:`COMPARED_QUANTITY` or free text; empty: not stated)."""
 
 
 def parameter_value(path: Path, where: str, parameter: Parameter, value: Any) -> Any:
@@ -371,6 +378,7 @@ def parse_references(path: Path, value: Any) -> tuple[ReferenceSpec, ...]:
                 unit=string(path, where, "unit", entry.get("unit", "m/s^2")),
                 model=string(path, where, "model", entry.get("model", "")),
                 note=string(path, where, "note", entry.get("note", "")),
+                quantity=string(path, where, "quantity", entry.get("quantity", "")),
             )
         )
     return tuple(result)
