@@ -86,7 +86,7 @@ def test_a_value_without_column_is_an_error(two_runs, monkeypatch):
     import validate.campaign.results as results
 
     monkeypatch.setattr(results, "RESULT_COLUMNS", RESULT_COLUMNS[:-1])
-    with pytest.raises(RuntimeError, match="no value for|no column for"):
+    with pytest.raises(RuntimeError, match=r"no value for|no column for"):
         result_row(compared)
     monkeypatch.setattr(results, "RESULT_COLUMNS", (*RESULT_COLUMNS, "new_metric"))
     with pytest.raises(RuntimeError, match="new_metric"):
@@ -226,3 +226,27 @@ def two_runs():
     stopped = next(r for r in comparison.runs if r.compared is None)
     assert isinstance(compared, RunComparison)
     return compared, dataclasses.replace(stopped)
+
+
+def test_phase_metrics_are_not_assessed_after_a_correlation_fit():
+    """Was: ISO 18571 phase = 1 and shift 0 in every run, because the alignment had removed
+    the phase before it was scored. A pair aligned by cross-correlation leaves every phase
+    metric empty; the magnitude metrics are unchanged."""
+    pair = _pair()
+    assessed, _ = evaluate_metrics(pair)
+    aligned, _ = evaluate_metrics(dataclasses.replace(pair, phase_assessed=False))
+    phase = {m.column for m in METRICS if m.phase}
+    assert phase == {
+        "peak_time_diff_s",
+        "iso18571_phase",
+        "iso18571_shift_s",
+        "sprague_geers_p",
+        "russell_p",
+    }
+    for m in METRICS:
+        if m.column in phase:
+            assert aligned[m.column] is None and assessed[m.column] is not None
+        else:
+            assert aligned[m.column] == assessed[m.column]
+    notes = {r["col"]: r["note"] for r in views.metric_rows(aligned)}
+    assert all(notes[c].startswith("not assessed") for c in phase)

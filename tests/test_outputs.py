@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from _campaigns import model_record, write_campaign
+from _campaigns import LOW_BUMP_HEIGHT, model_record, write_campaign
 from validate.campaign.outputs import (
     REPORT_MARKER,
     check_output_file,
@@ -24,12 +24,16 @@ from validate.errors import OutputError
 
 @pytest.fixture(scope="module")
 def record():
-    return model_record(30.0, bump_time=1.5, duration=4.0, rng=np.random.default_rng(5))
+    return model_record(
+        30.0, bump_time=1.5, duration=4.0, rng=np.random.default_rng(5), height=LOW_BUMP_HEIGHT
+    )
 
 
 @pytest.fixture
 def root(tmp_path, record) -> Path:
-    return write_campaign(tmp_path / "camp", [{"id": "v30", "nominal": 30, "data": record}])
+    return write_campaign(
+        tmp_path / "camp", [{"id": "v30", "nominal": 30, "data": record}], height=LOW_BUMP_HEIGHT
+    )
 
 
 def snapshot(top: Path) -> dict[str, tuple]:
@@ -183,7 +187,9 @@ def test_nothing_outside_the_campaign_and_out_changes(tmp_path, record, capsys):
     (world / "neighbour").mkdir(parents=True)
     (world / "neighbour" / "results.csv").write_text("somebody else's\n")
     (world / "neighbour" / "index.html").write_text("<p>theirs</p>\n")
-    root = write_campaign(world / "camp", [{"id": "v30", "nominal": 30, "data": record}])
+    root = write_campaign(
+        world / "camp", [{"id": "v30", "nominal": 30, "data": record}], height=LOW_BUMP_HEIGHT
+    )
     before = snapshot(world)
     out = world / "reports" / "camp"
     history = world / "h.csv"

@@ -355,8 +355,8 @@ def _check_report_dir(out: Path, campaign: Path) -> None:
 
 
 def _write_report(comparison: Any, out: Path, campaign: Path) -> Path:
-    from validate.campaign.results import results_files
     from validate.campaign.outputs import prepare_report_dir, write_file
+    from validate.campaign.results import results_files
     from validate.report import render
 
     files = {"index.html": render(comparison).encode("utf-8"), **results_files(comparison)}

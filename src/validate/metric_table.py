@@ -61,12 +61,17 @@ class MetricInput:
         Their sampling frequency (Hz).
     comfort_weighting : str
         ISO 2631-1 frequency weighting for the ride-comfort family.
+    phase_assessed : bool
+        False when the time origin of the pair was fit by cross-correlation (the comparison's
+        alignment): the phase of the simulation was then removed before it could be scored,
+        so the phase metrics (:attr:`Metric.phase`) are not assessed (None).
     """
 
     measured: FloatArray
     simulated: FloatArray
     fs: float
     comfort_weighting: Weighting = "Wk"
+    phase_assessed: bool = True
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -214,12 +219,16 @@ class Metric(Column):
         Its acceptance criterion, if it has one.
     per_run : bool
         Shown in the report's per-run metrics table (comfort has a table of its own).
+    phase : bool
+        A phase or timing metric: not assessed when the pair was aligned by
+        cross-correlation (:attr:`MetricInput.phase_assessed`).
     """
 
     family: str
     attribute: str
     criterion: Criterion | None = None
     per_run: bool = True
+    phase: bool = False
 
     def read(self, result: Any) -> Any:
         """This metric's value in a family result."""
@@ -248,7 +257,7 @@ METRICS: tuple[Metric, ...] = (
         "peak_error_rel", "peak", "relative_error", "peak error (S − M)/M", summary=True,
         criterion=Criterion(key="peak_error_max", op="<=", label="|peak error|", absolute=True),
     ),
-    _metric("peak_time_diff_s", "peak", "time_difference_s", "peak time difference", "s"),
+    _metric("peak_time_diff_s", "peak", "time_difference_s", "peak time lag", "s", phase=True),
     _metric("rmse", "errors", "rmse", "RMSE", _MS2),
     _metric("nrmse", "errors", "nrmse", "NRMSE"),
     _metric(
@@ -262,18 +271,18 @@ METRICS: tuple[Metric, ...] = (
     ),
     _metric("iso18571_grade", "iso18571", "grade", "grade", text=True, summary=True),
     _metric("iso18571_corridor", "iso18571", "corridor", "ISO 18571 corridor Z"),
-    _metric("iso18571_phase", "iso18571", "phase", "ISO 18571 phase E_P"),
+    _metric("iso18571_phase", "iso18571", "phase", "ISO 18571 phase E_P", phase=True),
     _metric("iso18571_magnitude", "iso18571", "magnitude", "ISO 18571 magnitude E_M"),
     _metric("iso18571_slope", "iso18571", "slope", "ISO 18571 slope E_S"),
-    _metric("iso18571_shift_s", "iso18571", "shift_s", "ISO 18571 phase shift", "s"),
+    _metric("iso18571_shift_s", "iso18571", "shift_s", "ISO 18571 phase shift", "s", phase=True),
     _metric("sprague_geers_m", "sprague_geers", "magnitude", "Sprague–Geers M"),
-    _metric("sprague_geers_p", "sprague_geers", "phase", "Sprague–Geers P"),
+    _metric("sprague_geers_p", "sprague_geers", "phase", "Sprague–Geers P", phase=True),
     _metric(
         "sprague_geers_c", "sprague_geers", "comprehensive", "Sprague–Geers C", summary=True,
         criterion=Criterion(key="sprague_geers_max", op="<=", label="Sprague-Geers C"),
     ),
     _metric("russell_m", "russell", "magnitude", "Russell RM"),
-    _metric("russell_p", "russell", "phase", "Russell RP"),
+    _metric("russell_p", "russell", "phase", "Russell RP", phase=True),
     _metric(
         "russell_c", "russell", "comprehensive", "Russell RC",
         criterion=Criterion(key="russell_max", op="<=", label="Russell C"),
@@ -307,12 +316,15 @@ class MetricResults:
     results : mapping
         Family name → its result; None for an optional family that could not be computed.
     values : mapping
-        Metric column → its value (None where its family is missing), for every metric of
-        :data:`METRICS`.
+        Metric column → its value (None where its family is missing, or for a phase metric
+        that was not assessed), for every metric of :data:`METRICS`.
+    phase_assessed : bool
+        As :attr:`MetricInput.phase_assessed`.
     """
 
     results: Mapping[str, Any]
     values: Mapping[str, Any]
+    phase_assessed: bool = True
 
     def __getitem__(self, column: str) -> Any:
         return self.values[column]
@@ -342,9 +354,13 @@ def evaluate_metrics(pair: MetricInput) -> tuple[MetricResults, tuple[str, ...]]
             results[family.name] = None
             warnings.append(f"{family.title} not evaluated: {exc}")
     values = {
-        m.column: None if results[m.family] is None else m.read(results[m.family]) for m in METRICS
+        m.column: None
+        if results[m.family] is None or (m.phase and not pair.phase_assessed)
+        else m.read(results[m.family])
+        for m in METRICS
     }
-    return MetricResults(results=results, values=values), tuple(warnings)
+    metrics = MetricResults(results=results, values=values, phase_assessed=pair.phase_assessed)
+    return metrics, tuple(warnings)
 
 
 def failed_criteria(values: Mapping[str, Any], acceptance: Mapping[str, float]) -> tuple[str, ...]:

@@ -1,4 +1,12 @@
-"""Spectra of a window: one-sided amplitude spectrum and Welch power spectral density."""
+"""Spectra: of a window (one-sided amplitude spectrum, Welch power spectral density) and of a
+whole decayed transient (Fourier-transform magnitude and energy spectral density, rectangular
+window: no Hann weighting of an impact).
+
+References
+----------
+J. S. Bendat, A. G. Piersol, "Random Data", 4th ed., Wiley 2010, sec. 5.2.5 (energy spectra
+of transients).
+"""
 
 from __future__ import annotations
 
@@ -7,12 +15,23 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy import signal as sps
 
 from validate.errors import ProcessingError
-from validate.processing import check_array, check_fs, check_positive
+from validate.processing import check_array, check_fs, check_number, check_positive
 
-__all__ = ["AmplitudeSpectrum", "PowerSpectrum", "amplitude_spectrum", "welch_psd"]
+FloatArray = NDArray[np.float64]
+
+__all__ = [
+    "AmplitudeSpectrum",
+    "PowerSpectrum",
+    "TransientSpectrum",
+    "amplitude_spectrum",
+    "energy_spectral_density",
+    "fourier_magnitude",
+    "welch_psd",
+]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -219,3 +238,148 @@ def welch_psd(
         n_segments=1 + (arr.size - nperseg) // step,
         window=str(window),
     )
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class TransientSpectrum:
+    """Fourier-transform magnitude or energy spectral density of a whole transient.
+
+    Attributes
+    ----------
+    frequency : numpy.ndarray
+        Frequencies ``k fs / nfft``, Hz, 0 to ``fs/2``.
+    value : numpy.ndarray
+        ``|X(f)|`` or the one-sided ESD ``E(f)`` (see the functions).
+    unit : str
+        Unit of ``value``: ``m/s`` (``|X|`` of m/s^2) or ``(m/s^2)^2*s/Hz`` (ESD of m/s^2).
+    quantity : str
+        ``"fourier magnitude"`` or ``"energy spectral density"``.
+    resolution_hz : float
+        Frequency resolution ``1/T = fs/n`` of the record of n samples, Hz; zero padding
+        interpolates between such bins but resolves nothing finer.
+    bin_spacing_hz : float
+        Spacing of ``frequency``, ``fs/nfft`` (``nfft >= n``).
+    tail_ratio : float
+        ``max |x|`` over the last 5 % of the record divided by ``max |x|``: near 0 when the
+        response has decayed, so the rectangular window truncates nothing (a value above a
+        few percent means leakage).
+    """
+
+    frequency: FloatArray
+    value: FloatArray
+    unit: str
+    quantity: str
+    resolution_hz: float
+    bin_spacing_hz: float
+    tail_ratio: float
+
+
+_TIMES_SECOND = {"m/s^2": "m/s", "m/s": "m", "rad/s^2": "rad/s", "": "s"}
+
+
+def _transient(
+    x: Any, fs: float, unit: str, resolution: float | None, quantity: str
+) -> TransientSpectrum:
+    """|X(f_k)| = |Δt rfft(x)| or the one-sided ESD 2|X|^2, in a TransientSpectrum."""
+    arr = check_array(x, quantity, min_size=2)
+    fs = check_fs(fs, f"{quantity} fs")
+    n = nfft = arr.size
+    if resolution is not None:
+        res = check_number(resolution, f"{quantity} resolution")
+        if res <= 0:
+            msg = f"{quantity} resolution: expected a number > 0 Hz, found {resolution!r}"
+            raise ProcessingError(msg)
+        nfft = max(n, math.ceil(fs / res))
+    magnitude = np.abs(np.fft.rfft(arr, nfft)) / fs
+    if quantity == "fourier magnitude":
+        value, value_unit = magnitude, _TIMES_SECOND.get(unit, f"{unit}*s")
+    else:
+        value, value_unit = magnitude**2, f"({unit})^2*s/Hz" if unit else "s/Hz"
+        value[1 : (nfft + 1) // 2] *= 2.0  # not 0 Hz, nor fs/2 when nfft is even
+    peak = float(np.max(np.abs(arr)))
+    tail = float(np.max(np.abs(arr[-max(1, n // 20) :])))
+    return TransientSpectrum(
+        frequency=np.asarray(np.fft.rfftfreq(nfft, 1.0 / fs), dtype=np.float64),
+        value=value,
+        unit=value_unit,
+        quantity=quantity,
+        resolution_hz=fs / n,
+        bin_spacing_hz=fs / nfft,
+        tail_ratio=tail / peak if peak > 0 else 0.0,
+    )
+
+
+def fourier_magnitude(
+    x: Any, fs: float, *, unit: str = "m/s^2", resolution: float | None = None
+) -> TransientSpectrum:
+    """Magnitude of the Fourier transform of a transient, rectangular window.
+
+    Parameters
+    ----------
+    x : array_like
+        The whole event, from before the bump until the response has decayed (no window,
+        no mean removed).
+    fs : float
+        Sampling frequency, Hz.
+    unit : str
+        Unit of ``x`` (normalised spelling); the result's unit is ``unit*s``: ``m/s`` for
+        an acceleration in ``m/s^2``.
+    resolution : float, optional
+        Bin spacing of the zero-padded FFT, Hz (``nfft = max(n, ceil(fs/resolution))``).
+
+    Returns
+    -------
+    TransientSpectrum
+
+    Raises
+    ------
+    ProcessingError
+        Fewer than 2 samples, non-finite samples, ``fs <= 0`` or ``resolution <= 0``.
+
+    Notes
+    -----
+    The Riemann sum of the Fourier integral ``X(f) = ∫ x(t) e^{-j2πft} dt``,
+
+    .. math:: |X(f_k)| = \\Big|Δt \\sum_{n=0}^{N-1} x_n e^{-j2π f_k n Δt}\\Big|,
+              \\qquad Δt = 1/f_s,
+
+    two-sided density (not doubled): a transient's spectrum is a density in (unit)·s, not an
+    amplitude, and a window would weight the impact at the start of the record by almost
+    nothing. Rectangular is right only when the record holds the whole response; check
+    :attr:`TransientSpectrum.tail_ratio`.
+    """
+    return _transient(x, fs, unit, resolution, "fourier magnitude")
+
+
+def energy_spectral_density(
+    x: Any, fs: float, *, unit: str = "m/s^2", resolution: float | None = None
+) -> TransientSpectrum:
+    """One-sided energy spectral density of a transient, rectangular window.
+
+    Parameters
+    ----------
+    x, fs, unit, resolution
+        As for :func:`fourier_magnitude`. The result's unit is ``(unit)^2*s/Hz``
+        (``(m/s^2)^2*s/Hz``, which is m²/s², for an acceleration).
+
+    Returns
+    -------
+    TransientSpectrum
+
+    Raises
+    ------
+    ProcessingError
+        As :func:`fourier_magnitude`.
+
+    Notes
+    -----
+    With ``X(f)`` as in :func:`fourier_magnitude`,
+
+    .. math:: E(f) = 2 |X(f)|^2 \\quad (0 < f < f_s/2), \\qquad E(0) = |X(0)|^2,
+              \\qquad E(f_s/2) = |X(f_s/2)|^2,
+
+    so that Parseval's theorem reads ``Σ_k E(f_k) Δf = Σ_n x_n^2 Δt`` (the signal's
+    energy, ``(unit)^2 s``) with ``Δf = fs/nfft``. The ESD of a transient is not a PSD: it
+    does not depend on the record length once the response has decayed.
+    """
+    return _transient(x, fs, unit, resolution, "energy spectral density")

@@ -286,6 +286,7 @@ def measure(manifest: Manifest, windows: AlignedWindows, warnings: list[str]) ->
         simulated=windows.simulated.data,
         fs=windows.measured.fs,
         comfort_weighting=manifest.processing["comfort_weighting"],
+        phase_assessed=False,  # the time origin is fit by cross-correlation (align)
     )
     try:
         metrics, notes = evaluate_metrics(pair)

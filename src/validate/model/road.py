@@ -35,9 +35,9 @@ from validate.model.params import (
     check_positive,
 )
 
-__all__ = ["PARAMETER", "HalfSineBump", "Road", "TrapezoidalBump", "check_declared", "declare"]
+__all__ = ["HalfSineBump", "Road", "TrapezoidalBump", "check_declared", "declare"]
 
-PARAMETER = "parameter"
+_KEY = "parameter"
 """Key of a road field's metadata that holds its :class:`Parameter`."""
 
 
@@ -68,7 +68,7 @@ def declare(
         kind=kind,
         choices=choices,
     )
-    return {PARAMETER: parameter}
+    return {_KEY: parameter}
 
 
 class Road(ABC):
@@ -168,9 +168,7 @@ class Road(ABC):
         if not dataclasses.is_dataclass(cls):
             return ()
         return tuple(
-            f.metadata[PARAMETER].declared_by(f)
-            for f in dataclasses.fields(cls)
-            if PARAMETER in f.metadata
+            f.metadata[_KEY].declared_by(f) for f in dataclasses.fields(cls) if _KEY in f.metadata
         )
 
     @classmethod
