@@ -381,4 +381,4 @@ def test_minimal_campaign_renders() -> None:
     assert "repeats" not in p.ids  # no speed with two runs
     assert len(p.rows) == 1
     assert "full-car peak" not in out
-    assert "every verdict reads" in out
+    assert "inside the model's validity reads" in out

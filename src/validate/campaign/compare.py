@@ -42,7 +42,7 @@ from validate.campaign.store import SignalRecord, Store, load_signal
 from validate.errors import CampaignError, ValidateError
 from validate.metrics import PeakError, corridor, validation_uncertainty
 from validate.model import QuarterCarParams
-from validate.model.simulate import Track
+from validate.model.simulation import Track
 from validate.signal import Signal
 
 __all__ = [
@@ -115,6 +115,7 @@ def compare(
         software_version=__version__,
         created_at=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
         command=command,
+        tire=manifest.tire,
         calibrated=calibrated,
     )
 

@@ -395,6 +395,8 @@ class CampaignComparison:
     software_version: str
     created_at: str
     command: str = ""
+    tire: str = "linear"
+    """``[model] tire`` of the quarter car (:data:`~validate.campaign.sections.TIRES`)."""
     calibrated: CalibratedComparison | None = None
     """Present when ``calibrated.toml`` (from ``validate calibrate --write``) lies beside the
     manifest: the report then shows nominal and calibrated results side by side."""

@@ -17,7 +17,7 @@ from validate.events import DETECTION_LIMITS, detect_events
 from validate.limits import MAX_WINDOW_S, SPEED_KMH, TIME_PARAMETER_S, VEHICLE_LENGTH_M
 from validate.metric_table import ACCEPTANCE_KEYS, criterion
 from validate.model import ROADS, FullCarParams, Parameter, Road
-from validate.model.simulate import Track
+from validate.model.simulation import Track
 
 __all__ = [
     "ACCEPTANCE_KEYS",

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 from validate.campaign.manifest import Manifest
 from validate.chain import apply_chain
 from validate.model import simulate
-from validate.model.simulate import Track
+from validate.model.simulation import Track
 from validate.processing import resample
 from validate.signal import Signal, Step
 

@@ -36,7 +36,7 @@ from validate.model.quarter_car import StaticEquilibrium, static_equilibrium
 from validate.model.random_road import ISO8608Road
 from validate.model.road import HalfSineBump, Road, TrapezoidalBump
 from validate.model.roads import ROADS
-from validate.model.simulate import MIN_BUMP_SAMPLES, simulate, simulate_sweep, state_space
+from validate.model.simulation import MIN_BUMP_SAMPLES, simulate, simulate_sweep, state_space
 
 __all__ = [
     "CORNERS",

@@ -19,6 +19,7 @@ from validate.errors import ModelError
 from validate.model.params import FullCarParams, QuarterCarParams
 from validate.model.quarter_car import QUARTER_CAR_OUTPUTS, quarter_car_state_space
 from validate.model.road import Road
+from validate.model.run_checks import check_run, speeds_ms, substeps
 
 __all__ = [
     "LiftOff",
@@ -243,14 +244,13 @@ def simulate_unilateral(
     with a terminal event on ``F0 − K11·Q11 = 0`` and restarts in the other phase; it also
     stops at the road's slope breakpoints.
     """
-    from validate.model.simulate import _check_run, _speeds_ms, _substeps
 
     if not isinstance(params, QuarterCarParams):
         msg = "unilateral_tire=True is available for the quarter car only"
         raise ModelError(msg)
-    n = _check_run(fs, duration, outputs=len(QUARTER_CAR_OUTPUTS))
-    v = float(_speeds_ms(speed_kmh)[0])
-    _substeps(road, v, float(fs), n / float(fs))
+    n = check_run(fs, duration, outputs=len(QUARTER_CAR_OUTPUTS))
+    v = float(speeds_ms(speed_kmh)[0])
+    substeps(road, v, float(fs), n / float(fs))
     ss = quarter_car_state_space(params, road_input="velocity")
     a, b = ss.A, ss.B[:, 0]
     f0 = params.static_tire_load

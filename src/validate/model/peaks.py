@@ -12,7 +12,8 @@ from validate.errors import ModelError
 from validate.model.contact import lift_off_intervals, static_loads
 from validate.model.params import FullCarParams, QuarterCarParams
 from validate.model.road import Road
-from validate.model.simulate import Track, _check_run, _plant, _run, _speeds_ms
+from validate.model.run_checks import check_run, speeds_ms
+from validate.model.simulation import Track, _plant, _run
 
 __all__ = ["peak_table"]
 
@@ -59,8 +60,8 @@ def peak_table(
     elif model not in ("auto", "quarter", "full"):
         msg = f"model must be 'auto', 'quarter' or 'full', got {model!r}"
         raise ModelError(msg)
-    n = _check_run(fs, duration)
-    speeds = _speeds_ms(speeds_kmh)
+    n = check_run(fs, duration)
+    speeds = speeds_ms(speeds_kmh)
     plant = _plant(params, sensor=sensor, track=track)
     names = plant.ss.outputs
     travel = [i for i, c in enumerate(names) if c.startswith("suspension_deflection")]

@@ -219,6 +219,7 @@ def render_method(comparison: CampaignComparison) -> Markup:
         processing=views.parameter_rows(other),
         weighting=other.get("comfort_weighting", DEFAULT_PROCESSING["comfort_weighting"]),
         acceptance=views.parameter_rows(comparison.acceptance),
+        tire=comparison.tire,
     )
 
 

@@ -9,7 +9,6 @@ and while the road under a wheel changes the recursion sub-steps so that every
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -19,23 +18,18 @@ import pandas as pd
 
 from validate.errors import ModelError
 from validate.limits import (
-    MAX_DURATION_S,
     MAX_SIMULATION_VALUES,
-    SAMPLE_RATE_HZ,
-    SPEED_KMH,
-    check_range,
     check_samples,
 )
+from validate.model.contact import simulate_unilateral
 from validate.model.full_car import full_car_state_space
 from validate.model.linear import StateSpace, lti_response
 from validate.model.params import FullCarParams, QuarterCarParams
 from validate.model.quarter_car import quarter_car_state_space
 from validate.model.road import Road
+from validate.model.run_checks import MIN_BUMP_SAMPLES, check_run, speeds_ms, substeps
 
 __all__ = ["MIN_BUMP_SAMPLES", "simulate", "simulate_sweep", "state_space"]
-
-MIN_BUMP_SAMPLES = 10
-"""Fewest output samples over a bump that ``simulate`` accepts."""
 
 _MAX_FINE_SAMPLES = 50_000_000
 _CHUNK_ELEMENTS = 2_000_000
@@ -119,87 +113,6 @@ def _plant(
     return _Plant(ss=ss, offsets=np.array([0.0, 0.0, wb, wb]), gains=np.array(gains, float))
 
 
-def _check_run(fs: float, duration: float, outputs: int = 1) -> int:
-    """Check the output rate and run length; return the sample count ``round(duration·fs)``.
-
-    ``fs`` must lie in :data:`validate.limits.SAMPLE_RATE_HZ`, ``duration`` be at most
-    :data:`validate.limits.MAX_DURATION_S`, and ``outputs`` series of that many samples at
-    most :data:`validate.limits.MAX_SIMULATION_VALUES` values -- all before anything is
-    allocated.
-    """
-    try:
-        fs_f, dur_f = float(fs), float(duration)
-    except (TypeError, ValueError, OverflowError):
-        msg = f"fs and duration must be numbers, got fs={fs!r}, duration={duration!r}"
-        raise ModelError(msg) from None
-    if not (math.isfinite(fs_f) and fs_f > 0):
-        msg = f"fs must be a finite sampling frequency > 0 Hz, got {fs!r} (e.g. fs=10000)"
-        raise ModelError(msg)
-    if not (math.isfinite(dur_f) and dur_f > 0):
-        msg = f"duration must be finite and > 0 s, got {duration!r} (e.g. duration=3.0)"
-        raise ModelError(msg)
-    check_range(fs_f, SAMPLE_RATE_HZ, "simulation fs", error=ModelError)
-    if dur_f > MAX_DURATION_S:
-        msg = f"duration must be at most {MAX_DURATION_S:g} s, got {dur_f:g} s"
-        raise ModelError(msg)
-    samples = dur_f * fs_f
-    check_samples(
-        samples * outputs,
-        f"a simulation of {dur_f:g} s at {fs_f:g} Hz ({samples:.4g} samples x {outputs} output(s))",
-        error=ModelError,
-        limit=MAX_SIMULATION_VALUES,
-    )
-    n = round(samples)
-    if n < 2:
-        msg = f"duration {duration!r} s at fs {fs!r} Hz gives {n} sample(s); give at least 2"
-        raise ModelError(msg)
-    return n
-
-
-def _speeds_ms(speeds_kmh: float | Sequence[float] | np.ndarray) -> np.ndarray:
-    try:
-        v = np.atleast_1d(np.asarray(speeds_kmh, dtype=float))
-    except (TypeError, ValueError, OverflowError):
-        msg = f"speeds must be numbers in km/h, got {speeds_kmh!r}"
-        raise ModelError(msg) from None
-    if v.ndim != 1 or v.size == 0:
-        msg = f"speeds must be a number or a 1-D list of km/h values, got {speeds_kmh!r}"
-        raise ModelError(msg)
-    bad = ~np.isfinite(v) | (v <= 0)
-    if bad.any():
-        msg = (
-            f"speed must be finite and > 0 km/h, got {float(v[bad][0]):g} km/h; "
-            "give the vehicle speed, e.g. 30"
-        )
-        raise ModelError(msg)
-    for speed in v:
-        check_range(float(speed), SPEED_KMH, "speed", error=ModelError)
-    return v / 3.6
-
-
-def _substeps(road: Road, speed: float, fs: float, duration: float) -> int:
-    """Check that ``fs`` resolves the road at ``speed`` (m/s); return the sub-step count."""
-    kmh = speed * 3.6
-    if road.resolve_length is not None:
-        lasts = road.resolve_length / speed
-        if lasts * fs < MIN_BUMP_SAMPLES:
-            need = math.ceil(MIN_BUMP_SAMPLES / lasts)
-            msg = (
-                f"fs = {fs:g} Hz is too low for a {road.resolve_length:g} m bump at "
-                f"{kmh:g} km/h: it lasts {lasts:.4g} s, only {lasts * fs:.3g} samples; "
-                f"use fs >= {need} Hz"
-            )
-            raise ModelError(msg)
-    travelled = speed * duration
-    if travelled > road.max_distance:
-        msg = (
-            f"the road is {road.max_distance:g} m long but {duration:g} s at {kmh:g} km/h "
-            f"covers {travelled:g} m; make the road longer or the run shorter"
-        )
-        raise ModelError(msg)
-    return max(1, math.ceil(speed / (fs * road.max_step_length) - 1e-9))
-
-
 def _run(
     plant: _Plant,
     road: Road,
@@ -225,7 +138,7 @@ def _run(
         )
     h = 1.0 / fs
     duration = n * h
-    subs = np.array([_substeps(road, v, fs, duration) for v in speeds])
+    subs = np.array([substeps(road, v, fs, duration) for v in speeds])
     active = (road.extent + plant.offsets.max()) / speeds  # road under all wheels constant after
     k_end = np.minimum(n - 1, np.ceil(np.minimum(active * fs - 1e-9, n)).astype(int))
     check_samples(
@@ -316,15 +229,13 @@ def simulate(
         For a speed <= 0 or not finite, fs or duration <= 0, fs too low to put 10 samples on
         the bump (the message gives the fs that would work), or a road too short for the run.
     """
-    n = _check_run(fs, duration)
-    speeds = _speeds_ms(speed_kmh)
+    n = check_run(fs, duration)
+    speeds = speeds_ms(speed_kmh)
     if speeds.size != 1:
         msg = "simulate takes one speed; use simulate_sweep for several"
         raise ModelError(msg)
     plant = _plant(params, sensor=sensor, track=track)
     if unilateral_tire:
-        from validate.model.contact import simulate_unilateral
-
         if not isinstance(params, QuarterCarParams):
             msg = "unilateral_tire=True is available for the quarter car only"
             raise ModelError(msg)
@@ -379,8 +290,8 @@ def simulate_sweep(
     modal recursion runs over a (speeds × samples) array at once, and after the bump the
     decay of every mode is one matrix product for all speeds.
     """
-    n = _check_run(fs, duration)
-    speeds = _speeds_ms(speeds_kmh)
+    n = check_run(fs, duration)
+    speeds = speeds_ms(speeds_kmh)
     plant = _plant(params, sensor=sensor, track=track)
     row = plant.ss.output_index(output)
     return _run(plant, road, speeds, fs=float(fs), n=n, rows=[row])[0]
