@@ -17,7 +17,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("cli", "__main__"),
     ("report",),
     ("campaign",),
-    ("metric_table", "metrics", "iso18571", "alignment", "repeated", "modes"),
+    ("metric_table", "metrics", "iso18571", "dtw_kernel", "alignment", "repeated", "modes"),
     ("events", "axle"),
     ("comfort", "chain", "spectra", "sensor"),
     ("bondgraph",),

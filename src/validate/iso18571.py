@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import signal as _sps
 
+from validate.dtw_kernel import dtw_path_sums
 from validate.errors import ProcessingError
 from validate.processing import check_array, check_fs, resample_ratio
 
@@ -483,7 +484,12 @@ def iso18571(reference: ArrayLike, comparison: ArrayLike, fs: float) -> ISO18571
     else:
         t_s, c_s = t[-n_shift:], c[: n_total + n_shift]
 
-    _, sum_diff, sum_ref = _dtw_scan(t_s, c_s, int(np.floor(DTW_BAND * t_s.size)), keep_path=False)
+    band = max(0, min(int(np.floor(DTW_BAND * t_s.size)), t_s.size - 1))
+    sum_diff, sum_ref = dtw_path_sums(
+        np.ascontiguousarray(t_s, dtype=np.float64),
+        np.ascontiguousarray(c_s, dtype=np.float64),
+        band,
+    )
     if sum_ref == 0.0:
         msg = "iso18571: the shifted reference is all zero, so the magnitude error is undefined"
         raise ProcessingError(msg)
