@@ -74,16 +74,21 @@ from __future__ import annotations
 import math
 import os
 import tomllib
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
-from scipy import signal as sps
-from scipy.interpolate import make_interp_spline
 from scipy.optimize import least_squares
 
-from validate.alignment import Alignment
+from validate.campaign.calibrate_problem import (
+    Model,
+    Problem,
+    Progress,
+    Run,
+    covariance,
+    prepare_run,
+)
 from validate.campaign.calibrate_result import (
     CALIBRATED_NAME,
     CalibrationMetrics,
@@ -96,10 +101,8 @@ from validate.campaign.calibrate_result import (
 from validate.campaign.compare import RunTask, compare_runs, ingested_runs
 from validate.campaign.manifest import Manifest, load_manifest
 from validate.campaign.results import RunComparison
-from validate.campaign.simulated import condition, simulated_record, simulation_duration
-from validate.campaign.speed import rear_axle_delay
 from validate.errors import CampaignError, ValidateError
-from validate.model import VEHICLE_PARAMETERS, QuarterCarParams, simulate_sweep
+from validate.model import VEHICLE_PARAMETERS, QuarterCarParams
 
 __all__ = [
     "BOUND_FACTOR",
@@ -129,36 +132,8 @@ CORRELATION_LIMIT = 0.95
 """|correlation| above this between two fitted parameters is a warning."""
 
 Z95 = 1.959963984540054
-FD_STEP = 1e-6
-SINGULAR_RCOND = 1e-10
 AT_BOUND = 1e-3
 """A fitted log-parameter closer than this fraction of its log range to a bound is 'at' it."""
-
-Progress = Callable[[int, float], None]
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
-class _Run:
-    """What the residual of one run needs, prepared once."""
-
-    id: str
-    speed_kmh: float
-    fs: float
-    """Rate of the aligned windows (the analysis rate of :func:`condition`)."""
-    fs_sim: float
-    """Rate the simulation is sampled at: the raw record's, as in compare_run."""
-    pre: float
-    """Seconds at rest before the bump (``window_pre``)."""
-    length: int
-    onset: int
-    lag0: float
-    lag_bounds: tuple[float, float]
-    spline: Any
-    slope: Any
-    index: np.ndarray
-    rear: tuple[int, float] | None
-    lag_start_s: float
-    comparison: RunComparison
 
 
 def _check_names(params: Sequence[str]) -> tuple[str, ...]:
@@ -231,165 +206,6 @@ def _comparisons(
     return tasks, compare_runs(manifest, tasks, jobs=jobs)
 
 
-def _rear(manifest: Manifest, speed_kmh: float, alignment: Alignment) -> tuple[int, float] | None:
-    """(delay in samples, rear/front gain) when the record shows the rear-axle hit."""
-    delay = rear_axle_delay(speed_kmh, manifest, alignment, [])
-    if delay is None:
-        return None
-    return round(delay.delay_s * alignment.fs), delay.rear_gain / delay.front_gain
-
-
-def _prepare(manifest: Manifest, comparison: RunComparison, warnings: list[str]) -> _Run | None:
-    if comparison.compared is None or comparison.detected is None:
-        why = "; ".join(w for w in comparison.warnings if "compared" in w) or "not compared"
-        warnings.append(f"run {comparison.run_id!r} left out of the fit: {why}")
-        return None
-    alignment = comparison.compared.alignment
-    proc = manifest.processing
-    m = comparison.detected.conditioned.data
-    fs = alignment.fs
-    onset = round(alignment.start_index - alignment.lag_samples)
-    length = alignment.measured.size
-    k = round(proc["max_lag_s"] * fs)
-    lo, hi = float(max(-k, -onset)), float(min(k, m.size - onset - length))
-    if not hi > lo:
-        warnings.append(f"run {comparison.run_id!r} left out of the fit: no room to align")
-        return None
-    spline = make_interp_spline(np.arange(m.size, dtype=np.float64), m, k=3)
-    margin = min(1e-3, (hi - lo) / 4)
-    return _Run(
-        id=comparison.run_id,
-        speed_kmh=comparison.speed_used_kmh,
-        fs=fs,
-        fs_sim=comparison.raw.fs,
-        pre=proc["window_pre"],
-        length=length,
-        onset=onset,
-        lag0=float(np.clip(alignment.lag_samples, lo + margin, hi - margin)),
-        lag_bounds=(lo, hi),
-        spline=spline,
-        slope=spline.derivative(),
-        index=np.arange(length, dtype=np.float64),
-        rear=_rear(manifest, comparison.speed_kmh, alignment),
-        lag_start_s=alignment.lag_s,
-        comparison=comparison,
-    )
-
-
-class _Model:
-    """The conditioned simulated windows of every run, for parameters p(θ)."""
-
-    def __init__(self, manifest: Manifest, runs: list[_Run], names: tuple[str, ...]) -> None:
-        self.manifest = manifest
-        self.runs = runs
-        self.names = names
-        self.start = manifest.quarter_car
-        self.log_start = np.log([getattr(self.start, n) for n in names])
-        proc = manifest.processing
-        self.chain = proc["chain"]
-        self.duration = simulation_duration(proc)
-        self.groups: dict[float, list[int]] = {}
-        for i, run in enumerate(runs):
-            self.groups.setdefault(run.fs_sim, []).append(i)
-        self.evaluations = 0
-
-    def params(self, theta: np.ndarray) -> QuarterCarParams:
-        values = np.exp(self.log_start + np.asarray(theta))
-        return replace(self.start, **dict(zip(self.names, values.tolist(), strict=True)))
-
-    def windows(self, theta: np.ndarray) -> list[np.ndarray]:
-        """One simulation per distinct (record rate, speed), vectorised over speeds
-        (:func:`~validate.model.simulate_sweep`), then each run's :func:`condition` (the chain
-        and the analysis rate, as compare_run) and window."""
-        self.evaluations += 1
-        params = self.params(theta)
-        out: list[np.ndarray] = [np.empty(0)] * len(self.runs)
-        for fs, members in self.groups.items():
-            speeds = sorted({self.runs[i].speed_kmh for i in members})
-            rows = simulate_sweep(
-                params, self.manifest.road_model, speeds, fs=fs, duration=self.duration
-            )
-            for i in members:
-                run = self.runs[i]
-                sim = simulated_record(
-                    rows[speeds.index(run.speed_kmh)],
-                    fs,
-                    pre=run.pre,
-                    model=type(params).__name__,
-                    speed_kmh=run.speed_kmh,
-                    duration=self.duration,
-                )
-                window = condition(sim, self.chain).data
-                out[i] = window[: run.length]
-        return out
-
-
-class _Problem:
-    """Residual and Jacobian of x = (θ_1 … θ_n, ℓ_1 … ℓ_R, g_1 … g_Q) for ``least_squares``:
-    parameters, lags, and the rear-hit gains of the Q runs that show a rear hit."""
-
-    def __init__(self, model: _Model, progress: Progress | None) -> None:
-        self.model = model
-        self.runs = model.runs
-        self.n = len(model.names)
-        self.progress = progress
-        self.iterations = 0
-        self._cache: tuple[bytes, list[np.ndarray]] | None = None
-        self.offsets = np.cumsum([0] + [r.length for r in self.runs])
-        rear = [r for r, run in enumerate(self.runs) if run.rear is not None]
-        start = self.n + len(self.runs)
-        self.gain_index = {r: start + q for q, r in enumerate(rear)}
-
-    def windows(self, theta: np.ndarray) -> list[np.ndarray]:
-        key = np.asarray(theta, dtype=np.float64).tobytes()
-        if self._cache is None or self._cache[0] != key:
-            self._cache = (key, self.model.windows(theta))
-        return self._cache[1]
-
-    def modelled(self, plain: list[np.ndarray], x: np.ndarray) -> list[np.ndarray]:
-        """Front-hit windows plus, where seen, the rear copy ``g · c[i − k]``."""
-        out = []
-        for r, (run, c) in enumerate(zip(self.runs, plain, strict=True)):
-            if run.rear is not None:
-                k = run.rear[0]
-                c = c.copy()
-                c[k:] += x[self.gain_index[r]] * plain[r][: c.size - k]
-            out.append(c)
-        return out
-
-    def residual(self, x: np.ndarray) -> np.ndarray:
-        sims = self.modelled(self.windows(x[: self.n]), x)
-        return np.concatenate(
-            [
-                run.spline(run.onset + x[self.n + r] + run.index) - sims[r]
-                for r, run in enumerate(self.runs)
-            ]
-        )
-
-    def jacobian(self, x: np.ndarray) -> np.ndarray:
-        self.iterations += 1
-        theta = np.array(x[: self.n], dtype=np.float64)
-        plain = self.windows(theta)
-        base = np.concatenate(self.modelled(plain, x))
-        jac = np.zeros((base.size, x.size))
-        for j in range(self.n):
-            step = theta.copy()
-            step[j] += FD_STEP
-            moved = np.concatenate(self.modelled(self.model.windows(step), x))
-            jac[:, j] = -(moved - base) / FD_STEP
-        for r, run in enumerate(self.runs):
-            rows = slice(self.offsets[r], self.offsets[r + 1])
-            jac[rows, self.n + r] = run.slope(run.onset + x[self.n + r] + run.index)
-            if run.rear is not None:
-                k = run.rear[0]
-                column = np.zeros(run.length)
-                column[k:] = -plain[r][: run.length - k]
-                jac[rows, self.gain_index[r]] = column
-        if self.progress is not None:
-            self.progress(self.iterations, 0.5 * float(np.sum(self.residual(x) ** 2)))
-        return jac
-
-
 def _vehicle_as_written(manifest: Manifest) -> dict[str, float]:
     """``[vehicle]`` as in the file (the five parameters and the optional wheelbase)."""
     with open(manifest.path, "rb") as fh:
@@ -408,50 +224,103 @@ def _metrics(comparisons: Sequence[RunComparison]) -> CalibrationMetrics:
     )
 
 
-def _noise_term(problem: _Problem, jac: np.ndarray, residual: np.ndarray) -> np.ndarray:
-    """Σ_r J_rᵀ Σ_r J_r from each run's residual spectrum (see the module notes)."""
-    total = np.zeros((jac.shape[1], jac.shape[1]))
-    for r, run in enumerate(problem.runs):
-        rows = slice(problem.offsets[r], problem.offsets[r + 1])
-        e, j_r = residual[rows], jac[rows]
-        nperseg = min(e.size, 1 << math.ceil(math.log2(max(run.fs / 2, 16))))
-        freq, psd = sps.welch(e, fs=1.0, nperseg=nperseg, detrend=False, return_onesided=False)
-        order = np.argsort(freq)
-        n_fft = 1 << math.ceil(math.log2(2 * e.size))
-        grid = np.fft.fftfreq(n_fft)
-        spectrum = np.interp(grid, freq[order], psd[order])
-        f_j = np.fft.fft(j_r, n=n_fft, axis=0)
-        total += np.real(f_j.conj().T @ (spectrum[:, None] * f_j)) / n_fft
-    return total
-
-
-def _covariance(
-    problem: _Problem, jac: np.ndarray, residual: np.ndarray, names: tuple[str, ...]
-) -> tuple[np.ndarray, np.ndarray, list[str], set[str]]:
-    """Covariance of all of x (sandwich and white), warnings, parameters not determined."""
+def _fitted(
+    names: tuple[str, ...],
+    fitted_params: QuarterCarParams,
+    x: np.ndarray,
+    bounds: tuple[np.ndarray, np.ndarray],
+    limits: list[tuple[float, float]],
+    start: dict[str, float],
+    sandwich: np.ndarray,
+    white: np.ndarray,
+    undetermined: set[str],
+    warnings: list[str],
+) -> tuple[list[FittedParameter], np.ndarray]:
+    """Each fitted parameter with its 95 % interval and whether the runs identify it (not at
+    a bound, interval narrower than the value, not strongly correlated with another), and the
+    correlation matrix of the log-parameters; what is not identified is said in ``warnings``."""
     n = len(names)
-    warnings: list[str] = []
-    hessian = jac.T @ jac
-    scale = np.sqrt(np.diag(hessian))
-    scale[scale == 0] = 1.0
-    unit = hessian / np.outer(scale, scale)
-    eigval, eigvec = np.linalg.eigh(unit)
-    null = eigval <= SINGULAR_RCOND * max(eigval[-1], 1e-300)
-    undetermined: set[str] = set()
-    for k in np.flatnonzero(null):
-        vec = eigvec[:n, k]
-        involved = [names[i] for i in np.flatnonzero(np.abs(vec) > 0.1)]
-        undetermined.update(involved)
-        warnings.append(
-            "JᵀJ is singular: the data determine only a combination of "
-            f"{', '.join(involved) or 'the lags'}; their intervals are not given"
+    lower, upper = bounds
+    sigma = np.sqrt(np.clip(np.diag(sandwich)[:n], 0, None))
+    sigma_white = np.sqrt(np.clip(np.diag(white)[:n], 0, None))
+    for i, name in enumerate(names):
+        if name in undetermined:
+            sigma[i] = sigma_white[i] = math.nan
+    with np.errstate(divide="ignore", invalid="ignore"):
+        corr = sandwich[:n, :n] / np.outer(sigma, sigma)
+    np.fill_diagonal(corr, 1.0)
+    for i, name in enumerate(names):
+        if name in undetermined:
+            corr[i, :] = corr[:, i] = math.nan
+
+    fitted: list[FittedParameter] = []
+    for i, name in enumerate(names):
+        value = float(getattr(fitted_params, name))
+        ci = (value * math.exp(-Z95 * sigma[i]), value * math.exp(Z95 * sigma[i]))
+        at_bound = bool(
+            min(x[i] - lower[i], upper[i] - x[i]) < AT_BOUND * (upper[i] - lower[i])
         )
-    inv_unit = eigvec[:, ~null] @ np.diag(1 / eigval[~null]) @ eigvec[:, ~null].T
-    inverse = inv_unit / np.outer(scale, scale)
-    sandwich = inverse @ _noise_term(problem, jac, residual) @ inverse
-    m, p = residual.size, jac.shape[1]
-    white = inverse * (float(residual @ residual) / max(m - p, 1))
-    return sandwich, white, warnings, undetermined
+        ok = name not in undetermined
+        if at_bound:
+            ok = False
+            warnings.append(
+                f"{name} ended at its bound {value:.5g} {VEHICLE_PARAMETERS[name].unit} of "
+                f"[{limits[i][0]:.5g}, {limits[i][1]:.5g}]: the data want a value outside; "
+                "its interval is not reliable"
+            )
+        if ok and ci[1] - ci[0] > value:
+            ok = False
+            warnings.append(
+                f"{name} is not identified by these runs: its 95 % interval "
+                f"[{ci[0]:.4g}, {ci[1]:.4g}] is wider than the value {value:.4g}"
+            )
+        fitted.append(
+            FittedParameter(
+                name=name,
+                unit=VEHICLE_PARAMETERS[name].unit,
+                start=start[name],
+                value=value,
+                bounds=limits[i],
+                std_log=float(sigma[i]),
+                ci95=ci,
+                std_log_white=float(sigma_white[i]),
+                at_bound=at_bound,
+                identified=ok,
+            )
+        )
+    for i in range(n):
+        for j in range(i + 1, n):
+            if abs(corr[i, j]) > CORRELATION_LIMIT:
+                warnings.append(
+                    f"{names[i]} and {names[j]} are strongly correlated (r = {corr[i, j]:+.3f}):"
+                    " the data determine mainly a combination of the two"
+                )
+                fitted[i] = replace(fitted[i], identified=False)
+                fitted[j] = replace(fitted[j], identified=False)
+    return fitted, corr
+
+
+def _run_fits(
+    runs: list[Run], problem: Problem, x: np.ndarray, residual0: np.ndarray, residual: np.ndarray
+) -> list[RunFit]:
+    """Per run: its fitted lag, the residual r.m.s. before and after, the rear-hit gain."""
+    n = problem.n
+    run_fits = []
+    for r, run in enumerate(runs):
+        rows = slice(problem.offsets[r], problem.offsets[r + 1])
+        run_fits.append(
+            RunFit(
+                run_id=run.id,
+                speed_kmh=run.speed_kmh,
+                samples=run.length,
+                lag_start_s=run.lag_start_s,
+                lag_s=float(x[n + r]) / run.fs,
+                rms_before=float(np.sqrt(np.mean(residual0[rows] ** 2))),
+                rms_after=float(np.sqrt(np.mean(residual[rows] ** 2))),
+                rear_gain=(float(x[problem.gain_index[r]]) if r in problem.gain_index else None),
+            )
+        )
+    return run_fits
 
 
 def calibrate(
@@ -533,7 +402,7 @@ def calibrate(
     tasks, comparisons = _comparisons(manifest, warnings, skipped, jobs)
     runs = []
     for comparison in comparisons:
-        run = _prepare(manifest, comparison, warnings)
+        run = prepare_run(manifest, comparison, warnings)
         if run is None:
             skipped.append(comparison.run_id)
         else:
@@ -542,8 +411,8 @@ def calibrate(
         msg = f"{manifest.path}: no run can be compared (no event found in any record)"
         raise CampaignError(msg)
 
-    model = _Model(manifest, runs, names)
-    problem = _Problem(model, progress)
+    model = Model(manifest, runs, names)
+    problem = Problem(model, progress)
     n = len(names)
     log0 = model.log_start
     rear = [r.rear[1] for r in runs if r.rear is not None]
@@ -576,7 +445,7 @@ def calibrate(
     if not isinstance(fit.jac, np.ndarray):  # problem.jacobian is dense, so is fit.jac
         msg = f"least_squares returned a {type(fit.jac).__name__} Jacobian, not an array"
         raise CampaignError(msg)
-    sandwich, white, cov_warnings, undetermined = _covariance(problem, fit.jac, residual, names)
+    sandwich, white, cov_warnings, undetermined = covariance(problem, fit.jac, residual, names)
     warnings += cov_warnings
     converged = fit.status > 0
     if not converged:
@@ -585,63 +454,19 @@ def calibrate(
             "the values are the last iterate, not a minimum"
         )
 
-    sigma = np.sqrt(np.clip(np.diag(sandwich)[:n], 0, None))
-    sigma_white = np.sqrt(np.clip(np.diag(white)[:n], 0, None))
-    for i, name in enumerate(names):
-        if name in undetermined:
-            sigma[i] = sigma_white[i] = math.nan
-    with np.errstate(divide="ignore", invalid="ignore"):
-        corr = sandwich[:n, :n] / np.outer(sigma, sigma)
-    np.fill_diagonal(corr, 1.0)
-    for i, name in enumerate(names):
-        if name in undetermined:
-            corr[i, :] = corr[:, i] = math.nan
-
     fitted_params = model.params(fit.x[:n])
-    fitted: list[FittedParameter] = []
-    for i, name in enumerate(names):
-        value = float(getattr(fitted_params, name))
-        ci = (value * math.exp(-Z95 * sigma[i]), value * math.exp(Z95 * sigma[i]))
-        at_bound = bool(
-            min(fit.x[i] - lower[i], upper[i] - fit.x[i]) < AT_BOUND * (upper[i] - lower[i])
-        )
-        ok = name not in undetermined
-        if at_bound:
-            ok = False
-            warnings.append(
-                f"{name} ended at its bound {value:.5g} {VEHICLE_PARAMETERS[name].unit} of "
-                f"[{limits[i][0]:.5g}, {limits[i][1]:.5g}]: the data want a value outside; "
-                "its interval is not reliable"
-            )
-        if ok and ci[1] - ci[0] > value:
-            ok = False
-            warnings.append(
-                f"{name} is not identified by these runs: its 95 % interval "
-                f"[{ci[0]:.4g}, {ci[1]:.4g}] is wider than the value {value:.4g}"
-            )
-        fitted.append(
-            FittedParameter(
-                name=name,
-                unit=VEHICLE_PARAMETERS[name].unit,
-                start=start[name],
-                value=value,
-                bounds=limits[i],
-                std_log=float(sigma[i]),
-                ci95=ci,
-                std_log_white=float(sigma_white[i]),
-                at_bound=at_bound,
-                identified=ok,
-            )
-        )
-    for i in range(n):
-        for j in range(i + 1, n):
-            if abs(corr[i, j]) > CORRELATION_LIMIT:
-                warnings.append(
-                    f"{names[i]} and {names[j]} are strongly correlated (r = {corr[i, j]:+.3f}):"
-                    " the data determine mainly a combination of the two"
-                )
-                fitted[i] = replace(fitted[i], identified=False)
-                fitted[j] = replace(fitted[j], identified=False)
+    fitted, corr = _fitted(
+        names,
+        fitted_params,
+        fit.x,
+        (lower, upper),
+        limits,
+        start,
+        sandwich,
+        white,
+        undetermined,
+        warnings,
+    )
 
     vehicle = {**_vehicle_as_written(manifest), **{p.name: p.value for p in fitted}}
     after = replace(manifest, quarter_car=fitted_params, vehicle=vehicle)
@@ -651,23 +476,7 @@ def calibrate(
         for c in compare_runs(after, [t for t in tasks if t[0] in fitted_ids], jobs=jobs)
     }
     comparisons_after = [by_id[r.id] for r in runs]
-    run_fits = []
-    for r, run in enumerate(runs):
-        rows = slice(problem.offsets[r], problem.offsets[r + 1])
-        run_fits.append(
-            RunFit(
-                run_id=run.id,
-                speed_kmh=run.speed_kmh,
-                samples=run.length,
-                lag_start_s=run.lag_start_s,
-                lag_s=float(fit.x[n + r]) / run.fs,
-                rms_before=float(np.sqrt(np.mean(residual0[rows] ** 2))),
-                rms_after=float(np.sqrt(np.mean(residual[rows] ** 2))),
-                rear_gain=(
-                    float(fit.x[problem.gain_index[r]]) if r in problem.gain_index else None
-                ),
-            )
-        )
+    run_fits = _run_fits(runs, problem, fit.x, residual0, residual)
     return CalibrationResult(
         campaign=manifest.name,
         manifest_path=manifest.path,
