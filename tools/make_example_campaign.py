@@ -71,6 +71,10 @@ length = 0.4
 preset = "xuv500"
 sensor = [1.17, 0.77]           # x forward, y left of the CG, m: front-left strut top
 
+[sensor]                        # the analyzer's input stage, applied to the simulation too
+coupling = "AC"                 # first-order high-pass
+ac_corner_hz = 0.5              # Hz
+
 [processing]
 chain = [
   {{ step = "detrend", method = "constant" }},

@@ -257,9 +257,7 @@ def _fitted(
     for i, name in enumerate(names):
         value = float(getattr(fitted_params, name))
         ci = (value * math.exp(-Z95 * sigma[i]), value * math.exp(Z95 * sigma[i]))
-        at_bound = bool(
-            min(x[i] - lower[i], upper[i] - x[i]) < AT_BOUND * (upper[i] - lower[i])
-        )
+        at_bound = bool(min(x[i] - lower[i], upper[i] - x[i]) < AT_BOUND * (upper[i] - lower[i]))
         ok = name not in undetermined
         if at_bound:
             ok = False

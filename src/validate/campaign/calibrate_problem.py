@@ -151,6 +151,7 @@ class Model:
                     model=type(params).__name__,
                     speed_kmh=run.speed_kmh,
                     duration=self.duration,
+                    sensor=self.manifest.sensor,
                 )
                 window = condition(sim, self.chain).data
                 out[i] = window[: run.length]

@@ -27,11 +27,13 @@ from validate.campaign.sections import (
     parse_processing,
     parse_references,
     parse_road,
+    parse_sensor,
 )
 from validate.errors import ManifestError
 from validate.io import FORMATS
 from validate.limits import MAX_NAME_LENGTH, SPEED_KMH
 from validate.model import VEHICLE_PARAMETERS, QuarterCarParams, Road
+from validate.sensor import SensorSpec
 
 __all__ = ["MANIFEST_NAME", "Manifest", "RunSpec", "load_manifest"]
 
@@ -51,6 +53,7 @@ _SECTIONS = {
     "acceptance",
     "reference",
     "model",
+    "sensor",
 }
 
 
@@ -109,6 +112,8 @@ class Manifest:
     references: tuple[ReferenceSpec, ...] = ()
     full_car: FullCarSpec | None = None
     wheelbase: float | None = None
+    sensor: SensorSpec | None = None
+    """``[sensor]``: the recorded channel's analogue chain, applied to the simulation too."""
     tire: str = "linear"
     """``[model] tire``: the quarter car's tire, one of :data:`~validate.campaign.sections.
     TIRES` (``linear``, the thesis' model, by default)."""
@@ -249,6 +254,7 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
         full_car=full_car,
         wheelbase=wheelbase,
         tire=parse_model(path, doc.get("model", {}))["tire"],
+        sensor=parse_sensor(path, doc["sensor"]) if "sensor" in doc else None,
     )
 
 

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import math
 import re
@@ -18,6 +19,7 @@ from validate.limits import MAX_WINDOW_S, SPEED_KMH, TIME_PARAMETER_S, VEHICLE_L
 from validate.metric_table import ACCEPTANCE_KEYS, criterion
 from validate.model import ROADS, FullCarParams, Parameter, Road
 from validate.model.simulation import Track
+from validate.sensor import SensorSpec
 
 __all__ = [
     "ACCEPTANCE_KEYS",
@@ -25,6 +27,7 @@ __all__ = [
     "DEFAULT_CHAIN",
     "DEFAULT_PROCESSING",
     "RECORD_TIME_STEPS",
+    "SENSOR_KEYS",
     "TIRES",
     "FullCarSpec",
     "ReferenceSpec",
@@ -36,6 +39,7 @@ __all__ = [
     "parse_processing",
     "parse_references",
     "parse_road",
+    "parse_sensor",
 ]
 
 _FULL_CAR_OPTIONS = ("preset", "sensor", "bump_track")
@@ -329,6 +333,28 @@ def parse_model(path: Path, value: Any) -> dict[str, Any]:
     if tire not in TIRES:
         raise fail(path, where, f"tire must be one of {', '.join(TIRES)}, found {tire!r}")
     return {"tire": tire}
+
+
+SENSOR_KEYS = tuple(f.name for f in dataclasses.fields(SensorSpec))
+"""Keys of ``[sensor]``: the fields of :class:`validate.sensor.SensorSpec`."""
+
+
+def parse_sensor(path: Path, value: Any) -> SensorSpec:
+    """``[sensor]``: the analogue measurement chain of the recorded channel (AC coupling and
+    its corner, anti-alias low-pass, sensitivity and its uncertainty), which the simulation
+    then goes through as well (:func:`validate.sensor.sensor_filter`)."""
+    where = "[sensor]"
+    section = table(path, where, value)
+    check_keys(path, where, section, SENSOR_KEYS, ("coupling",))
+    kwargs: dict[str, Any] = {"coupling": string(path, where, "coupling", section["coupling"])}
+    for key in SENSOR_KEYS:
+        if key in section and key != "coupling":
+            raw = section[key]
+            if isinstance(raw, bool) or not isinstance(raw, int | float):
+                raise fail(path, where, f"{key} must be a number, found {raw!r}")
+            kwargs[key] = raw
+    spec: SensorSpec = build(path, where, SensorSpec, kwargs)
+    return spec
 
 
 def parse_acceptance(path: Path, value: Any) -> dict[str, float]:

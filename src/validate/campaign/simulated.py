@@ -21,6 +21,7 @@ from validate.chain import apply_chain
 from validate.model import simulate
 from validate.model.simulation import Track
 from validate.processing import resample
+from validate.sensor import SensorSpec, sensor_design, sensor_filter
 from validate.signal import Signal, Step
 
 __all__ = [
@@ -56,6 +57,7 @@ def simulated_record(
     model: str,
     speed_kmh: float,
     duration: float,
+    sensor: SensorSpec | None = None,
 ) -> Signal:
     """The sensor acceleration of a simulation (from the bump instant on) as a Signal that
     starts ``round(pre * fs)`` samples earlier, at rest.
@@ -70,6 +72,10 @@ def simulated_record(
         Seconds at rest put in front (``window_pre``).
     model, speed_kmh, duration
         Recorded in the history step ``simulate`` and the metadata.
+    sensor : SensorSpec, optional
+        The recorded channel's analogue chain (``[sensor]``): the padded record goes through
+        it from rest (:func:`validate.sensor.sensor_filter`, causal), recorded as the step
+        ``sensor`` with the design's largest deviation from the analogue response up to fs/4.
     """
     n_pre = round(pre * fs)
     data = np.concatenate([np.zeros(n_pre), np.asarray(acceleration, dtype=np.float64)])
@@ -93,7 +99,15 @@ def simulated_record(
             "pre_rest_s": n_pre / fs,
         },
     )
-    return signal.with_step(signal.data, step)
+    signal = signal.with_step(signal.data, step)
+    if sensor is None or (sensor.is_identity and sensor.sensitivity == 1.0):
+        return signal
+    design = sensor_design(fs, sensor)
+    sensed = Step(
+        name="sensor",
+        params={**sensor.to_dict(), "method": design.method, "max_error": design.max_error},
+    )
+    return signal.with_step(sensor_filter(signal.data, fs, sensor), sensed)
 
 
 def simulated_signal(
@@ -109,7 +123,8 @@ def simulated_signal(
     unilateral_tire: bool = False,
 ) -> tuple[Signal, Any]:
     """Simulate a run over the campaign's road and return the sensor acceleration as a
-    :func:`simulated_record`, plus the full simulation DataFrame (for the tire-contact check).
+    :func:`simulated_record` (through the campaign's ``[sensor]`` chain), plus the full
+    simulation DataFrame (for the tire-contact check).
     ``unilateral_tire``: the quarter car's tire may leave the road
     (:func:`validate.model.simulate_unilateral`)."""
     frame = simulate(
@@ -129,6 +144,7 @@ def simulated_signal(
         model=type(params).__name__,
         speed_kmh=speed_kmh,
         duration=duration,
+        sensor=manifest.sensor,
     )
     return signal, frame
 
