@@ -238,6 +238,11 @@ def make_group(speed: float, runs: Sequence[RunComparison]) -> SpeedGroup:
     return SpeedGroup(
         speed_kmh=speed,
         run_ids=ids,
+        driven_speed_kmh=float(
+            np.mean([r.speed_measured_kmh or r.speed_kmh for r in runs if r.compared])
+        )
+        if ok
+        else speed,
         measured_peaks=peaks,
         measured_peak_mean=float(np.mean(peaks)) if peaks else math.nan,
         measured_peak_std=float(np.std(peaks, ddof=1)) if len(peaks) >= 2 else None,

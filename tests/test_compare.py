@@ -81,6 +81,10 @@ def test_every_metric_column_filled(two_hit_campaign):
     assert group.measured_peak_std is not None and group.corridor is not None
     assert 0 <= group.simulation_inside <= 1
     assert group.uncertainty.n == 2
+    # the trend plots the group where it was driven: the mean of the measured speeds
+    driven = table.set_index("run_id").loc[["v40a", "v40b"], "speed_measured_kmh"].mean()
+    assert group.driven_speed_kmh == pytest.approx(driven)
+    assert group.driven_speed_kmh > 40.5  # the runs were 3-4 % fast
 
 
 def test_results_files(two_hit_campaign, tmp_path):

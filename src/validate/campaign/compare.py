@@ -318,6 +318,9 @@ def _groups(manifest: Manifest, runs: list[RunComparison]) -> tuple[SpeedGroup, 
             SpeedGroup(
                 speed_kmh=speed,
                 run_ids=tuple(r.run_id for r in members),
+                driven_speed_kmh=float(
+                    np.mean([r.speed_measured_kmh or r.speed_kmh for r in members])
+                ),
                 measured_peaks=peaks,
                 measured_peak_mean=float(np.mean(peaks)),
                 measured_peak_std=float(np.std(peaks, ddof=1)) if len(peaks) > 1 else None,

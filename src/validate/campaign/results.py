@@ -345,6 +345,8 @@ class SpeedGroup:
 
     speed_kmh: float
     run_ids: tuple[str, ...]
+    driven_speed_kmh: float
+    """Mean of the runs' speeds as driven: measured where it could be, else nominal."""
     measured_peaks: tuple[float, ...]
     measured_peak_mean: float
     measured_peak_std: float | None

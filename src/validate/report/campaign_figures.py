@@ -80,7 +80,7 @@ def trend_figure(comparison: CampaignComparison, key: str) -> Markup:
                 label="quarter car at the run speeds",
             )
         full = [
-            (g.speed_kmh, g.full_car_peak)
+            (g.driven_speed_kmh, g.full_car_peak)
             for g in comparison.groups
             if not is_missing(g.full_car_peak)
         ]
@@ -118,7 +118,7 @@ def trend_figure(comparison: CampaignComparison, key: str) -> Markup:
         reps = [(g, std) for g in comparison.groups if (std := g.measured_peak_std) is not None]
         if reps:
             ax.errorbar(
-                [g.speed_kmh for g, _ in reps],
+                [g.driven_speed_kmh for g, _ in reps],  # where the runs were driven
                 [g.measured_peak_mean for g, _ in reps],
                 yerr=[std for _, std in reps],
                 fmt="s",
