@@ -85,8 +85,9 @@ window_pre = 0.25
 window_post = 2.5
 max_lag_s = 0.15
 
-[acceptance]
-peak_error_max = 0.25
+[acceptance]                    # tight enough to reject k_s x 1.5 and b_s x 0.5 (a test shows it)
+peak_error_max = 0.17
+sprague_geers_max = 0.23
 iso18571_min = 0.58
 {references}"""
 
