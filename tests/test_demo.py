@@ -103,4 +103,9 @@ def test_example_generator_is_deterministic(tmp_path):
     assert first == second
     assert len(first) == 9  # campaign.toml and eight raw files
     shipped = ROOT / "src" / "validate" / "examples" / "xuv500"
-    assert {k: v for k, v in _digest(shipped).items() if not k.startswith(".validate")} == first
+    generated = {
+        k: v
+        for k, v in _digest(shipped).items()
+        if not k.startswith(".validate") and k != "README.md"  # the README is written by hand
+    }
+    assert generated == first
