@@ -276,3 +276,41 @@ quantity = "peak |a|, unfiltered, strut top"
         assert ref.model_value == pytest.approx(peak, rel=0.01)
         assert ref.error_rel == pytest.approx((peak - ref.value) / ref.value, rel=0.02)
     assert like.like_for_like and not other.like_for_like
+
+
+def test_window_end_at_the_rear_axle(tmp_path):
+    """Was: the quarter car's window held the rear-axle hit it cannot produce. With
+    window_end = "rear_axle" the metrics window ends wheelbase/V after the bump (V measured),
+    and the model scores better on the part it models."""
+    rng = np.random.default_rng(31)
+    speed = 30.0 * 1.02
+    record = model_record(speed, bump_time=2.0, duration=6.0, rng=rng, rear=0.7)
+    runs = [{"id": "v30", "nominal": 30, "data": record}]
+    head = '\n[processing]\nspeed_source = "measured"\n'
+    full = write_campaign(tmp_path / "full", runs, extra=head)
+    front = write_campaign(tmp_path / "front", runs, extra=head + 'window_end = "rear_axle"\n')
+    for root in (full, front):
+        ingest(root)
+    (a,), (b,) = compare(full).runs, compare(front).runs
+    window = b.compared.measured
+    rear_s = 2.85 / (b.speed_measured_kmh / 3.6)
+    assert window.t0 + window.npts / window.fs == pytest.approx(rear_s, abs=1.5 / window.fs)
+    assert b.compared.simulated.npts == window.npts
+    assert a.compared.measured.npts > window.npts
+    assert b.compared.metrics["iso18571"] > a.compared.metrics["iso18571"]
+    assert b.compared.metrics["sprague_geers_c"] < a.compared.metrics["sprague_geers_c"]
+
+
+def test_window_end_at_the_rear_axle_needs_the_wheelbase(tmp_path):
+    from validate.campaign import load_manifest
+    from validate.errors import ManifestError
+
+    root = write_campaign(
+        tmp_path / "c",
+        [{"id": "v30", "nominal": 30, "data": np.zeros(64)}],
+        extra='\n[processing]\nwindow_end = "rear_axle"\n',
+    )
+    manifest = root / "campaign.toml"
+    manifest.write_text(manifest.read_text().replace("wheelbase = 2.85\n", ""))
+    with pytest.raises(ManifestError, match="needs the wheelbase"):
+        load_manifest(root)

@@ -82,7 +82,7 @@ def prepare_run(manifest: Manifest, comparison: RunComparison, warnings: list[st
     m = comparison.detected.conditioned.data
     fs = alignment.fs
     onset = round(alignment.start_index - alignment.lag_samples)
-    length = alignment.measured.size
+    length = comparison.compared.measured.npts  # the report's window (window_end)
     k = round(proc["max_lag_s"] * fs)
     lo, hi = float(max(-k, -onset)), float(min(k, m.size - onset - length))
     if not hi > lo:

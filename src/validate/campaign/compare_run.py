@@ -237,9 +237,16 @@ def _lifts_off(frame: Any, manifest: Manifest, window_end: float) -> bool:
 
 
 def _windows(
-    manifest: Manifest, aligner: _Aligner, sim: Signal, alignment: Alignment, warnings: list[str]
+    manifest: Manifest,
+    aligner: _Aligner,
+    speed: SpeedEstimate,
+    sim: Signal,
+    alignment: Alignment,
+    warnings: list[str],
 ) -> tuple[AlignedWindows, Step]:
-    """The aligned pair as Signals on the bump's time base, and the ``align`` step."""
+    """The aligned pair as Signals on the bump's time base, and the ``align`` step; with
+    ``window_end = "rear_axle"`` the window ends when the rear wheel reaches the bump
+    (wheelbase/V after the front, V measured where known)."""
     proc = manifest.processing
     pre, post = proc["window_pre"], proc["window_post"]
     conditioned = aligner.conditioned
@@ -254,6 +261,9 @@ def _windows(
         warnings.append(
             f"the record ends {n / fs - pre:.2f} s after the bump: window shortened from {post:g} s"
         )
+    if proc["window_end"] == "rear_axle" and manifest.wheelbase is not None:
+        v = (speed.measured_kmh or speed.used_kmh) / 3.6
+        n = min(n, round((pre + manifest.wheelbase / v) * fs))
     bump_time = conditioned.t0 + alignment.start_time_s + pre
     step = Step(
         name="align",
@@ -261,12 +271,13 @@ def _windows(
             "lag_s": alignment.lag_s,
             "bump_time_s": bump_time,
             "window": [-pre, n / fs - pre],
+            "window_end": proc["window_end"],
             "max_lag_s": proc["max_lag_s"],
         },
     )
     windows = AlignedWindows(
-        measured=conditioned.with_step(alignment.measured, step, t0=-pre),
-        simulated=sim.with_step(alignment.simulated, step, t0=-pre),
+        measured=conditioned.with_step(alignment.measured[:n], step, t0=-pre),
+        simulated=sim.with_step(alignment.simulated[:n], step, t0=-pre),
         alignment=alignment,
         bump_time_s=bump_time,
     )
@@ -391,7 +402,7 @@ def compare_run(
             speed, sim, frame, alignment = speed_and_align(manifest, run, aligner, warnings)
         except ValidateError as exc:
             raise _NotCompared(f"not compared: {exc}") from exc
-        windows, align_step = _windows(manifest, aligner, sim, alignment, warnings)
+        windows, align_step = _windows(manifest, aligner, speed, sim, alignment, warnings)
         metrics = measure(manifest, windows, warnings)
     except _NotCompared as stop:
         return result(warnings=(*warnings, stop.why))

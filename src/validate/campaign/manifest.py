@@ -238,6 +238,13 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
     full_car = parse_full_car(path, doc["full_car"]) if "full_car" in doc else None
     if wheelbase is None and full_car is not None:
         wheelbase = full_car.params.wheelbase
+    processing = parse_processing(path, doc.get("processing", {}))
+    if processing["window_end"] == "rear_axle" and wheelbase is None:
+        raise fail(
+            path,
+            "[processing]",
+            "window_end = 'rear_axle' needs the wheelbase ([vehicle] wheelbase or [full_car])",
+        )
     return Manifest(
         path=path,
         root=root,
@@ -248,7 +255,7 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
         runs=tuple(runs),
         quarter_car=quarter_car,
         road_model=road_model,
-        processing=parse_processing(path, doc.get("processing", {})),
+        processing=processing,
         acceptance=parse_acceptance(path, doc.get("acceptance", {})),
         references=parse_references(path, doc.get("reference", [])),
         full_car=full_car,

@@ -29,6 +29,7 @@ __all__ = [
     "RECORD_TIME_STEPS",
     "SENSOR_KEYS",
     "TIRES",
+    "WINDOW_ENDS",
     "FullCarSpec",
     "ReferenceSpec",
     "RoadSpec",
@@ -68,6 +69,12 @@ RECORD_TIME_STEPS = ("trim", "offset")
 with a ``window``): refused in a campaign's chain, which conditions the record and the
 simulation alike although their time bases differ."""
 
+WINDOW_ENDS = ("post", "rear_axle")
+"""``[processing] window_end``: ``post`` (the window ends ``window_post`` s after the bump) or
+``rear_axle`` (it ends when the rear wheel reaches the bump, wheelbase/V after the front, or
+at ``window_post`` if that is earlier: for a model without a rear axle, which cannot produce
+the rear hit)."""
+
 DEFAULT_PROCESSING: dict[str, Any] = {
     "speed_source": "nominal",
     "window_pre": 0.25,
@@ -75,6 +82,7 @@ DEFAULT_PROCESSING: dict[str, Any] = {
     "max_lag_s": 0.15,
     "comfort_weighting": "Wk",
     "detection": {},
+    "window_end": "post",
 }
 """``[processing]`` defaults besides ``chain``: the compared window runs from ``window_pre`` s
 before to ``window_post`` s after the bump instant; alignment searches ±``max_lag_s`` around
@@ -280,6 +288,15 @@ def parse_processing(path: Path, value: Any) -> dict[str, Any]:
                 f"speed_source must be 'nominal' or 'measured', found {section['speed_source']!r}",
             )
         result["speed_source"] = section["speed_source"]
+    if "window_end" in section:
+        if section["window_end"] not in WINDOW_ENDS:
+            raise fail(
+                path,
+                where,
+                f"window_end must be one of {', '.join(map(repr, WINDOW_ENDS))}, "
+                f"found {section['window_end']!r}",
+            )
+        result["window_end"] = section["window_end"]
     for key in ("window_pre", "window_post", "max_lag_s"):
         if key in section:
             result[key] = number(
