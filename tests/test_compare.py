@@ -314,3 +314,32 @@ def test_window_end_at_the_rear_axle_needs_the_wheelbase(tmp_path):
     manifest.write_text(manifest.read_text().replace("wheelbase = 2.85\n", ""))
     with pytest.raises(ManifestError, match="needs the wheelbase"):
         load_manifest(root)
+
+
+def test_comfort_only_where_iso_2631_applies(tmp_path):
+    """Was: a_w with Annex C labels at the strut top. A run whose sensor is at the strut gets
+    no ISO 2631-1 figures (and says why); at the seat, or not stated, it does."""
+    rng = np.random.default_rng(41)
+    record = model_record(30.0, bump_time=1.5, duration=4.0, rng=rng)
+    runs = [{"id": "v30", "nominal": 30, "data": record}]
+    root = write_campaign(tmp_path / "c", runs)
+    manifest = root / "campaign.toml"
+    text = manifest.read_text()
+    results = {}
+    for location in ("strut", "seat", None):
+        extra = f'location = "{location}"\n' if location else ""
+        manifest.write_text(text + extra)
+        ingest(root)
+        (run,) = compare(root).runs
+        results[location] = run
+    strut = results["strut"]
+    assert strut.compared.comfort is None and strut.compared.metrics["a_w_measured"] is None
+    assert any("ISO 2631-1 (5.3)" in w and "strut" in w for w in strut.warnings)
+    for location in ("seat", None):
+        assert results[location].compared.metrics["a_w_measured"] > 0
+        assert results[location].location == (location or "")
+    manifest.write_text(text + 'location = "dashboard"\n')
+    from validate.errors import ManifestError
+
+    with pytest.raises(ManifestError, match="location 'dashboard' is not one of seat"):
+        compare(root)

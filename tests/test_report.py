@@ -323,7 +323,9 @@ def test_run_sections(comparison: CampaignComparison, html: str) -> None:
             assert f"<code>{step.name}</code>" in part
         assert format_number(run.compared.alignment.lag_s) in part
         assert format_number(run.compared.comfort.measured.vdv) in part
-        assert run.compared.comfort.measured.comfort in part
+        # an event window is not an exposure: no Annex C comfort label
+        assert f">{run.compared.comfort.measured.comfort}<" not in part
+        assert "over the compared window of" in part
         assert ("Tire lift-off" in part) == run.compared.extras.lift_off.lifted
         assert ("full-car simulation" in part) == (
             run.compared.extras.simulated_full_car is not None

@@ -27,6 +27,8 @@ from validate.signal import Signal, Step
 
 __all__ = [
     "COMFORT_BANDS",
+    "ISO_LOCATIONS",
+    "LOCATIONS",
     "WEIGHTINGS",
     "ComfortResult",
     "WeightingParameters",
@@ -39,6 +41,14 @@ __all__ = [
 ]
 
 Weighting = Literal["Wk", "Wd", "band"]
+
+LOCATIONS = ("seat", "backrest", "floor", "strut", "body", "wheel", "other")
+"""Where an accelerometer may sit (``[[runs]] location``)."""
+
+ISO_LOCATIONS = ("seat", "backrest", "floor")
+"""Where ISO 2631-1 (§5.3) evaluates whole-body vibration for comfort: the interfaces between
+the body and the vehicle. Elsewhere (a strut top, a wheel) the weighted values are not an
+ISO 2631-1 evaluation."""
 
 
 class WeightingParameters(TypedDict):

@@ -25,7 +25,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from validate.comfort import ComfortResult, Weighting, evaluate
+from validate.comfort import ISO_LOCATIONS, ComfortResult, Weighting, evaluate
 from validate.errors import ProcessingError, ValidateError
 from validate.iso18571 import iso18571
 from validate.metrics import error_metrics, peak_error, russell, sprague_geers
@@ -61,6 +61,9 @@ class MetricInput:
         Their sampling frequency (Hz).
     comfort_weighting : str
         ISO 2631-1 frequency weighting for the ride-comfort family.
+    location : str
+        Where the sensor sits (``[[runs]] location``; empty: not stated): the ride-comfort
+        family is evaluated only at the seat, backrest or floor, or when not stated.
     phase_assessed : bool
         False when the time origin of the pair was fit by cross-correlation (the comparison's
         alignment): the phase of the simulation was then removed before it could be scored,
@@ -71,6 +74,7 @@ class MetricInput:
     simulated: FloatArray
     fs: float
     comfort_weighting: Weighting = "Wk"
+    location: str = ""
     phase_assessed: bool = True
 
 
@@ -83,6 +87,12 @@ class ComfortPair:
 
 
 def _comfort(pair: MetricInput) -> ComfortPair:
+    if pair.location and pair.location not in ISO_LOCATIONS:
+        msg = (
+            f"the sensor is at the {pair.location}; ISO 2631-1 (5.3) evaluates comfort at "
+            f"the {', '.join(ISO_LOCATIONS)}"
+        )
+        raise ProcessingError(msg)
     return ComfortPair(
         measured=evaluate(pair.measured, pair.fs, pair.comfort_weighting),
         simulated=evaluate(pair.simulated, pair.fs, pair.comfort_weighting),

@@ -284,7 +284,9 @@ def _windows(
     return windows, step
 
 
-def measure(manifest: Manifest, windows: AlignedWindows, warnings: list[str]) -> MetricResults:
+def measure(
+    manifest: Manifest, run: RunSpec, windows: AlignedWindows, warnings: list[str]
+) -> MetricResults:
     """Stage 4: every metric of :data:`~validate.metric_table.METRICS` on the aligned pair.
 
     Raises
@@ -297,6 +299,7 @@ def measure(manifest: Manifest, windows: AlignedWindows, warnings: list[str]) ->
         simulated=windows.simulated.data,
         fs=windows.measured.fs,
         comfort_weighting=manifest.processing["comfort_weighting"],
+        location=run.location,
         phase_assessed=False,  # the time origin is fit by cross-correlation (align)
     )
     try:
@@ -390,6 +393,7 @@ def compare_run(
             speed_kmh=run.speed_kmh,
             raw=raw,
             raw_file=raw_file,
+            location=run.location,
             detected=detected,
             speed=speed,
             **stages,
@@ -403,7 +407,7 @@ def compare_run(
         except ValidateError as exc:
             raise _NotCompared(f"not compared: {exc}") from exc
         windows, align_step = _windows(manifest, aligner, speed, sim, alignment, warnings)
-        metrics = measure(manifest, windows, warnings)
+        metrics = measure(manifest, run, windows, warnings)
     except _NotCompared as stop:
         return result(warnings=(*warnings, stop.why))
     extras = model_extras(manifest, aligner, speed, windows, frame, align_step, warnings)

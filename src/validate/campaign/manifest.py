@@ -29,6 +29,7 @@ from validate.campaign.sections import (
     parse_road,
     parse_sensor,
 )
+from validate.comfort import LOCATIONS
 from validate.errors import ManifestError
 from validate.io import FORMATS
 from validate.limits import MAX_NAME_LENGTH, SPEED_KMH
@@ -42,7 +43,7 @@ MANIFEST_NAME = "campaign.toml"
 _NAME = re.compile(r"[a-z0-9_-]+")
 _RUN_ID = re.compile(r"[A-Za-z0-9_.-]+")
 _WHEELBASE = VEHICLE_PARAMETERS["wheelbase"]
-_RUN_KEYS = {"id", "speed_kmh", "file", "channel", "unit", "format"}
+_RUN_KEYS = {"id", "speed_kmh", "file", "channel", "unit", "format", "location"}
 _SECTIONS = {
     "campaign",
     "vehicle",
@@ -78,6 +79,9 @@ class RunSpec:
         Unit of the channel when the file does not say (CSV without units).
     format : str or None
         Reader to use instead of sniffing.
+    location : str
+        Where the accelerometer sits, one of :data:`~validate.comfort.LOCATIONS` (empty: not
+        stated); ISO 2631-1 figures are given only at a seat, backrest or floor.
     """
 
     id: str
@@ -87,6 +91,7 @@ class RunSpec:
     channel: str | None = None
     unit: str | None = None
     format: str | None = None
+    location: str = ""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -231,6 +236,12 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
         optional = {
             k: string(path, where, k, entry[k]) for k in ("channel", "unit", "format") if k in entry
         }
+        if "location" in entry:
+            location = string(path, where, "location", entry["location"])
+            if location not in LOCATIONS:
+                known = ", ".join(LOCATIONS)
+                raise fail(path, where, f"location {location!r} is not one of {known}")
+            optional["location"] = location
         if "format" in optional and optional["format"] not in FORMATS:
             known = ", ".join(sorted(FORMATS))
             raise fail(path, where, f"format {optional['format']!r} is not one of {known}")

@@ -274,6 +274,8 @@ class RunComparison:
     raw: Signal
     """The measured signal as stored (SI, empty history)."""
     raw_file: RawFileInfo
+    location: str = ""
+    """Where the sensor sits (``[[runs]] location``; empty: not stated)."""
     detected: Detected | None = None
     speed: SpeedEstimate | None = None
     compared: ComparedRun | None = None
