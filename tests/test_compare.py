@@ -343,3 +343,31 @@ def test_comfort_only_where_iso_2631_applies(tmp_path):
 
     with pytest.raises(ManifestError, match="location 'dashboard' is not one of seat"):
         compare(root)
+
+
+def test_a_trigger_places_the_window_and_the_phase_is_assessed(tmp_path):
+    """[[runs]] bump_time from an independent trigger: the window starts there (no lag search)
+    and the phase metrics are scored; a trigger 20 ms late shows up as a phase error that the
+    cross-correlation alignment would have removed."""
+    rng = np.random.default_rng(51)
+    bump = 1.6
+    record = model_record(30.0, bump_time=bump, duration=4.0, rng=rng)
+    runs = [{"id": "v30", "nominal": 30, "data": record}]
+    results = {}
+    for name, trigger in (("fit", None), ("exact", bump), ("late", bump + 0.02)):
+        root = write_campaign(tmp_path / name, runs)
+        if trigger is not None:
+            manifest = root / "campaign.toml"
+            manifest.write_text(manifest.read_text() + f"bump_time = {trigger}\n")
+        ingest(root)
+        (results[name],) = compare(root).runs
+    fit, exact, late = results["fit"].compared, results["exact"].compared, results["late"].compared
+    assert fit.metrics["iso18571_phase"] is None  # not assessed after a correlation fit
+    assert exact.windows.bump_time_s == pytest.approx(bump, abs=1 / FS)
+    assert late.windows.bump_time_s == pytest.approx(bump + 0.02, abs=1 / FS)
+    assert exact.metrics["peak_time_diff_s"] == pytest.approx(0.0, abs=2 / FS)
+    # the window starts 20 ms late: the measured peak comes 20 ms early relative to the model
+    assert late.metrics["peak_time_diff_s"] == pytest.approx(0.02, abs=2 / FS)
+    assert late.metrics["iso18571_phase"] < exact.metrics["iso18571_phase"]
+    assert late.metrics["sprague_geers_p"] > 5 * exact.metrics["sprague_geers_p"]
+    assert not any("search limit" in w for w in results["exact"].warnings)

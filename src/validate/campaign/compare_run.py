@@ -111,10 +111,18 @@ class _Aligner:
     onset_index: int
     tire: str = "linear"
     """``linear`` or ``unilateral``: the quarter car's tire in every simulation."""
+    triggered: bool = False
+    """The bump instant is given (``[[runs]] bump_time``): the window is placed there, no lag
+    is searched, and the phase of the simulation is left in the pair to be scored."""
 
     @classmethod
     def for_event(
-        cls, manifest: Manifest, detected: Detected, event: Event, fs_sim: float
+        cls,
+        manifest: Manifest,
+        detected: Detected,
+        event: Event,
+        fs_sim: float,
+        bump_time: float | None = None,
     ) -> _Aligner:
         proc = manifest.processing
         conditioned = detected.conditioned
@@ -127,8 +135,11 @@ class _Aligner:
             pre=pre,
             duration=simulation_duration(proc),
             n_window=round((pre + proc["window_post"]) * fs),
-            onset_index=round((event.onset - pre - conditioned.t0) * fs),
+            onset_index=round(
+                ((event.onset if bump_time is None else bump_time) - pre - conditioned.t0) * fs
+            ),
             tire="unilateral" if manifest.tire == "unilateral" else "linear",
+            triggered=bump_time is not None,
         )
 
     def __call__(
@@ -160,14 +171,25 @@ class _Aligner:
             k = round(rear.delay_s * sim.fs)
             template = plain.copy()
             template[k:] += rear.rear_gain / rear.front_gain * plain[: plain.size - k]
+        if self.triggered and not 0 <= self.onset_index < self.conditioned.npts:
+            msg = "the given bump_time puts the window outside the record"
+            raise ProcessingError(msg)
         alignment = align(
             self.conditioned.data,
             template,
             sim.fs,
             onset_index=self.onset_index,
-            max_lag_s=proc["max_lag_s"],
+            max_lag_s=0.0 if self.triggered else proc["max_lag_s"],
         )
-        return sim, frame, replace(alignment, simulated=plain[: alignment.measured.size])
+        # with a trigger there is no search, so no search limit to be at
+        at_limit = alignment.at_search_limit and not self.triggered
+        return (
+            sim,
+            frame,
+            replace(
+                alignment, simulated=plain[: alignment.measured.size], at_search_limit=at_limit
+            ),
+        )
 
 
 def speed_and_align(
@@ -300,7 +322,8 @@ def measure(
         fs=windows.measured.fs,
         comfort_weighting=manifest.processing["comfort_weighting"],
         location=run.location,
-        phase_assessed=False,  # the time origin is fit by cross-correlation (align)
+        # the time origin fit by cross-correlation removes the phase error before it is scored
+        phase_assessed=run.bump_time is not None,
     )
     try:
         metrics, notes = evaluate_metrics(pair)
@@ -401,7 +424,9 @@ def compare_run(
 
     try:
         detected, event = detect(raw, manifest, warnings)
-        aligner = _Aligner.for_event(manifest, detected, event, fs_sim=raw.fs)
+        aligner = _Aligner.for_event(
+            manifest, detected, event, fs_sim=raw.fs, bump_time=run.bump_time
+        )
         try:
             speed, sim, frame, alignment = speed_and_align(manifest, run, aligner, warnings)
         except ValidateError as exc:

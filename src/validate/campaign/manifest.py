@@ -43,7 +43,7 @@ MANIFEST_NAME = "campaign.toml"
 _NAME = re.compile(r"[a-z0-9_-]+")
 _RUN_ID = re.compile(r"[A-Za-z0-9_.-]+")
 _WHEELBASE = VEHICLE_PARAMETERS["wheelbase"]
-_RUN_KEYS = {"id", "speed_kmh", "file", "channel", "unit", "format", "location"}
+_RUN_KEYS = {"id", "speed_kmh", "file", "channel", "unit", "format", "location", "bump_time"}
 _SECTIONS = {
     "campaign",
     "vehicle",
@@ -79,6 +79,10 @@ class RunSpec:
         Unit of the channel when the file does not say (CSV without units).
     format : str or None
         Reader to use instead of sniffing.
+    bump_time : float or None
+        When the (front) wheel meets the bump, s in the record's own time, from an independent
+        trigger (a light barrier, a marker): the window is then placed there instead of by
+        cross-correlation, and the phase metrics are assessed.
     location : str
         Where the accelerometer sits, one of :data:`~validate.comfort.LOCATIONS` (empty: not
         stated); ISO 2631-1 figures are given only at a seat, backrest or floor.
@@ -92,6 +96,7 @@ class RunSpec:
     unit: str | None = None
     format: str | None = None
     location: str = ""
+    bump_time: float | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -242,10 +247,22 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
                 known = ", ".join(LOCATIONS)
                 raise fail(path, where, f"location {location!r} is not one of {known}")
             optional["location"] = location
+        bump_time = None
+        if "bump_time" in entry:
+            bump_time = number(path, where, "bump_time", entry["bump_time"], positive=False)
         if "format" in optional and optional["format"] not in FORMATS:
             known = ", ".join(sorted(FORMATS))
             raise fail(path, where, f"format {optional['format']!r} is not one of {known}")
-        runs.append(RunSpec(id=run_id, speed_kmh=speed, file=file, path=resolved, **optional))
+        runs.append(
+            RunSpec(
+                id=run_id,
+                speed_kmh=speed,
+                file=file,
+                path=resolved,
+                bump_time=bump_time,
+                **optional,
+            )
+        )
     full_car = parse_full_car(path, doc["full_car"]) if "full_car" in doc else None
     if wheelbase is None and full_car is not None:
         wheelbase = full_car.params.wheelbase
