@@ -371,3 +371,21 @@ def test_a_trigger_places_the_window_and_the_phase_is_assessed(tmp_path):
     assert late.metrics["iso18571_phase"] < exact.metrics["iso18571_phase"]
     assert late.metrics["sprague_geers_p"] > 5 * exact.metrics["sprague_geers_p"]
     assert not any("search limit" in w for w in results["exact"].warnings)
+
+
+@pytest.mark.parametrize(
+    ("axis", "weighting", "warned"),
+    [("z", "Wk", False), ("x", "Wk", True), ("z", "Wd", True), ("y", "Wd", False)],
+)
+def test_the_weighting_is_checked_against_the_axis(tmp_path, axis, weighting, warned):
+    """ISO 2631-1 Table 3: W_k for the vertical axis, W_d for the horizontal ones."""
+    record = model_record(30.0, bump_time=1.5, duration=4.0, rng=np.random.default_rng(61))
+    extra = f'\n[processing]\ncomfort_weighting = "{weighting}"\n'
+    root = write_campaign(
+        tmp_path / "c", [{"id": "v30", "nominal": 30, "data": record}], extra=extra
+    )
+    manifest = root / "campaign.toml"
+    manifest.write_text(manifest.read_text() + f'axis = "{axis}"\n')
+    ingest(root)
+    (run,) = compare(root).runs
+    assert any("Table 3" in w for w in run.warnings) == warned

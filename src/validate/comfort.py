@@ -26,10 +26,12 @@ from validate.processing import check_array, check_fs
 from validate.signal import Signal, Step
 
 __all__ = [
+    "AXES",
     "COMFORT_BANDS",
     "ISO_LOCATIONS",
     "LOCATIONS",
     "WEIGHTINGS",
+    "WEIGHTING_AXES",
     "ComfortResult",
     "WeightingParameters",
     "comfort_label",
@@ -44,6 +46,13 @@ Weighting = Literal["Wk", "Wd", "band"]
 
 LOCATIONS = ("seat", "backrest", "floor", "strut", "body", "wheel", "other")
 """Where an accelerometer may sit (``[[runs]] location``)."""
+
+AXES = ("x", "y", "z")
+"""Sensor axes (``[[runs]] axis``): x fore-aft, y lateral, z vertical (ISO 2631-1 Figure 1)."""
+
+WEIGHTING_AXES: dict[str, tuple[str, ...]] = {"Wk": ("z",), "Wd": ("x", "y"), "band": AXES}
+"""ISO 2631-1 Table 3 (health and comfort, seated): W_k for the vertical axis z, W_d for the
+horizontal axes x and y; the plain band limit fits any axis."""
 
 ISO_LOCATIONS = ("seat", "backrest", "floor")
 """Where ISO 2631-1 (§5.3) evaluates whole-body vibration for comfort: the interfaces between

@@ -27,6 +27,7 @@ from validate.campaign.results import (
 )
 from validate.campaign.simulated import condition, simulated_signal, simulation_duration
 from validate.campaign.speed import full_car_speed, rear_axle_delay
+from validate.comfort import WEIGHTING_AXES
 from validate.errors import ProcessingError, ValidateError
 from validate.events import Event, detect_events, event_peaks
 from validate.metric_table import MetricInput, MetricResults, evaluate_metrics, failed_criteria
@@ -407,6 +408,13 @@ def compare_run(
     the result then holds the stages it passed and a warning that says why.
     """
     warnings = _record_warnings(raw)
+    weighting = manifest.processing["comfort_weighting"]
+    if run.axis and run.axis not in WEIGHTING_AXES[weighting]:
+        warnings.append(
+            f"comfort weighting {weighting} is for the {'/'.join(WEIGHTING_AXES[weighting])} "
+            f"axis, but this sensor's axis is {run.axis} (ISO 2631-1 Table 3: W_k vertical, "
+            "W_d horizontal)"
+        )
     detected: Detected | None = None
     speed: SpeedEstimate | None = None
 

@@ -29,7 +29,7 @@ from validate.campaign.sections import (
     parse_road,
     parse_sensor,
 )
-from validate.comfort import LOCATIONS
+from validate.comfort import AXES, LOCATIONS
 from validate.errors import ManifestError
 from validate.io import FORMATS
 from validate.limits import MAX_NAME_LENGTH, SPEED_KMH
@@ -43,7 +43,17 @@ MANIFEST_NAME = "campaign.toml"
 _NAME = re.compile(r"[a-z0-9_-]+")
 _RUN_ID = re.compile(r"[A-Za-z0-9_.-]+")
 _WHEELBASE = VEHICLE_PARAMETERS["wheelbase"]
-_RUN_KEYS = {"id", "speed_kmh", "file", "channel", "unit", "format", "location", "bump_time"}
+_RUN_KEYS = {
+    "id",
+    "speed_kmh",
+    "file",
+    "channel",
+    "unit",
+    "format",
+    "location",
+    "bump_time",
+    "axis",
+}
 _SECTIONS = {
     "campaign",
     "vehicle",
@@ -83,6 +93,9 @@ class RunSpec:
         When the (front) wheel meets the bump, s in the record's own time, from an independent
         trigger (a light barrier, a marker): the window is then placed there instead of by
         cross-correlation, and the phase metrics are assessed.
+    axis : str
+        The sensor axis, one of :data:`~validate.comfort.AXES` (empty: not stated, taken as
+        vertical); checked against the comfort weighting.
     location : str
         Where the accelerometer sits, one of :data:`~validate.comfort.LOCATIONS` (empty: not
         stated); ISO 2631-1 figures are given only at a seat, backrest or floor.
@@ -97,6 +110,7 @@ class RunSpec:
     format: str | None = None
     location: str = ""
     bump_time: float | None = None
+    axis: str = ""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -247,6 +261,11 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
                 known = ", ".join(LOCATIONS)
                 raise fail(path, where, f"location {location!r} is not one of {known}")
             optional["location"] = location
+        if "axis" in entry:
+            axis = string(path, where, "axis", entry["axis"])
+            if axis not in AXES:
+                raise fail(path, where, f"axis {axis!r} is not one of {', '.join(AXES)}")
+            optional["axis"] = axis
         bump_time = None
         if "bump_time" in entry:
             bump_time = number(path, where, "bump_time", entry["bump_time"], positive=False)
