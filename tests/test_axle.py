@@ -45,3 +45,38 @@ def test_bad_input():
         two_hit_delay(np.zeros(10), np.zeros(10), FS, wheelbase=0.0, expected_delay=0.3)
     with pytest.raises(ProcessingError, match="too short"):
         two_hit_delay(np.ones(100), np.ones(100), FS, wheelbase=2.85, expected_delay=0.3)
+
+
+def test_delay_uncertainty_matches_the_spread_over_noise():
+    """The delay's standard uncertainty from the fit's curvature (with the residual's
+    correlation time) against the spread of the estimate over 200 noise realisations of
+    low-passed (correlated) noise at 5 % of the peak: within 30 %."""
+    from scipy import signal as sps
+
+    from validate.model import HalfSineBump, QuarterCarParams, simulate
+
+    fs, wheelbase, v_kmh = 1024.0, 2.85, 30.0
+    tau = wheelbase / (v_kmh / 3.6)
+    frame = simulate(
+        QuarterCarParams.seed_table_5_1(),
+        HalfSineBump(height=0.05, length=0.4),
+        v_kmh,
+        fs=fs,
+        duration=2.5,
+    )
+    s = frame["sprung_acceleration"].to_numpy()
+    n = s.size
+    f = np.fft.rfftfreq(2 * n, 1 / fs)  # a fractional delay, exact for the band-limited copy
+    rear = np.fft.irfft(np.fft.rfft(np.r_[s, np.zeros(n)]) * np.exp(-2j * np.pi * f * tau))[:n]
+    sos = sps.butter(4, 20.0, fs=fs, output="sos")
+    estimates, predicted = [], []
+    for seed in range(200):
+        noise = sps.sosfiltfilt(sos, np.random.default_rng(seed).standard_normal(n))
+        noise *= 0.05 * np.max(np.abs(s)) / np.std(noise)
+        fit = two_hit_delay(s + 0.7 * rear + noise, s, fs, wheelbase=wheelbase, expected_delay=tau)
+        estimates.append(fit.delay_s)
+        predicted.append(fit.delay_std_s)
+    spread = float(np.std(estimates))
+    assert np.mean(predicted) == pytest.approx(spread, rel=0.3)
+    assert abs(np.mean(estimates) - tau) < 0.2 * spread  # unbiased
+    assert fit.speed_std_kmh == pytest.approx(fit.speed_kmh * fit.delay_std_s / fit.delay_s)

@@ -66,6 +66,8 @@ def test_lags_and_speeds_recovered(two_hit_campaign):
         speed, bump = truth[run.run_id]
         assert run.row["bump_time_s"] == pytest.approx(bump, abs=1e-3), run.run_id
         assert run.speed_measured_kmh == pytest.approx(speed, rel=0.01), run.run_id
+        u = run.speed.measured_u_kmh
+        assert 0 < u < 0.01 * speed and run.row["speed_measured_u_kmh"] == u
         assert run.speed_used_kmh == run.speed_measured_kmh
 
 

@@ -37,6 +37,10 @@ class AxleDelay:
         little, the sensor did not see the rear axle.
     at_search_limit : bool
         True when the best delay is at the edge of the searched range.
+    delay_std_s : float
+        Standard uncertainty of ``delay_s`` from the curvature of the residual energy at its
+        minimum, for a residual whose samples are correlated (see :func:`two_hit_delay`);
+        NaN when the minimum is not a parabola (at the search limit, flat).
     """
 
     delay_s: float
@@ -46,6 +50,12 @@ class AxleDelay:
     explained: float
     explained_single: float
     at_search_limit: bool
+    delay_std_s: float = math.nan
+
+    @property
+    def speed_std_kmh(self) -> float:
+        """Standard uncertainty of ``speed_kmh``: ``u(V) = V u(τ) / τ`` (first order)."""
+        return self.speed_kmh * self.delay_std_s / self.delay_s
 
     @property
     def rear_seen(self) -> bool:
@@ -109,6 +119,18 @@ def two_hit_delay(
     delay, which onset picking or the autocorrelation do by several percent at 40-50 km/h.
     The template's shape is the model's; only the timing of the rear copy is estimated, so
     a model that is wrong in amplitude still gives the right delay.
+
+    The delay's standard uncertainty follows from the residual energy
+    :math:`E(k) = |r_k|^2 \\approx E_* + \\tfrac12 E''(k - k_*)^2` near its minimum: for a
+    least-squares fit with residual variance :math:`\\sigma^2 = E_*/(N - 3)`,
+    :math:`u^2(k) = 2\\sigma^2 / E''` (samples²). The residual of a low-passed window is not
+    white, so :math:`\\sigma^2` is scaled by its integrated autocorrelation time
+    :math:`\\tau = 1 + 2\\sum_{j \\ge 1} \\rho_j` (summed while :math:`\\rho_j > 0`): the
+    number of independent samples is about :math:`N/\\tau`. Model error that is not noise
+    (a wrong shape) is not in it, so it is a lower bound when the model is poor; and when the
+    noise is so large that the minimum jumps between neighbouring dips of E(k) (a noise r.m.s.
+    above ~10 % of the peak, in the Monte Carlo of ``tests/test_axle.py``), the spread is
+    larger than this local estimate.
     """
     m = np.asarray(measured, dtype=np.float64)
     s = np.asarray(template, dtype=np.float64)
@@ -167,6 +189,15 @@ def two_hit_delay(
     alpha, beta = np.linalg.solve([[s_s, s_sk[best]], [s_sk[best], sk_sk[best]]], [m_sv, m_s[best]])
     total = float(np.dot(m, m))
     delay = (k + shift) / fs
+    delay_std = math.nan
+    if 0 < best < lags.size - 1 and np.all(np.isfinite(explained[best - 1 : best + 2])):
+        curvature = -float(explained[best - 1] - 2 * explained[best] + explained[best + 1])
+        rear = np.zeros(n)
+        rear[k:] = s[: n - k]
+        residual = m - alpha * s - beta * rear
+        sigma2 = float(np.dot(residual, residual)) / max(n - 3, 1)
+        if curvature > 0 and sigma2 > 0:
+            delay_std = math.sqrt(2 * sigma2 * _correlation_time(residual) / curvature) / fs
     return AxleDelay(
         delay_s=float(delay),
         speed_kmh=float(3.6 * wheelbase / delay),
@@ -175,4 +206,19 @@ def two_hit_delay(
         explained=float(explained[best] / total) if total > 0 else 0.0,
         explained_single=float(m_sv**2 / s_s / total) if total > 0 and s_s > 0 else 0.0,
         at_search_limit=best in (0, lags.size - 1),
+        delay_std_s=delay_std,
     )
+
+
+def _correlation_time(x: np.ndarray) -> float:
+    """``1 + 2 sum_j rho_j`` over the lags while the autocorrelation ``rho_j`` stays > 0."""
+    x = x - x.mean()
+    n = x.size
+    spectrum = np.fft.rfft(x, 2 * n)
+    acf = np.fft.irfft(spectrum * np.conj(spectrum))[:n]
+    if acf[0] <= 0:
+        return 1.0
+    rho = acf / acf[0]
+    negative = np.flatnonzero(rho[1:] <= 0)
+    stop = int(negative[0]) + 1 if negative.size else n
+    return float(1.0 + 2.0 * np.sum(rho[1:stop]))

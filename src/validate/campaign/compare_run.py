@@ -9,6 +9,7 @@ stage stops there with a warning that says why, and its verdict is ``not compare
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -241,6 +242,7 @@ def speed_and_align(
         measured_kmh=speed_measured,
         used_kmh=speed_used,
         method=method,
+        measured_u_kmh=_finite_or_none(delay.speed_std_kmh) if delay is not None else None,
         axle_delay=delay,
     )
     if manifest.tire == "auto" and _lifts_off(frame, manifest, manifest.processing["window_post"]):
@@ -251,6 +253,10 @@ def speed_and_align(
             f"{speed_used:.1f} km/h; the unilateral tire (contact loss) was simulated"
         )
     return speed, sim, frame, alignment
+
+
+def _finite_or_none(value: float) -> float | None:
+    return value if math.isfinite(value) else None
 
 
 def _lifts_off(frame: Any, manifest: Manifest, window_end: float) -> bool:

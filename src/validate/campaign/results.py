@@ -60,6 +60,7 @@ RUN_FACTS_BEFORE: tuple[Column, ...] = (
     Column(column="run_id", label="run", text=True),
     Column(column="speed_kmh", label="nominal speed", unit="km/h", summary=True),
     Column(column="speed_measured_kmh", label="measured speed", unit="km/h", summary=True),
+    Column(column="speed_measured_u_kmh", label="u(measured speed)", unit="km/h"),
     Column(column="speed_used_kmh", label="simulated at", unit="km/h"),
 )
 """Columns before the metrics: the run and its speeds."""
@@ -181,6 +182,9 @@ class SpeedEstimate:
     """The speed the compared simulation ran at (``speed_source``)."""
     method: str
     """``"full-car fit"``, ``"axle hits"`` or ``"none"``."""
+    measured_u_kmh: float | None = None
+    """Standard uncertainty of ``measured_kmh`` (the axle-hit delay's, from its fit); None
+    where it is not estimated (the full-car fit)."""
     axle_delay: AxleDelay | None = None
     """The rear-axle hit's delay, when it was seen."""
 
@@ -323,6 +327,7 @@ def result_row(run: RunComparison) -> dict[str, Any]:
         "run_id": run.run_id,
         "speed_kmh": run.speed_kmh,
         "speed_measured_kmh": run.speed_measured_kmh,
+        "speed_measured_u_kmh": None if run.speed is None else run.speed.measured_u_kmh,
         "speed_used_kmh": run.speed_used_kmh,
         "lag_s": c.alignment.lag_s if c else None,
         "bump_time_s": c.windows.bump_time_s if c else None,
