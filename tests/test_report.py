@@ -12,6 +12,7 @@ import dataclasses
 import re
 from html.parser import HTMLParser
 
+import numpy as np
 import pytest
 
 from _report_fixture import HOSTILE, default_specs, make_comparison
@@ -326,6 +327,7 @@ def test_run_sections(comparison: CampaignComparison, html: str) -> None:
         # an event window is not an exposure: no Annex C comfort label
         assert f">{run.compared.comfort.measured.comfort}<" not in part
         assert "over the compared window of" in part
+        assert "rectangular window" in part and "|X(f)| (m/s)" in part  # a transient
         assert ("Tire lift-off" in part) == run.compared.extras.lift_off.lifted
         assert ("full-car simulation" in part) == (
             run.compared.extras.simulated_full_car is not None
@@ -384,3 +386,28 @@ def test_minimal_campaign_renders() -> None:
     assert len(p.rows) == 1
     assert "full-car peak" not in out
     assert "inside the model's validity reads" in out
+
+
+def test_spectrum_figure_is_the_fourier_magnitude_of_the_windows(
+    comparison: CampaignComparison, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The report's spectrum is |X(f)| with a rectangular window (a transient): its inputs are
+    the aligned windows, and |X(0)| is the plain integral of the window (no taper)."""
+    from validate.report import run_figures
+
+    run = next(r for r in comparison.runs if r.compared is not None)
+    calls = []
+    real = run_figures.fourier_magnitude
+
+    def spy(x: np.ndarray, fs: float, **kw: object) -> object:
+        out = real(x, fs, **kw)
+        calls.append((np.asarray(x), out))
+        return out
+
+    monkeypatch.setattr(run_figures, "fourier_magnitude", spy)
+    assert run_figures.spectrum_figure(run, "k") is not None
+    (xm, sm), (xs, _) = calls
+    np.testing.assert_array_equal(xm, run.compared.measured.data)
+    np.testing.assert_array_equal(xs, run.compared.simulated.data)
+    assert sm.unit == "m/s"
+    assert sm.value[0] == pytest.approx(abs(np.sum(xm)) / run.compared.measured.fs, rel=1e-9)

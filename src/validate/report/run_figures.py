@@ -17,7 +17,7 @@ from matplotlib.axes import Axes
 from validate.campaign.results import RunComparison
 from validate.events import EventPeaks
 from validate.report.figures import COLORS, new_figure, report_style, thin, to_svg
-from validate.spectra import amplitude_spectrum
+from validate.spectra import fourier_magnitude
 
 __all__ = ["iso_figure", "overlay_figure", "raw_figure", "spectrum_figure"]
 
@@ -183,18 +183,20 @@ def _fmax(freq: np.ndarray, *amps: np.ndarray, share: float = 0.01) -> float:
 
 
 def spectrum_figure(run: RunComparison, key: str) -> Markup | None:
-    """Amplitude spectra of the aligned measured and simulated windows (Hann window)."""
+    """Fourier-transform magnitudes |X(f)| (m/s) of the aligned measured and simulated windows:
+    the whole event with a rectangular window, as a transient asks (a Hann window would weight
+    the impact at the window's start by almost nothing)."""
     if run.compared is None:
         return None
     m, s = run.compared.measured, run.compared.simulated
     if m.npts < 4 or s.npts < 4:
         return None
     res = min(0.25, m.fs / m.npts)
-    sm = amplitude_spectrum(m.data, m.fs, resolution=res)
-    ss = amplitude_spectrum(s.data, s.fs, resolution=res)
+    sm = fourier_magnitude(m.data, m.fs, resolution=res)
+    ss = fourier_magnitude(s.data, s.fs, resolution=res)
     k = min(sm.frequency.size, ss.frequency.size)
     f = sm.frequency[:k]
-    am, asim = sm.amplitude[:k], ss.amplitude[:k]
+    am, asim = sm.value[:k], ss.value[:k]
     keep = f <= _fmax(f, am, asim)
     f, am, asim = f[keep], am[keep], asim[keep]
     idx = thin(f, am, asim)
@@ -204,7 +206,7 @@ def spectrum_figure(run: RunComparison, key: str) -> Markup | None:
         ax.plot(f[idx], am[idx], color=COLORS["measured"], lw=1.2, label="measured")
         ax.plot(f[idx], asim[idx], color=COLORS["quarter"], lw=1.2, ls="--", label="quarter car")
         ax.set_xlabel("frequency (Hz)")
-        ax.set_ylabel("amplitude (m/s²)")
+        ax.set_ylabel("|X(f)| (m/s)")
         ax.set_xlim(0.0, float(f[-1]) if f.size else 1.0)
         ax.legend(loc="upper right", framealpha=0.9)
         return to_svg(fig, key)
