@@ -48,6 +48,9 @@ def test_demo_runs_the_whole_pipeline(tmp_path, capsys):
     assert table["measured_peak"].notna().all()
     # the example's speeds are a few percent off nominal; the full-car fit finds them
     assert ((table["speed_measured_kmh"] / table["speed_kmh"] - 1).abs() < 0.15).all()
+    # with a standard uncertainty from the fit's curvature (noise only: a lower bound)
+    u = table["speed_measured_u_kmh"]
+    assert (u > 0).all() and (u < 0.15 * table["speed_kmh"]).all(), u.tolist()
     doc = json.loads((out / "report" / "results.json").read_text())
     assert [r["run_id"] for r in doc["runs"]] == table["run_id"].tolist()
     for run_id in table["run_id"]:

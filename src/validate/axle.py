@@ -15,7 +15,7 @@ from scipy import signal as sps
 
 from validate.errors import ProcessingError
 
-__all__ = ["AxleDelay", "two_hit_delay"]
+__all__ = ["AxleDelay", "correlation_time", "two_hit_delay"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -197,7 +197,7 @@ def two_hit_delay(
         residual = m - alpha * s - beta * rear
         sigma2 = float(np.dot(residual, residual)) / max(n - 3, 1)
         if curvature > 0 and sigma2 > 0:
-            delay_std = math.sqrt(2 * sigma2 * _correlation_time(residual) / curvature) / fs
+            delay_std = math.sqrt(2 * sigma2 * correlation_time(residual) / curvature) / fs
     return AxleDelay(
         delay_s=float(delay),
         speed_kmh=float(3.6 * wheelbase / delay),
@@ -210,7 +210,7 @@ def two_hit_delay(
     )
 
 
-def _correlation_time(x: np.ndarray) -> float:
+def correlation_time(x: np.ndarray) -> float:
     """``1 + 2 sum_j rho_j`` over the lags while the autocorrelation ``rho_j`` stays > 0."""
     x = x - x.mean()
     n = x.size

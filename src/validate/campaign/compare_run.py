@@ -204,8 +204,9 @@ def speed_and_align(
     delay = None
     method = "none"
     speed_measured: float | None = None
+    speed_u: float | None = None
     if manifest.full_car is not None:
-        speed_measured = full_car_speed(
+        fitted = full_car_speed(
             run.speed_kmh,
             manifest,
             manifest.full_car,
@@ -216,6 +217,7 @@ def speed_and_align(
             onset_index=aligner.onset_index,
             duration=aligner.duration,
         )
+        speed_measured, speed_u = fitted.speed_kmh, _finite_or_none(fitted.std_kmh)
         method = "full-car fit"
     else:
         delay = rear_axle_delay(run.speed_kmh, manifest, alignment, warnings)
@@ -242,7 +244,7 @@ def speed_and_align(
         measured_kmh=speed_measured,
         used_kmh=speed_used,
         method=method,
-        measured_u_kmh=_finite_or_none(delay.speed_std_kmh) if delay is not None else None,
+        measured_u_kmh=_finite_or_none(delay.speed_std_kmh) if delay is not None else speed_u,
         axle_delay=delay,
     )
     if manifest.tire == "auto" and _lifts_off(frame, manifest, manifest.processing["window_post"]):

@@ -183,8 +183,8 @@ class SpeedEstimate:
     method: str
     """``"full-car fit"``, ``"axle hits"`` or ``"none"``."""
     measured_u_kmh: float | None = None
-    """Standard uncertainty of ``measured_kmh`` (the axle-hit delay's, from its fit); None
-    where it is not estimated (the full-car fit)."""
+    """Standard uncertainty of ``measured_kmh``, from the curvature of the axle-hit fit or of
+    the full-car fit (a lower bound: noise only); None where it could not be estimated."""
     axle_delay: AxleDelay | None = None
     """The rear-axle hit's delay, when it was seen."""
 

@@ -8,12 +8,14 @@ event is the run's speed as the model sees it.
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from validate.axle import AxleDelay, two_hit_delay
+from validate.axle import AxleDelay, correlation_time, two_hit_delay
 from validate.campaign.manifest import Manifest
 from validate.campaign.sections import FullCarSpec
 from validate.campaign.simulated import condition, simulated_signal
@@ -21,7 +23,7 @@ from validate.errors import ValidateError
 from validate.metrics import align
 from validate.signal import Signal
 
-__all__ = ["SPEED_GRID", "SPEED_TOLERANCE", "full_car_speed", "rear_axle_delay"]
+__all__ = ["SPEED_GRID", "SPEED_TOLERANCE", "FullCarSpeed", "full_car_speed", "rear_axle_delay"]
 
 SPEED_TOLERANCE = 0.25
 """A speed from the axle hits further than this fraction from nominal is not trusted."""
@@ -59,6 +61,16 @@ def rear_axle_delay(
     return delay
 
 
+@dataclass(frozen=True, kw_only=True)
+class FullCarSpeed:
+    """The full-car speed fit: the speed and its standard uncertainty (km/h)."""
+
+    speed_kmh: float
+    std_kmh: float
+    """From the curvature of the fit's residual energy (see :func:`full_car_speed`); NaN when
+    the optimum is not a smooth minimum."""
+
+
 def full_car_speed(
     nominal_kmh: float,
     manifest: Manifest,
@@ -70,13 +82,23 @@ def full_car_speed(
     n_window: int,
     onset_index: int,
     duration: float,
-) -> float:
-    """The speed at which the full car's sensor response (both axle hits, (a + b)/V apart)
+) -> FullCarSpeed:
+    r"""The speed at which the full car's sensor response (both axle hits, (a + b)/V apart)
     correlates best with the measured event: a grid over ±12.5 % of nominal, then a bounded
-    scalar search between the grid neighbours of the best point."""
+    scalar search between the grid neighbours of the best point.
+
+    Notes
+    -----
+    The uncertainty treats the fit as least squares with the best gain: the residual energy is
+    :math:`E(V) = |m|^2 (1 - \rho(V)^2)` for the correlation :math:`\rho` of the aligned
+    window m with the model. With :math:`\sigma^2 = E_* \tau / (N - 2)` (τ the residual's
+    integrated autocorrelation time, as for the axle-hit delay) and the second difference
+    :math:`E''` at ±0.5 % of the speed, :math:`u^2(V) = 2 \sigma^2 / E''`. Model error that
+    is not noise is not in it: a lower bound when the model is poor.
+    """
     chain = manifest.processing["chain"]
 
-    def cost(speed: float) -> float:
+    def fit(speed: float) -> tuple[float, Any]:
         sim, _ = simulated_signal(
             spec.params,
             manifest,
@@ -88,14 +110,17 @@ def full_car_speed(
             track=spec.bump_track,
         )
         window = condition(sim, chain).data[:n_window]
-        fit = align(
+        alignment = align(
             conditioned.data,
             window,
             conditioned.fs,
             onset_index=onset_index,
             max_lag_s=manifest.processing["max_lag_s"],
         )
-        return -fit.correlation
+        return -alignment.correlation, alignment
+
+    def cost(speed: float) -> float:
+        return fit(speed)[0]
 
     grid = SPEED_GRID * nominal_kmh
     costs = [cost(float(v)) for v in grid]
@@ -104,4 +129,23 @@ def full_car_speed(
     best = minimize_scalar(
         cost, bounds=(low, high), method="bounded", options={"xatol": 1e-3 * nominal_kmh}
     )
-    return float(best.x)
+    speed = float(best.x)
+    return FullCarSpeed(speed_kmh=speed, std_kmh=_fit_std(fit, speed))
+
+
+def _fit_std(fit: Any, speed: float) -> float:
+    """u(V) from the residual energy's curvature around ``speed`` (see full_car_speed)."""
+    h = 0.005 * speed
+    rho_0, alignment = fit(speed)
+    rho = [-fit(speed - h)[0], -rho_0, -fit(speed + h)[0]]
+    m = np.asarray(alignment.measured) - np.mean(alignment.measured)
+    c = np.asarray(alignment.simulated) - np.mean(alignment.simulated)
+    norm = float(np.dot(m, m))
+    energy = [norm * (1 - r * r) for r in rho]
+    curvature = (energy[0] - 2 * energy[1] + energy[2]) / (h * h)
+    if not curvature > 0 or norm == 0:
+        return math.nan
+    gain = float(np.dot(m, c) / np.dot(c, c)) if np.dot(c, c) > 0 else 0.0
+    residual = m - gain * c
+    sigma2 = float(np.dot(residual, residual)) * correlation_time(residual) / max(m.size - 2, 1)
+    return math.sqrt(2 * sigma2 / curvature)
