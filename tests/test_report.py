@@ -283,12 +283,29 @@ def test_reference_errors_are_shown_and_marked(comparison: CampaignComparison) -
     assert '<span class="ref-error" data-like="no">(model -50 %, not like-for-like)</span>' in trend
 
 
-def test_trend_figure_and_table(html: str) -> None:
+def test_trend_figure_and_table(comparison: CampaignComparison, html: str) -> None:
     trend = html[html.index('id="trend"') : html.index('id="repeats"')]
     assert trend.count("<svg") == 1
     assert "speed (km/h)" in trend
     assert "mean ± 1σ" in trend
-    assert "2.65 ± 0.07399" in trend  # group mean ± σ at 4 digits
+    group = next(g for g in comparison.groups if g.measured_peak_std is not None)
+    # mean ± σ rounded as GUM 7.2.6 (was "2.65 ± 0.07399")
+    assert format_uncertain(group.measured_peak_mean, group.measured_peak_std) in trend
+    assert "2.650 ± 0.074" in trend
+
+
+def test_optional_summary_columns_only_with_values(comparison: CampaignComparison) -> None:
+    """A summary column that no run fills (ride comfort at a strut top, no full car) is left
+    out; the others stay."""
+    from validate.report.views import summary_columns
+
+    full = [c["col"] for c in summary_columns(comparison)]
+    assert "a_w_measured" in full and "full_car_peak" in full
+    table = comparison.table.copy()
+    table[["a_w_measured", "a_w_simulated", "vdv_measured", "vdv_simulated"]] = None
+    table["full_car_peak"] = None
+    shown = [c["col"] for c in summary_columns(dataclasses.replace(comparison, table=table))]
+    assert shown == [c for c in full if not c.startswith(("a_w", "vdv", "full_car"))]
 
 
 def test_repeated_runs_section(comparison: CampaignComparison, html: str) -> None:

@@ -257,7 +257,7 @@ def _metric(
     return Metric(column=column, family=family, attribute=attribute, label=label, unit=unit, **kw)
 
 
-_COMFORT = {"summary": True, "per_run": False}
+_COMFORT = {"summary": True, "per_run": False, "optional": True}
 
 METRICS: tuple[Metric, ...] = (
     _metric("measured_peak", "peak", "measured_peak", "measured peak", _MS2, summary=True),
