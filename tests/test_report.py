@@ -428,3 +428,17 @@ def test_spectrum_figure_is_the_fourier_magnitude_of_the_windows(
     np.testing.assert_array_equal(xs, run.compared.simulated.data)
     assert sm.unit == "m/s"
     assert sm.value[0] == pytest.approx(abs(np.sum(xm)) / run.compared.measured.fs, rel=1e-9)
+
+
+def test_a_warning_with_a_semicolon_stays_whole(comparison: CampaignComparison) -> None:
+    """Was: the summary split each run's warnings on the CSV separator "; ", so a warning
+    holding one (an error message quoted in it) showed as two."""
+    from validate.report.views import summary_rows
+
+    run = comparison.runs[0]
+    odd = dataclasses.replace(run, warnings=("not compared: a; b",))
+    table = comparison.table.copy()
+    table.loc[0, "warnings"] = "not compared: a; b"
+    changed = dataclasses.replace(comparison, runs=(odd, *comparison.runs[1:]), table=table)
+    rows = summary_rows(changed, {})
+    assert rows[0]["warnings"] == ["not compared: a; b"]

@@ -89,7 +89,7 @@ class ComfortPair:
 def _comfort(pair: MetricInput) -> ComfortPair:
     if pair.location and pair.location not in ISO_LOCATIONS:
         msg = (
-            f"the sensor is at the {pair.location}; ISO 2631-1 (5.3) evaluates comfort at "
+            f"the sensor is at the {pair.location}, and ISO 2631-1 (5.3) evaluates comfort at "
             f"the {', '.join(ISO_LOCATIONS)}"
         )
         raise ProcessingError(msg)

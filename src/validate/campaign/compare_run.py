@@ -85,7 +85,7 @@ def detect(raw: Signal, manifest: Manifest, warnings: list[str]) -> tuple[Detect
             f"{detection.noise_floor:.3g} m/s^2): nothing compared"
         )
     if len(detection.events) > 1:
-        warnings.append(f"{len(detection.events)} events found; the largest is compared")
+        warnings.append(f"{len(detection.events)} events found, the largest is compared")
     event = max(detection.events, key=lambda e: e.peak)
     if detection.noise_floor > 0 and event.peak / detection.noise_floor < SNR_MIN:
         warnings.append(
@@ -252,7 +252,7 @@ def speed_and_align(
         sim, frame, alignment = unilateral(speed_used, delay)
         warnings.append(
             "tire = 'auto': the linear tire would leave the road in the compared window at "
-            f"{speed_used:.1f} km/h; the unilateral tire (contact loss) was simulated"
+            f"{speed_used:.1f} km/h, so the unilateral tire (contact loss) was simulated"
         )
     return speed, sim, frame, alignment
 

@@ -141,16 +141,20 @@ def summary_rows(
     :func:`~validate.report.format.format_number`); a run whose table cell is missing
     shows :data:`~validate.report.format.MISSING`.
     """
+    runs = {r.run_id: r for r in comparison.runs}
     rows = []
     for record in comparison.table.to_dict(orient="records"):
         run_id = str(record.get("run_id", ""))
+        # each warning whole from its run (a warning may hold "; ", the CSV's separator)
+        run = runs.get(run_id)
+        warnings = list(run.warnings) if run is not None else _warnings(record.get("warnings"))
         rows.append(
             {
                 "run_id": run_id,
                 "anchor": anchors.get(run_id),
                 "verdict": _cell(record, "verdict"),
                 "cells": {c.column: _cell(record, c.column) for c in SUMMARY_COLUMNS},
-                "warnings": _warnings(record.get("warnings")),
+                "warnings": warnings,
             }
         )
     return rows
