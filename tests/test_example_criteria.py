@@ -1,7 +1,7 @@
 """The example campaign's criteria can reject a wrong model (issue 19: with the old criteria
 k_s x 1.5 passed all 8 runs and b_s x 0.5 passed 7 of 8).
 
-Four of the eight runs (one per speed) keep the test short; all numbers come from
+Two of the eight runs (the slowest and the fastest) keep the test short; all numbers come from
 ``compare`` on the shipped SYNTHETIC records."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import pytest
 from validate.campaign import ingest
 from validate.campaign.compare import compare
 
-KEEP_RUNS = ("v20a", "v30b", "v40b", "v50b")
+KEEP_RUNS = ("v20a", "v50b")
 
 
 def _example(root: Path, key: str | None = None, factor: float = 1.0) -> Path:

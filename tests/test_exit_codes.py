@@ -141,39 +141,47 @@ def lifting_record():
     return model_record(30.0, bump_time=1.6, duration=4.0, rng=np.random.default_rng(4))
 
 
+@pytest.fixture(scope="module")
+def linear_report(tmp_path_factory, lifting_record):
+    """The lifting record compared with the default (linear) tire: (exit code, out folder)."""
+    base = tmp_path_factory.mktemp("linear")
+    root = _lifting_campaign(base / "c", lifting_record)
+    out = base / "out"
+    return main(["report", "--quiet", "--out", str(out), str(root)]), out, root
+
+
 def _lifting_campaign(root: Path, record, model: str = "") -> Path:
     extra = "\n[acceptance]\npeak_error_max = 0.5\n" + (f"\n[model]\n{model}\n" if model else "")
     return write_campaign(root, [{"id": "v30", "nominal": 30, "data": record}], extra=extra)
 
 
-def test_lift_off_under_the_linear_tire_is_outside_validity(tmp_path, lifting_record, capsys):
+def test_lift_off_under_the_linear_tire_is_outside_validity(linear_report, capsys):
     """Was: "pass" (exit 0) with a warning, although the linear tire pulled the wheel down in
     the compared window. Now the verdict is outside_validity, exit 1 (0 with --allow-fail), and
     the summary, results files and exit code agree."""
-    root = _lifting_campaign(tmp_path / "c", lifting_record)
-    out = tmp_path / "out"
-    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 1
+    code, out, root = linear_report
+    assert code == 1
     assert _verdicts(out) == {"v30": "outside_validity"}
-    assert "1 outside_validity" in capsys.readouterr().out
     html = (out / "index.html").read_text(encoding="utf-8")
     assert "1 outside_validity" in html and "inside the compared window" in html
     assert main(["report", "--quiet", "--allow-fail", "--out", str(out), str(root)]) == 0
+    assert "1 outside_validity" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("tire", ["unilateral", "auto"])
-def test_a_tire_that_may_leave_the_road_is_inside_its_validity(tmp_path, lifting_record, tire):
+def test_a_tire_that_may_leave_the_road_is_inside_its_validity(
+    tmp_path, lifting_record, linear_report, tire
+):
     """With [model] tire = "unilateral" or "auto" the wheel's contact loss is simulated, the
     run is compared against its criteria, and the simulated peak differs from the linear one
     (the unilateral tire cannot pull: the thesis' example drops 13 % at 30 km/h)."""
-    linear = _lifting_campaign(tmp_path / "lin", lifting_record)
+    _, linear_out, _ = linear_report
     other = _lifting_campaign(tmp_path / tire, lifting_record, f'tire = "{tire}"')
-    assert (
-        main(["report", "--quiet", "--allow-fail", "--out", str(tmp_path / "o1"), str(linear)]) == 0
-    )
     assert main(["report", "--quiet", "--out", str(tmp_path / "o2"), str(other)]) == 0
     assert _verdicts(tmp_path / "o2") == {"v30": "pass"}
     peaks = [
-        pd.read_csv(tmp_path / o / "results.csv")["simulated_peak"].iloc[0] for o in ("o1", "o2")
+        pd.read_csv(folder / "results.csv")["simulated_peak"].iloc[0]
+        for folder in (linear_out, tmp_path / "o2")
     ]
     assert peaks[1] < 0.95 * peaks[0]
     html = (tmp_path / "o2" / "index.html").read_text(encoding="utf-8")
