@@ -193,3 +193,14 @@ def test_an_unknown_tire_is_bad_input(tmp_path, lifting_record, capsys):
     assert main(["report", "--quiet", "--out", str(tmp_path / "out"), str(root)]) == 2
     err = capsys.readouterr().err
     assert "campaign.toml" in err and "tire must be one of linear, unilateral, auto" in err
+
+
+def test_simulate_says_which_tire_it_simulates(tmp_path, lifting_record, capsys):
+    """[model] tire reaches `validate report`; `validate simulate --params` gives the linear
+    model and says so rather than ignoring the key silently."""
+    root = _lifting_campaign(tmp_path / "c", lifting_record, 'tire = "unilateral"')
+    assert main(["simulate", "--speed", "30", "--params", str(root)]) == 0
+    assert "tire = 'unilateral' is not used here" in capsys.readouterr().out
+    linear = _lifting_campaign(tmp_path / "lin", lifting_record)
+    assert main(["simulate", "--speed", "30", "--params", str(linear)]) == 0
+    assert "is not used here" not in capsys.readouterr().out

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from validate.campaign.results import RESULT_COLUMNS, RESULT_TABLE, RunComparison, result_row
+from validate.campaign.results import RESULT_COLUMNS, RunComparison, result_row
 from validate.campaign.sections import parse_acceptance
 from validate.errors import ValidateError
 from validate.metric_table import (
@@ -150,16 +150,20 @@ def test_comfort_failure_is_a_warning_not_a_stop():
     assert results["iso18571"] is not None
 
 
-def test_report_tables_derive_from_the_table():
+def test_the_rendered_report_shows_each_metric_of_the_table(two_runs):
+    """Was compared with the expression that defines SUMMARY_COLUMNS (it could not fail). Now
+    the rendered summary's header cells and the run section's metric rows are checked
+    against the metric table's own flags."""
+    from validate.report.render import render_run
+
+    compared, _ = two_runs
+    part = render_run(compared, "run-x")
+    for metric in METRICS:
+        assert (f'<tr data-col="{metric.column}">' in part) == metric.per_run, metric.column
     summary = [c.column for c in views.SUMMARY_COLUMNS]
-    assert summary == [
-        c.column
-        for c in RESULT_TABLE
-        if c.summary and c.column not in ("run_id", "verdict", "warnings")
-    ]
-    results, _ = evaluate_metrics(_pair())
-    rows = views.metric_rows(results)
-    assert [r["col"] for r in rows] == [m.column for m in METRICS if m.per_run]
+    wanted = [m.column for m in METRICS if m.summary]
+    assert [c for c in summary if c in {m.column for m in METRICS}] == wanted
+    assert {"speed_kmh", "speed_measured_kmh", "full_car_peak"} <= set(summary)
 
 
 def _string_literals(path: Path) -> set[str]:

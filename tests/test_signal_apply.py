@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import validate
+from conftest import MANIFEST_HEAD
 from validate import signal as signal_module
 from validate.chain import CHAIN_STEPS, apply_chain, apply_step, validate_chain
 from validate.errors import ManifestError, ProcessingError, ValidateError
@@ -122,35 +123,9 @@ def test_bad_steps_raise_the_chains_error(sig, step, params, text):
 
 
 def test_bad_step_in_a_campaign_manifest_gives_the_same_message(tmp_path, sig):
-    (tmp_path / "campaign.toml").write_text(
-        textwrap.dedent(
-            """\
-            [campaign]
-            name = "bad-chain"
-
-            [vehicle]
-            sprung_mass = 378.25
-            unsprung_mass = 38.42
-            suspension_stiffness = 14900.0
-            suspension_damping = 475.0
-            tire_stiffness = 150000.0
-
-            [road]
-            type = "half_sine_bump"
-            height = 0.05
-            length = 0.4
-
-            [processing]
-            chain = [{ step = "lowpass", cutof = 20.0 }]
-
-            [[runs]]
-            id = "r1"
-            speed_kmh = 20.0
-            file = "raw/r1.txt"
-            """
-        ),
-        encoding="utf-8",
-    )
+    runs = '\n[[runs]]\nid = "r1"\nspeed_kmh = 20.0\nfile = "raw/r1.txt"\n'
+    chain = '\n[processing]\nchain = [{ step = "lowpass", cutof = 20.0 }]\n'
+    (tmp_path / "campaign.toml").write_text(MANIFEST_HEAD + chain + runs, encoding="utf-8")
     with pytest.raises(ProcessingError) as method:
         sig.apply("lowpass", cutof=20.0)
     with pytest.raises(ManifestError) as manifest:

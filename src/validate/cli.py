@@ -267,6 +267,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         else:
             params = manifest.quarter_car
         print(f"parameters from {manifest.path}")
+        if manifest.tire != "linear":
+            print(
+                f"note: [model] tire = {manifest.tire!r} is not used here: `validate simulate` "
+                "gives the linear model (the lift-off column says where its tire would leave "
+                "the road); `validate report` simulates the chosen tire"
+            )
     else:
         road = HalfSineBump(height=0.05, length=0.4)
         params = (

@@ -9,6 +9,7 @@ spirit of ASME V&V 20. The results table has one row per run with the columns of
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import datetime as dt
 import math
 import multiprocessing
@@ -393,16 +394,10 @@ def _references(manifest: Manifest, runs: list[RunComparison]) -> tuple[Referenc
                 model_value = _conditioned_peak(manifest, manifest.quarter_car, r.speed_kmh, fs)
         except ValidateError:
             model_value = None
+        written = {k: v for k, v in dataclasses.asdict(r).items() if k != "model"}
         out.append(
             Reference(
-                source=r.source,
-                speed_kmh=r.speed_kmh,
-                value=r.value,
-                kind=r.kind,
-                text=r.text,
-                unit=r.unit,
-                note=r.note,
-                quantity=r.quantity,
+                **written,
                 model_value=model_value,
                 like_for_like=r.quantity == COMPARED_QUANTITY and r.unit == "m/s^2",
             )
