@@ -531,6 +531,20 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     return EXIT_OK  # a fit that did not converge says so (a line; JSON "converged": false)
 
 
+def _cmd_uncertainty(args: argparse.Namespace) -> int:
+    from validate.campaign.uncertainty_summary import uncertainty_document, uncertainty_lines
+
+    comparison = _compare_with_progress(
+        args.campaign, quiet=args.quiet, argv=args.argv, jobs=args.jobs
+    )
+    if args.json:
+        _print_json(uncertainty_document(comparison))
+    else:
+        for line in uncertainty_lines(comparison):
+            print(line)
+    return EXIT_OK
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="validate", description="Check a suspension model against road measurements."
@@ -661,6 +675,23 @@ def _parser() -> argparse.ArgumentParser:
         help="compare runs before/after the fit N at a time (same results)",
     )
     p.set_defaults(func=_cmd_calibrate)
+
+    p = sub.add_parser(
+        "uncertainty",
+        parents=[common],
+        help="the input-uncertainty budget of a campaign's V&V 20 check, without a report",
+    )
+    p.add_argument("campaign", metavar="CAMPAIGN_DIR", type=Path)
+    p.add_argument("--json", action="store_true", help="one JSON document for scripts")
+    p.add_argument(
+        "--jobs",
+        "-j",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="compare N runs at once in worker processes (same results)",
+    )
+    p.set_defaults(func=_cmd_uncertainty)
     return parser
 
 

@@ -9,6 +9,7 @@ detection in :mod:`validate.events`.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from fractions import Fraction
@@ -271,7 +272,20 @@ def butter_sos(
     if btype == "bandpass" and edges[0] >= edges[1]:
         msg = f"bandpass: expected low < high, found low = {edges[0]:g} Hz, high = {edges[1]:g} Hz"
         raise ProcessingError(msg)
-    order = int(order)
+    sos, design = _butter_design(fs, btype, edges, int(order), corner)
+    return sos.copy(), design
+
+
+@functools.lru_cache(maxsize=256)
+def _butter_design(
+    fs: float,
+    btype: Literal["lowpass", "highpass", "bandpass"],
+    edges: tuple[float, ...],
+    order: int,
+    corner: Corner,
+) -> tuple[np.ndarray, tuple[float, ...]]:
+    """The design of :func:`butter_sos` for checked arguments, kept for reuse (the sections
+    are read-only): a comparison designs the same filters for every simulation it conditions."""
     if corner == "single-pass":
         design = edges
     elif btype == "lowpass":
@@ -285,8 +299,9 @@ def butter_sos(
         lo = 0.5 * (-bw + math.sqrt(bw * bw + 4.0 * w1 * w2))
         design = (fs / math.pi * math.atan(lo), fs / math.pi * math.atan(lo + bw))
     wn = design[0] if len(design) == 1 else list(design)
-    sos = sps.butter(order, wn, btype=btype, fs=fs, output="sos")
-    return np.asarray(sos), tuple(float(f) for f in design)
+    sos = np.asarray(sps.butter(order, wn, btype=btype, fs=fs, output="sos"))
+    sos.setflags(write=False)
+    return sos, tuple(float(f) for f in design)
 
 
 def zero_phase(

@@ -22,6 +22,7 @@ __all__ = [
     "Corridor",
     "ValidationUncertainty",
     "corridor",
+    "coverage_factor",
     "effective_dof",
     "fraction_inside",
     "validation_uncertainty",
@@ -202,6 +203,13 @@ def effective_dof(terms: Sequence[tuple[float, float]]) -> float:
     return float(total**2 / denominator)
 
 
+def coverage_factor(dof: float, coverage: float = 0.95) -> float:
+    """The two-sided coverage factor ``k = t_{(1+p)/2}(ν)`` (GUM G.3.4); the normal quantile for
+    ν = ∞ (1.96 for 95 %)."""
+    q = (1 + coverage) / 2
+    return float(stats.t.ppf(q, dof)) if math.isfinite(dof) else float(stats.norm.ppf(q))
+
+
 def validation_uncertainty(
     simulated_value: float,
     measured_values: ArrayLike,
@@ -289,11 +297,7 @@ def validation_uncertainty(
     u_val = math.sqrt(u_num**2 + u_input**2 + u_d**2)
     dof = effective_dof([(u_d, d.size - 1), (u_num, dof_num), (u_input, dof_input)])
     if k is None:
-        k = (
-            float(stats.t.ppf((1 + coverage) / 2, dof))
-            if math.isfinite(dof)
-            else float(stats.norm.ppf((1 + coverage) / 2))
-        )
+        k = coverage_factor(dof, coverage)
     error = s_val - mean
     expanded = k * u_val
     within = abs(error) <= expanded

@@ -14,8 +14,9 @@ S. Butterworth, "On the theory of filter amplifiers", Experimental Wireless 7 (1
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -275,7 +276,14 @@ def sensor_design(fs: float, spec: SensorSpec) -> SensorDesign:
     ``p = (1 - k)/(1 + k) ≈ e^{-2π f_c/f_s}``: ``e^{-2π f_c t}`` within ``π f_c / f_s``
     (the bilinear transform reads the first sample as a ramp from 0 over one interval).
     """
-    fs = check_fs(fs, "sensor fs")
+    design = _sensor_design(check_fs(fs, "sensor fs"), spec)
+    return replace(design, sos=design.sos.copy())
+
+
+@functools.lru_cache(maxsize=64)
+def _sensor_design(fs: float, spec: SensorSpec) -> SensorDesign:
+    """The design of :func:`sensor_design` for a checked ``fs``, kept for reuse (read-only
+    sections): every simulation of a campaign goes through the same one."""
     nyq = fs / 2.0
     zeros: list[complex] = []
     poles: list[complex] = []
@@ -313,6 +321,7 @@ def sensor_design(fs: float, spec: SensorSpec) -> SensorDesign:
         f = np.geomspace(fs * 1e-6, _ERROR_BAND * fs, 2000)
         digital = sps.sosfreqz(sos, worN=f, fs=fs)[1] * spec.sensitivity
         error = float(np.max(np.abs(digital - sensor_response(f, spec)))) / spec.sensitivity
+    sos.setflags(write=False)
     method = "; ".join(
         [*stages, f"bilinear transform at fs = {fs:g} Hz, each corner prewarped"]
         if stages

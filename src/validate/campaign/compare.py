@@ -27,6 +27,7 @@ import pandas as pd
 from validate._version import __version__
 from validate.campaign.calibrate_result import CALIBRATED_NAME
 from validate.campaign.compare_run import compare_run
+from validate.campaign.input_uncertainty import InputUncertainty, input_uncertainty
 from validate.campaign.manifest import Manifest, load_manifest
 from validate.campaign.results import (
     RESULT_COLUMNS,
@@ -100,11 +101,12 @@ def compare(
     runs = compare_runs(manifest, tasks, jobs=jobs, progress=progress)
     calibrated = _calibrated(manifest, tasks, jobs=jobs)
     table = _table(runs)
+    inputs = input_uncertainty(manifest, runs, _speed_groups(runs))
     return CampaignComparison(
         name=manifest.name,
         title=manifest.title,
         runs=tuple(runs),
-        groups=_groups(manifest, runs),
+        groups=_groups(manifest, runs, inputs),
         table=table,
         references=_references(manifest, runs),
         vehicle=dict(manifest.vehicle),
@@ -118,6 +120,7 @@ def compare(
         command=command,
         tire=manifest.tire,
         calibrated=calibrated,
+        input_uncertainty=inputs,
     )
 
 
@@ -291,14 +294,23 @@ def _windows(run: RunComparison) -> tuple[Signal, Signal, PeakError]:
     return run.compared.measured, run.compared.simulated, run.compared.peak
 
 
-def _groups(manifest: Manifest, runs: list[RunComparison]) -> tuple[SpeedGroup, ...]:
-    by_speed: dict[float, list[RunComparison]] = {}
-    for run in runs:
+def _speed_groups(runs: list[RunComparison]) -> dict[float, list[str]]:
+    """Nominal speed → the ids of its compared runs, by increasing speed."""
+    by_speed: dict[float, list[str]] = {}
+    for run in sorted(runs, key=lambda r: r.speed_kmh):
         if run.compared is not None:
-            by_speed.setdefault(run.speed_kmh, []).append(run)
+            by_speed.setdefault(run.speed_kmh, []).append(run.run_id)
+    return by_speed
+
+
+def _groups(
+    manifest: Manifest, runs: list[RunComparison], inputs: InputUncertainty | None = None
+) -> tuple[SpeedGroup, ...]:
+    by_id = {r.run_id: r for r in runs}
     groups = []
-    for speed in sorted(by_speed):
-        members = by_speed[speed]
+    for speed, ids in _speed_groups(runs).items():
+        members = [by_id[i] for i in ids]
+        propagated = inputs.groups[speed] if inputs is not None else None
         windows = [_windows(r) for r in members]
         peaks = tuple(peak.measured_peak for _, _, peak in windows)
         sim_peaks = [peak.simulated_peak for _, _, peak in windows]
@@ -313,7 +325,10 @@ def _groups(manifest: Manifest, runs: list[RunComparison]) -> tuple[SpeedGroup, 
         uncertainty = None
         if len(members) >= 2:
             uncertainty = validation_uncertainty(
-                simulated_peak, list(peaks), u_num=_numerical_uncertainty(manifest, members[0])
+                simulated_peak,
+                list(peaks),
+                u_num=_numerical_uncertainty(manifest, members[0]),
+                u_input=0.0 if propagated is None else propagated.u_input,
             )
         groups.append(
             SpeedGroup(
@@ -331,6 +346,7 @@ def _groups(manifest: Manifest, runs: list[RunComparison]) -> tuple[SpeedGroup, 
                 corridor_time=time,
                 simulation_inside=inside,
                 uncertainty=uncertainty,
+                input_uncertainty=propagated,
             )
         )
     return tuple(groups)

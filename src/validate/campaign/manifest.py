@@ -29,6 +29,7 @@ from validate.campaign.sections import (
     parse_road,
     parse_sensor,
 )
+from validate.campaign.uncertainty_spec import UncertaintySpec, parse_uncertainty
 from validate.comfort import AXES, LOCATIONS
 from validate.errors import ManifestError
 from validate.io import FORMATS
@@ -65,6 +66,7 @@ _SECTIONS = {
     "reference",
     "model",
     "sensor",
+    "uncertainty",
 }
 
 
@@ -141,6 +143,8 @@ class Manifest:
     tire: str = "linear"
     """``[model] tire``: the quarter car's tire, one of :data:`~validate.campaign.sections.
     TIRES` (``linear``, the thesis' model, by default)."""
+    uncertainty: UncertaintySpec | None = None
+    """``[uncertainty]``: the declared input uncertainties (None: u_input not assessed)."""
 
     def run(self, run_id: str) -> RunSpec:
         """Return the run with id ``run_id``."""
@@ -309,6 +313,11 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
         wheelbase=wheelbase,
         tire=parse_model(path, doc.get("model", {}))["tire"],
         sensor=parse_sensor(path, doc["sensor"]) if "sensor" in doc else None,
+        uncertainty=(
+            parse_uncertainty(path, doc["uncertainty"], road.type)
+            if "uncertainty" in doc
+            else None
+        ),
     )
 
 

@@ -14,7 +14,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -31,7 +31,11 @@ from validate.metrics import (
     ValidationUncertainty,
 )
 from validate.model import LiftOff
+from validate.propagation import OutputUncertainty
 from validate.signal import Signal
+
+if TYPE_CHECKING:  # input_uncertainty builds on this module
+    from validate.campaign.input_uncertainty import InputUncertainty
 
 __all__ = [
     "EXIT_VERDICTS_OK",
@@ -366,6 +370,9 @@ class SpeedGroup:
     simulation_inside: float | None
     """Fraction of the simulated window inside the corridor."""
     uncertainty: ValidationUncertainty | None
+    input_uncertainty: OutputUncertainty | None = None
+    """u_input of ``simulated_peak`` with its budget (None: not assessed, no
+    ``[uncertainty]``); its sampling value is the u_input of ``uncertainty``."""
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -409,6 +416,9 @@ class CampaignComparison:
     calibrated: CalibratedComparison | None = None
     """Present when ``calibrated.toml`` (from ``validate calibrate --write``) lies beside the
     manifest: the report then shows nominal and calibrated results side by side."""
+    input_uncertainty: InputUncertainty | None = None
+    """The ``[uncertainty]`` propagated to every run's and group's simulated peak (None: not
+    assessed)."""
 
     def save(self, folder: str | os.PathLike[str]) -> list[Path]:
         """Write ``results.csv`` and ``results.json`` (:func:`results_files`) into ``folder``
@@ -477,6 +487,67 @@ def group_record(group: SpeedGroup) -> dict[str, Any]:
         "coverage": None if u is None else u.coverage,
         "coverage_factor": None if u is None else _jsonable(u.k),
         "vv20_verdict": None if u is None else u.verdict,
+        **input_record(group.input_uncertainty),
+    }
+
+
+def input_record(propagated: OutputUncertainty | None) -> dict[str, Any]:
+    """The input-uncertainty fields of a group or run in ``results.json``: ``u_input``
+    (sampling; null when not assessed), ``u_input_first_order``, ``u_input_samples``,
+    ``u_input_settled``, ``u_input_nonlinear`` and ``input_budget`` (one row per input:
+    ``name``, ``value``, ``unit``, ``u``, ``dist``, ``source``, ``sensitivity``,
+    ``contribution``, ``share``, ``sobol_first``)."""
+    p = propagated
+    if p is None:
+        return {"u_input": None, "u_input_assessed": False, "input_budget": []}
+    return {
+        "u_input": _jsonable(p.u_input),
+        "u_input_assessed": True,
+        "u_input_first_order": _jsonable(p.u_first_order),
+        "u_input_samples": p.samples,
+        "u_input_settled": p.settled,
+        "u_input_nonlinear": p.nonlinear,
+        "input_budget": [
+            {
+                "name": b.name,
+                "value": _jsonable(b.value),
+                "unit": b.unit,
+                "u": _jsonable(b.u),
+                "dist": b.dist,
+                "source": b.source,
+                "sensitivity": _jsonable(b.sensitivity),
+                "contribution": _jsonable(b.contribution),
+                "share": _jsonable(b.share),
+                "sobol_first": _jsonable(b.sobol_first),
+            }
+            for b in p.budget
+        ],
+        "u_input_warnings": list(p.warnings),
+    }
+
+
+def inputs_record(inputs: InputUncertainty | None) -> dict[str, Any] | None:
+    """``results.json``'s ``input_uncertainty``: the inputs, the correlated ones, the seed, N,
+    what was not assessed and each run's :func:`input_record` (None: not assessed)."""
+    if inputs is None:
+        return None
+    return {
+        "inputs": [
+            {
+                "name": p.name,
+                "value": p.value,
+                "unit": p.unit,
+                "u": p.u,
+                "dist": p.dist,
+                "source": p.source,
+            }
+            for p in inputs.inputs
+        ],
+        "correlated": list(inputs.correlated),
+        "seed": inputs.seed,
+        "samples": inputs.samples,
+        "not_assessed": list(inputs.not_assessed),
+        "runs": {run_id: input_record(p) for run_id, p in inputs.runs.items()},
     }
 
 
@@ -485,7 +556,8 @@ def results_files(comparison: CampaignComparison) -> dict[str, bytes]:
 
     ``results.json`` is ``{"campaign", "title", "software_version", "created_at", "runs":
     [row, ...], "groups": [:func:`group_record`, ...], "calibrated": null | {"source",
-    "vehicle", "runs"}}``; everything but
+    "vehicle", "runs"}, "input_uncertainty": null | {"inputs", "correlated", "seed",
+    "samples", "not_assessed", "runs": {RUN: :func:`input_record`}}}``; everything but
     ``created_at`` is the same for the same inputs.
     """
     csv_text = comparison.table.to_csv(index=False, float_format="%.10g")
@@ -504,6 +576,7 @@ def results_files(comparison: CampaignComparison) -> dict[str, bytes]:
         "runs": _records(comparison.table),
         "groups": [group_record(g) for g in comparison.groups],
         "calibrated": calibrated,
+        "input_uncertainty": inputs_record(comparison.input_uncertainty),
     }
     return {
         "results.csv": csv_text.encode("utf-8"),

@@ -16,6 +16,7 @@ import pandas as pd
 from markupsafe import Markup
 
 from validate.campaign.results import CampaignComparison, Reference, SpeedGroup
+from validate.propagation import INPUT_COVERAGE_FACTOR
 from validate.report.figures import COLORS, new_figure, report_style, thin, to_svg
 from validate.report.format import is_missing
 
@@ -78,6 +79,32 @@ def trend_figure(comparison: CampaignComparison, key: str) -> Markup:
                 ms=7,
                 ls="none",
                 label="quarter car at the run speeds",
+            )
+        band = sorted(
+            (g.driven_speed_kmh, g.simulated_peak, g.input_uncertainty.u_input)
+            for g in comparison.groups
+            if g.input_uncertainty is not None
+        )
+        if band:
+            bx, by, bu = (np.array(c) for c in zip(*band, strict=True))
+            k = INPUT_COVERAGE_FACTOR
+            ax.errorbar(
+                bx,
+                by,
+                yerr=k * bu,
+                fmt="none",
+                ecolor=COLORS["quarter"],
+                elinewidth=1.0,
+                capsize=4,
+            )
+            ax.fill_between(
+                bx,
+                by - k * bu,
+                by + k * bu,
+                color=COLORS["quarter"],
+                alpha=0.15,
+                lw=0,
+                label=f"quarter car ± {k:.2f}·u_input (95 %)",
             )
         full = [
             (g.driven_speed_kmh, g.full_car_peak)

@@ -21,8 +21,15 @@ from markupsafe import Markup
 
 from validate.campaign.results import CampaignComparison, RunComparison, SpeedGroup
 from validate.campaign.sections import DEFAULT_PROCESSING
-from validate.metrics import MIN_REPEATS
+from validate.metrics import MIN_REPEATS, coverage_factor
 from validate.model import ROADS
+from validate.propagation import (
+    INPUT_COVERAGE_FACTOR,
+    NONLINEAR_TOLERANCE,
+    SAMPLES_START,
+    SETTLE_TOLERANCE,
+    STEP_FRACTION,
+)
 from validate.report import campaign_figures, run_figures, views
 from validate.report.format import (
     SIGNIFICANT_DIGITS,
@@ -59,7 +66,16 @@ def environment() -> jinja2.Environment:
         verdict_class=verdict_class,
     )
     env.tests["missing"] = is_missing
-    env.globals.update(DIGITS=SIGNIFICANT_DIGITS, MIN_REPEATS=MIN_REPEATS)
+    env.globals.update(
+        DIGITS=SIGNIFICANT_DIGITS,
+        MIN_REPEATS=MIN_REPEATS,
+        t_single=coverage_factor,
+        NONLINEAR_TOLERANCE=NONLINEAR_TOLERANCE,
+        INPUT_COVERAGE_FACTOR=INPUT_COVERAGE_FACTOR,
+        SAMPLES_START=SAMPLES_START,
+        SETTLE_TOLERANCE=SETTLE_TOLERANCE,
+        STEP_FRACTION=STEP_FRACTION,
+    )
     return env
 
 
@@ -137,6 +153,7 @@ def render_trend(comparison: CampaignComparison) -> Markup:
         rows=rows,
         ref_columns=views.reference_columns(keys),
         show_full=any(r["full"] is not None for r in rows),
+        band=any(g.input_uncertainty is not None for g in comparison.groups),
     )
 
 
@@ -149,12 +166,15 @@ def render_group(
     measured = {run_id: np.asarray(c.measured.data) for run_id, c in compared}
     sim = next((np.asarray(c.simulated.data) for _, c in compared), None)
     figure = campaign_figures.group_figure(group, measured, sim, f"fig-group-{index}")
+    inputs = comparison.input_uncertainty
     return _template(
         "group.html.j2",
         g=group,
         anchor=f"group-{index}",
         runs=[(rid, anchors.get(rid)) for rid in group.run_ids],
         figure=figure,
+        correlated=inputs.correlated if inputs is not None else (),
+        not_assessed=inputs.not_assessed if inputs is not None else (),
     )
 
 

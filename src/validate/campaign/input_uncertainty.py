@@ -1,0 +1,450 @@
+"""The input uncertainty of a compared campaign (ASME V&V 20-2009 section 4): what the model's
+uncertain inputs do to the simulated peak that enters the V&V 20 check.
+
+The uncertain inputs are the ``[uncertainty]`` table's parameters and road dimensions
+(:mod:`validate.campaign.uncertainty_spec`), each run's speed (declared, or ``"measured"``:
+the speed estimate's own standard uncertainty, :mod:`validate.campaign.speed`), the sensor's
+sensitivity (``[sensor] sensitivity_uncertainty``) and, with ``from = "calibrated"``, the fitted
+parameters of ``calibrated.toml`` with their correlations. The model propagated is the one
+compared: for each compared run, the quarter car with the run's tire at the speed it was
+simulated at, sampled like its record, through the ``[sensor]`` chain and the campaign's
+processing chain (:func:`~validate.campaign.simulated.condition`), and its peak |a| over the
+compared window (the run's simulated peak, exactly: a test checks the nominal point against
+the comparison). A speed group's S is the mean of its runs' peaks, as in the V&V 20 check.
+
+Each sample of the inputs is one simulation per run; the runs sharing a sampling rate and the
+linear tire go through :func:`~validate.model.simulate_sweep` together (one discretisation for
+all their speeds). The sensor's sensitivity scales the peak (the chain is linear), so it costs
+no simulation.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from validate.campaign.calibrate_result import CALIBRATED_NAME
+from validate.campaign.manifest import Manifest
+from validate.campaign.results import RunComparison
+from validate.campaign.simulated import condition, simulated_record, simulation_duration
+from validate.campaign.uncertainty_spec import SPEED_KEY, DeclaredUncertainty, uncertainty_keys
+from validate.errors import CampaignError, ValidateError
+from validate.model import QuarterCarParams, simulate, simulate_sweep
+from validate.propagation import OutputUncertainty, UncertainInput, propagate
+
+__all__ = [
+    "CALIBRATION_TABLE",
+    "SENSITIVITY_INPUT",
+    "InputUncertainty",
+    "PeakCase",
+    "input_uncertainty",
+    "peak_cases",
+    "peak_model",
+    "uncertain_inputs",
+]
+
+SENSITIVITY_INPUT = "sensor_sensitivity"
+"""Name of the sensor's sensitivity among the inputs (``[sensor] sensitivity_uncertainty``)."""
+
+CALIBRATION_TABLE = "calibration"
+"""The table of ``calibrated.toml`` holding the fit's log-parameter uncertainty:
+``parameters``, ``std_log`` and ``correlation`` (written by ``validate calibrate --write``)."""
+
+SEED = 20
+"""Seed of the Sobol' points: the same campaign gives the same u_input."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class PeakCase:
+    """One compared run as the propagation simulates it.
+
+    Attributes
+    ----------
+    run_id : str
+    speed_kmh : float
+        The speed the run was simulated at.
+    fs : float
+        Its record's sampling rate (the simulation is sampled alike).
+    samples : int
+        Conditioned samples in its compared window.
+    tire : str
+        ``linear`` or ``unilateral``: the tire its comparison used.
+    """
+
+    run_id: str
+    speed_kmh: float
+    fs: float
+    samples: int
+    tire: str
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class InputUncertainty:
+    """u_input of a campaign's compared quantities.
+
+    Attributes
+    ----------
+    inputs : tuple of UncertainInput
+        The uncertain inputs, in the model's column order.
+    correlated : tuple of str
+        Inputs that enter with correlations (the calibrated parameters).
+    runs : mapping of str to OutputUncertainty
+        Each compared run's simulated peak, by run id.
+    groups : mapping of float to OutputUncertainty
+        Each speed group's S (the mean of its runs' simulated peaks), by nominal speed.
+    not_assessed : tuple of str
+        What was declared but could not be propagated, and why.
+    seed : int
+        Seed of the Sobol' points.
+    """
+
+    inputs: tuple[UncertainInput, ...]
+    correlated: tuple[str, ...]
+    runs: Mapping[str, OutputUncertainty]
+    groups: Mapping[float, OutputUncertainty]
+    not_assessed: tuple[str, ...]
+    seed: int
+
+    @property
+    def samples(self) -> int:
+        """N of the sampling estimate (the same for every output)."""
+        return max((o.samples for o in self.runs.values()), default=0)
+
+
+def peak_cases(runs: Sequence[RunComparison]) -> list[PeakCase]:
+    """The compared runs as :class:`PeakCase` (runs not compared are left out)."""
+    return [
+        PeakCase(
+            run_id=r.run_id,
+            speed_kmh=r.speed_used_kmh,
+            fs=r.raw.fs,
+            samples=r.compared.simulated.npts,
+            tire=r.compared.extras.tire,
+        )
+        for r in runs
+        if r.compared is not None
+    ]
+
+
+def _calibration(manifest: Manifest) -> tuple[list[UncertainInput], np.ndarray]:
+    """The fitted parameters of ``calibrated.toml`` as lognormal inputs and their correlation.
+
+    Raises
+    ------
+    CampaignError
+        No ``calibrated.toml`` or no ``[calibration]`` table in it, or ``campaign.toml``'s
+        ``[vehicle]`` is not the calibrated one (the covariance belongs to those values).
+    """
+    path = manifest.root / CALIBRATED_NAME
+    if path.is_symlink() or not path.is_file():
+        msg = (
+            f"{manifest.path}: [uncertainty] from = 'calibrated' needs {path} "
+            "(run `validate calibrate --write`)"
+        )
+        raise CampaignError(msg)
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, OSError) as exc:
+        msg = f"{path}: cannot read the calibration ({exc})"
+        raise CampaignError(msg) from None
+    table = doc.get(CALIBRATION_TABLE)
+    vehicle = doc.get("vehicle", {})
+    if not isinstance(table, dict) or not {"parameters", "std_log", "correlation"} <= set(table):
+        msg = (
+            f"{path}: no [{CALIBRATION_TABLE}] table with parameters, std_log and correlation "
+            "(written by `validate calibrate --write` since version 0.9): calibrate again"
+        )
+        raise CampaignError(msg)
+    names = [str(n) for n in table["parameters"]]
+    declared = {p.name: p for p in QuarterCarParams.parameters()}
+    inputs = []
+    for name, sigma in zip(names, table["std_log"], strict=True):
+        if name not in declared:
+            msg = f"{path}: [{CALIBRATION_TABLE}] names {name!r}, not a quarter-car parameter"
+            raise CampaignError(msg)
+        value = manifest.vehicle[name]
+        fitted = float(vehicle.get(name, math.nan))
+        if not math.isclose(value, fitted, rel_tol=1e-6):
+            msg = (
+                f"{manifest.path}: [uncertainty] from = 'calibrated': [vehicle] {name} = "
+                f"{value:g}, but {CALIBRATED_NAME} fitted {fitted:g}; paste its [vehicle] into "
+                "campaign.toml first (the covariance belongs to the fitted values)"
+            )
+            raise CampaignError(msg)
+        p = declared[name]
+        inputs.append(
+            UncertainInput(
+                name=name,
+                label=p.label,
+                unit=p.unit,
+                value=value,
+                u=value * math.sqrt(math.expm1(float(sigma) ** 2)),
+                dist="lognormal",
+                source=f"calibration (σ_ln = {float(sigma):.2g})",
+            )
+        )
+    correlation = np.asarray(table["correlation"], dtype=np.float64)
+    if correlation.shape != (len(names), len(names)):
+        msg = f"{path}: [{CALIBRATION_TABLE}] correlation is not {len(names)}x{len(names)}"
+        raise CampaignError(msg)
+    return inputs, correlation
+
+
+def _speed_inputs(
+    speed: DeclaredUncertainty | str | None, runs: Sequence[RunComparison]
+) -> tuple[list[UncertainInput], list[str]]:
+    inputs: list[UncertainInput] = []
+    missing: list[str] = []
+    if speed is None:
+        return inputs, missing
+    for r in runs:
+        if r.compared is None:
+            continue
+        if speed == "measured":
+            u = None if r.speed is None else r.speed.measured_u_kmh
+            method = "none" if r.speed is None else r.speed.method
+            source = f"measured ({method})"
+            dist = "normal"
+        else:
+            assert isinstance(speed, DeclaredUncertainty)
+            u, source, dist = speed.standard(r.speed_used_kmh), f"declared {speed.text}", speed.dist
+        if u is None or not u > 0:
+            missing.append(
+                f"speed of run {r.run_id}: the speed estimate ({source}) has no standard "
+                "uncertainty, so its share is not assessed"
+            )
+            continue
+        inputs.append(
+            UncertainInput(
+                name=f"{SPEED_KEY}:{r.run_id}",
+                label=f"speed of run {r.run_id}",
+                unit="km/h",
+                value=r.speed_used_kmh,
+                u=float(u),
+                dist=dist,  # type: ignore[arg-type]
+                source=source,
+            )
+        )
+    return inputs, missing
+
+
+def uncertain_inputs(
+    manifest: Manifest, runs: Sequence[RunComparison]
+) -> tuple[list[UncertainInput], np.ndarray | None, list[str]]:
+    """The campaign's uncertain inputs, their correlation matrix (None: independent) and the
+    declared ones that cannot be propagated (with why).
+
+    Raises
+    ------
+    CampaignError
+        As :func:`_calibration` for ``from = "calibrated"``, or a parameter declared both in
+        ``[uncertainty]`` and by the calibration.
+    """
+    spec = manifest.uncertainty
+    inputs: list[UncertainInput] = []
+    missing: list[str] = []
+    correlation = None
+    if spec is not None:
+        if spec.from_calibrated:
+            inputs, correlation = _calibration(manifest)
+        keys = uncertainty_keys(manifest.road.type)
+        for declared in spec.parameters:
+            if any(p.name == declared.name for p in inputs):
+                msg = (
+                    f"{manifest.path}: [uncertainty] {declared.name} is declared and also comes "
+                    "from the calibration (from = 'calibrated'); keep one"
+                )
+                raise CampaignError(msg)
+            p = keys[declared.name]
+            value = float(
+                manifest.vehicle[p.name]
+                if p.name in manifest.vehicle
+                else getattr(manifest.road_model, p.name)
+            )
+            u = declared.standard(value)
+            if not u > 0:
+                missing.append(f"{p.label}: {declared.text} of {value:g} is 0")
+                continue
+            inputs.append(
+                UncertainInput(
+                    name=p.name,
+                    label=p.label,
+                    unit=p.unit,
+                    value=value,
+                    u=u,
+                    dist=declared.dist,
+                    source=f"declared {declared.text}",
+                )
+            )
+        speeds, missing_speeds = _speed_inputs(spec.speed, runs)
+        inputs += speeds
+        missing += missing_speeds
+    sensor = manifest.sensor
+    if sensor is not None and sensor.sensitivity_uncertainty > 0:
+        inputs.append(
+            UncertainInput(
+                name=SENSITIVITY_INPUT,
+                label="sensor sensitivity",
+                unit="",
+                value=sensor.sensitivity,
+                u=sensor.sensitivity_uncertainty,
+                source="[sensor] sensitivity_uncertainty",
+            )
+        )
+    if correlation is not None:
+        full = np.eye(len(inputs))
+        k = correlation.shape[0]
+        full[:k, :k] = correlation
+        correlation = full
+    return inputs, correlation, missing
+
+
+def peak_model(
+    manifest: Manifest, cases: Sequence[PeakCase], inputs: Sequence[UncertainInput]
+) -> Any:
+    """The batched model ``(N, d) -> (N, len(cases))``: each case's simulated peak for each row
+    of input values (columns in the order of ``inputs``).
+
+    Raises
+    ------
+    CampaignError
+        When a sampled row leaves the model's valid range (a negative mass, say): the message
+        names the input values and suggests a lognormal or a smaller u.
+    """
+    proc = manifest.processing
+    chain = proc["chain"]
+    pre = proc["window_pre"]
+    duration = simulation_duration(proc)
+    columns = {p.name: i for i, p in enumerate(inputs)}
+    vehicle_keys = [k for k in manifest.vehicle if k in columns]
+    road_keys = [p.name for p in type(manifest.road_model).parameters() if p.name in columns]
+    nominal_gain = manifest.sensor.sensitivity if manifest.sensor is not None else 1.0
+    sweeps: dict[float, list[int]] = {}
+    for j, case in enumerate(cases):
+        if case.tire == "linear":
+            sweeps.setdefault(case.fs, []).append(j)
+
+    def peak(acceleration: np.ndarray, case: PeakCase, speed: float) -> float:
+        record = simulated_record(
+            acceleration,
+            case.fs,
+            pre=pre,
+            model="QuarterCarParams",
+            speed_kmh=speed,
+            duration=duration,
+            sensor=manifest.sensor,
+        )
+        return float(np.max(np.abs(condition(record, chain).data[: case.samples])))
+
+    def model(x: np.ndarray) -> np.ndarray:
+        out = np.empty((x.shape[0], len(cases)))
+        for i, row in enumerate(x):
+            try:
+                params = replace(
+                    manifest.quarter_car, **{k: float(row[columns[k]]) for k in vehicle_keys}
+                )
+                road: Any = manifest.road_model  # every registered road is a dataclass
+                if road_keys:
+                    road = replace(road, **{k: float(row[columns[k]]) for k in road_keys})
+            except ValidateError as exc:
+                values = ", ".join(f"{p.name} = {row[j]:.4g}" for j, p in enumerate(inputs))
+                msg = (
+                    f"{manifest.path}: [uncertainty]: a sample of the inputs ({values}) leaves "
+                    f"the model's range ({exc}); give such an input dist = 'lognormal' or a "
+                    "smaller u"
+                )
+                raise CampaignError(msg) from None
+            speeds = [
+                float(row[columns[f"{SPEED_KEY}:{c.run_id}"]])
+                if f"{SPEED_KEY}:{c.run_id}" in columns
+                else c.speed_kmh
+                for c in cases
+            ]
+            for fs, members in sweeps.items():
+                rows = simulate_sweep(
+                    params, road, [speeds[j] for j in members], fs=fs, duration=duration
+                )
+                for acc, j in zip(rows, members, strict=True):
+                    out[i, j] = peak(acc, cases[j], speeds[j])
+            for j, case in enumerate(cases):
+                if case.tire != "linear":
+                    frame = simulate(
+                        params,
+                        road,
+                        speeds[j],
+                        fs=case.fs,
+                        duration=duration,
+                        unilateral_tire=True,
+                    )
+                    out[i, j] = peak(frame["sprung_acceleration"].to_numpy(), case, speeds[j])
+            if SENSITIVITY_INPUT in columns:
+                out[i] *= float(row[columns[SENSITIVITY_INPUT]]) / nominal_gain
+        return out
+
+    return model
+
+
+def input_uncertainty(
+    manifest: Manifest,
+    runs: Sequence[RunComparison],
+    groups: Mapping[float, Sequence[str]],
+    *,
+    seed: int = SEED,
+) -> InputUncertainty | None:
+    """Propagate the campaign's input uncertainty to every compared run's simulated peak and
+    every speed group's S, by sensitivities and by sampling
+    (:func:`validate.propagation.propagate`).
+
+    Parameters
+    ----------
+    manifest : Manifest
+    runs : sequence of RunComparison
+        The compared runs (others are left out).
+    groups : mapping of float to sequence of str
+        Nominal speed → the run ids whose simulated peaks average to the group's S.
+    seed : int
+        Seed of the Sobol' points.
+
+    Returns
+    -------
+    InputUncertainty or None
+        None when nothing is declared (no ``[uncertainty]``, no sensor sensitivity
+        uncertainty) or no run was compared: u_input is then not assessed.
+    """
+    cases = peak_cases(runs)
+    inputs, correlation, missing = uncertain_inputs(manifest, runs)
+    if not inputs or not cases:
+        return None
+    index = {c.run_id: j for j, c in enumerate(cases)}
+    weights = np.zeros((len(cases), len(groups)))
+    for g, members in enumerate(groups.values()):
+        for run_id in members:
+            weights[index[run_id], g] = 1.0 / len(members)
+    runs_model = peak_model(manifest, cases, inputs)
+
+    def model(x: np.ndarray) -> np.ndarray:
+        y = runs_model(x)
+        return np.hstack([y, y @ weights])
+
+    names = [c.run_id for c in cases] + [f"S at {speed:g} km/h" for speed in groups]
+    results = propagate(model, inputs, names, correlation=correlation, seed=seed)
+    correlated = (
+        ()
+        if correlation is None
+        else tuple(
+            p.name for i, p in enumerate(inputs) if np.any(np.delete(correlation[i], i) != 0)
+        )
+    )
+    return InputUncertainty(
+        inputs=tuple(inputs),
+        correlated=correlated,
+        runs={c.run_id: results[j] for j, c in enumerate(cases)},
+        groups={speed: results[len(cases) + g] for g, speed in enumerate(groups)},
+        not_assessed=tuple(missing),
+        seed=seed,
+    )
