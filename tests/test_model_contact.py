@@ -111,3 +111,32 @@ def test_lift_off_input_errors():
             duration=1.0,
             unilateral_tire=True,
         )
+
+
+def test_every_flight_ends_in_a_landing_and_the_peak_is_continuous_in_the_height():
+    """Regression: a phase starting on the switching surface with the tire force at +0.0 hid
+    the landing (the wheel flew on through the road, a spurious -14 m/s^2 peak at H = 44 mm,
+    20 km/h), and a grazing point at H = 46.9 mm, 30 km/h made the solver return a phase of
+    no length (a crash). Property: the wheel is back on the road after each flight, and the
+    peak moves little between neighbouring heights (a missed landing makes it jump)."""
+    f0 = SEED.static_tire_load
+    heights = np.linspace(0.036, 0.050, 8)
+    peaks = []
+    for h in heights:
+        df = simulate(
+            SEED, HalfSineBump(float(h), 0.4), 20.0, fs=512.0, duration=1.0, unilateral_tire=True
+        )
+        airborne = df["tire_force"].to_numpy() <= -f0 * (1 - 1e-12)
+        assert airborne.any() and not airborne[-50:].any(), h  # lifted off, landed again
+        peaks.append(df["sprung_acceleration"].abs().max())
+    steps = np.abs(np.diff(peaks)) / np.max(peaks)
+    assert steps.max() < 2 * (heights[1] - heights[0]) / heights[-1]
+    graze = simulate(
+        SEED,
+        HalfSineBump(0.04691531848724356, 0.4),
+        30.0,
+        fs=1024.0,
+        duration=1.0,
+        unilateral_tire=True,
+    )
+    assert np.isfinite(graze.to_numpy()).all()

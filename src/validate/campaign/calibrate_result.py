@@ -23,6 +23,7 @@ from validate.model import QuarterCarParams
 
 __all__ = [
     "CALIBRATED_NAME",
+    "CALIBRATION_TABLE",
     "CalibrationMetrics",
     "CalibrationResult",
     "FittedParameter",
@@ -32,6 +33,9 @@ __all__ = [
 ]
 
 CALIBRATED_NAME = "calibrated.toml"
+CALIBRATION_TABLE = "calibration"
+"""The table of ``calibrated.toml`` with the fit's log-parameter uncertainty (``parameters``,
+``std_log``, ``correlation``), for ``[uncertainty] from = "calibrated"``."""
 """File written beside the manifest by :func:`write_calibrated_toml`."""
 
 
@@ -307,6 +311,29 @@ def _toml_float(value: float) -> str:
     return text if any(c in text for c in ".en") else text + ".0"
 
 
+def _calibration_table(result: CalibrationResult) -> list[str]:
+    """``[calibration]``: the identified parameters' σ of ln(value) and their correlation, what
+    ``[uncertainty] from = "calibrated"`` propagates (empty when none is identified)."""
+    index = [
+        i for i, p in enumerate(result.parameters) if p.identified and math.isfinite(p.std_log)
+    ]
+    if not index:
+        return []
+    names = ", ".join(f'"{result.parameters[i].name}"' for i in index)
+    sigmas = ", ".join(_toml_float(result.parameters[i].std_log) for i in index)
+    rows = ", ".join(
+        "[" + ", ".join(_toml_float(float(result.correlation[i, j])) for j in index) + "]"
+        for i in index
+    )
+    return [
+        "",
+        f'[{CALIBRATION_TABLE}]  # for [uncertainty] from = "calibrated": ln(value) ~ normal',
+        f"parameters = [{names}]",
+        f"std_log = [{sigmas}]",
+        f"correlation = [{rows}]",
+    ]
+
+
 def write_calibrated_toml(
     result: CalibrationResult, manifest_path: str | os.PathLike[str] | None = None
 ) -> Path:
@@ -325,7 +352,9 @@ def write_calibrated_toml(
         The file written: a comment header (date, fitted parameters with start, value and
         95 % interval, cost, convergence, warnings) and a ``[vehicle]`` table with all five
         quarter-car parameters (the fitted ones replaced) and the wheelbase when the manifest
-        gives one, ready to paste over ``[vehicle]`` in ``campaign.toml``.
+        gives one, ready to paste over ``[vehicle]`` in ``campaign.toml``, then a
+        ``[calibration]`` table (``parameters``, ``std_log``, ``correlation`` of the identified
+        ones) for ``[uncertainty] from = "calibrated"``.
 
     Raises
     ------
@@ -362,6 +391,7 @@ def write_calibrated_toml(
     for key, value in result.vehicle.items():
         if key not in declared:
             lines.append(f"{key} = {_toml_float(value)}")
+    lines += _calibration_table(result)
     path = check_output_file(folder / CALIBRATED_NAME, campaigns=[folder])
     write_file(path, "\n".join(lines) + "\n")
     return path

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from validate.campaign.calibrate_result import CALIBRATED_NAME
+from validate.campaign.calibrate_result import CALIBRATED_NAME, CALIBRATION_TABLE
 from validate.campaign.manifest import Manifest
 from validate.campaign.results import RunComparison
 from validate.campaign.simulated import condition, simulated_record, simulation_duration
@@ -38,7 +38,6 @@ from validate.model import QuarterCarParams, simulate, simulate_sweep
 from validate.propagation import OutputUncertainty, UncertainInput, propagate
 
 __all__ = [
-    "CALIBRATION_TABLE",
     "SENSITIVITY_INPUT",
     "InputUncertainty",
     "PeakCase",
@@ -50,10 +49,6 @@ __all__ = [
 
 SENSITIVITY_INPUT = "sensor_sensitivity"
 """Name of the sensor's sensitivity among the inputs (``[sensor] sensitivity_uncertainty``)."""
-
-CALIBRATION_TABLE = "calibration"
-"""The table of ``calibrated.toml`` holding the fit's log-parameter uncertainty:
-``parameters``, ``std_log`` and ``correlation`` (written by ``validate calibrate --write``)."""
 
 SEED = 20
 """Seed of the Sobol' points: the same campaign gives the same u_input."""

@@ -8,6 +8,7 @@ that regime, and :func:`simulate_unilateral` integrates the quarter car with a n
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -189,6 +190,10 @@ def tire_lift_off(df: pd.DataFrame, params: QuarterCarParams | FullCarParams) ->
     )
 
 
+_HOLD_SAMPLES = 0.01
+"""Each phase's event is held for this fraction of a sample interval (:class:`_TireForceZero`)."""
+
+
 @dataclass(kw_only=True)
 class _TireForceZero:
     """``solve_ivp`` event: the total tire force ``F0 − K11·Q11`` reaches zero.
@@ -201,8 +206,15 @@ class _TireForceZero:
     k11: float
     direction: float = -1.0
     terminal: bool = True
+    hold_until: float = -math.inf
+    """Up to this time the event reads as on the near side of the crossing (``-direction``):
+    a phase starts on the switching surface (F = 0 up to round-off), and a start value on the
+    far side would hide the next crossing (a landing missed, the wheel flying on through the
+    road) or count the start itself as one."""
 
     def __call__(self, t: float, x: np.ndarray) -> float:
+        if t <= self.hold_until:
+            return -self.direction
         return self.f0 - self.k11 * x[2]
 
 
@@ -283,6 +295,7 @@ def simulate_unilateral(
     for stop in stops:
         while t0 < stop:
             gap.direction = -1.0 if contact else 1.0
+            gap.hold_until = t0 + _HOLD_SAMPLES / float(fs)
             sol = solve_ivp(
                 rhs(contact),
                 (t0, stop),
@@ -298,8 +311,9 @@ def simulate_unilateral(
             if sol.sol is None or sol.t_events is None:
                 msg = "solve_ivp returned no dense output or no event times (both were asked for)"
                 raise ModelError(msg)
-            states[:, sel] = sol.sol(t_out[sel])
-            contact_flag[sel] = contact
+            if sel.any():  # a short phase may hold no output sample
+                states[:, sel] = sol.sol(t_out[sel])
+                contact_flag[sel] = contact
             x = sol.y[:, -1]
             if sol.status == 1 and sol.t_events[0].size:
                 contact = not contact
