@@ -532,8 +532,18 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def _cmd_uncertainty(args: argparse.Namespace) -> int:
-    from validate.campaign.uncertainty_summary import uncertainty_document, uncertainty_lines
+    from validate.campaign import load_manifest
+    from validate.campaign.input_uncertainty import declares_uncertainty
+    from validate.campaign.uncertainty_summary import (
+        NOTHING_DECLARED,
+        uncertainty_document,
+        uncertainty_lines,
+    )
+    from validate.errors import CampaignError
 
+    manifest = load_manifest(args.campaign)
+    if not declares_uncertainty(manifest):  # say so before comparing anything
+        raise CampaignError(f"{manifest.path}: {NOTHING_DECLARED}")
     comparison = _compare_with_progress(
         args.campaign, quiet=args.quiet, argv=args.argv, jobs=args.jobs
     )

@@ -41,6 +41,7 @@ __all__ = [
     "SENSITIVITY_INPUT",
     "InputUncertainty",
     "PeakCase",
+    "declares_uncertainty",
     "input_uncertainty",
     "peak_cases",
     "peak_model",
@@ -297,6 +298,15 @@ def uncertain_inputs(
         full[:k, :k] = correlation
         correlation = full
     return inputs, correlation, missing
+
+
+def declares_uncertainty(manifest: Manifest) -> bool:
+    """Whether the campaign declares any input uncertainty (``[uncertainty]``, or a
+    ``[sensor] sensitivity_uncertainty``): without, u_input is not assessed."""
+    sensor = manifest.sensor
+    return manifest.uncertainty is not None or (
+        sensor is not None and sensor.sensitivity_uncertainty > 0
+    )
 
 
 def peak_model(

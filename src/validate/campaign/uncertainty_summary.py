@@ -8,16 +8,18 @@ from typing import Any
 from validate.campaign.results import CampaignComparison, group_record, inputs_record
 from validate.errors import CampaignError
 
-__all__ = ["uncertainty_document", "uncertainty_lines"]
+__all__ = ["NOTHING_DECLARED", "uncertainty_document", "uncertainty_lines"]
+
+NOTHING_DECLARED = (
+    "no input uncertainty to propagate (no [uncertainty] table, no [sensor] "
+    "sensitivity_uncertainty)"
+)
 
 
 def _assessed(comparison: CampaignComparison) -> Any:
     inputs = comparison.input_uncertainty
     if inputs is None:
-        msg = (
-            f"campaign {comparison.name!r}: no input uncertainty to propagate (no "
-            "[uncertainty] table in campaign.toml, no [sensor] sensitivity_uncertainty)"
-        )
+        msg = f"campaign {comparison.name!r}: {NOTHING_DECLARED}"
         raise CampaignError(msg)
     return inputs
 

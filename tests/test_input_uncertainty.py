@@ -1,0 +1,305 @@
+"""Input uncertainty of a campaign (issue 17): the propagated u_input against an independent
+Monte Carlo of the quarter car's Newtonian equations, the linear and nonlinear cases, the
+manifest's [uncertainty] table, from = "calibrated", and the campaign end to end (V&V 20,
+results.json, the report, ``validate uncertainty``)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from _campaigns import HEAD, LOW_BUMP_HEIGHT, model_record, write_campaign
+from validate.campaign import ingest, load_manifest
+from validate.campaign.compare import compare
+from validate.campaign.input_uncertainty import PeakCase, peak_model
+from validate.cli import main
+from validate.errors import CampaignError, ManifestError
+from validate.propagation import UncertainInput, propagate
+
+FS = 1024.0
+PRE, POST = 0.1, 0.8
+PROCESSING = f"""
+[processing]
+chain = []
+window_pre = {PRE}
+window_post = {POST}
+max_lag_s = 0.15
+"""
+SPEED = 30.0
+# (name, value, relative u): five inputs, normal
+DECLARED = (
+    ("sprung_mass", 378.25, 0.05),
+    ("suspension_stiffness", 14900.0, 0.10),
+    ("suspension_damping", 475.0, 0.10),
+    ("tire_stiffness", 150000.0, 0.05),
+    ("height", 0.05, 0.04),
+)
+
+
+def _manifest(root: Path, extra: str = "", height: float = 0.05):
+    root.mkdir(parents=True, exist_ok=True)
+    text = HEAD.format(wheelbase=2.85, height=height) + PROCESSING + extra
+    text += '\n[[runs]]\nid = "a"\nspeed_kmh = 30\nfile = "a.txt"\n'
+    (root / "campaign.toml").write_text(text, encoding="utf-8")
+    return load_manifest(root)
+
+
+def _inputs(scale: float = 1.0) -> list[UncertainInput]:
+    return [
+        UncertainInput(name=n, label=n, unit="", value=v, u=scale * r * v) for n, v, r in DECLARED
+    ]
+
+
+def _case(tire: str = "linear") -> PeakCase:
+    return PeakCase(run_id="a", speed_kmh=SPEED, fs=FS, samples=round((PRE + POST) * FS), tire=tire)
+
+
+def _monte_carlo_peaks(x: np.ndarray) -> np.ndarray:
+    """max |a_s| over [0, POST) sampled at FS for each row of (m_s, k_s, b_s, k_t, H): the
+    Newtonian quarter car m_s x_s'' = -k_s (x_s - x_u) - b_s (x_s' - x_u'),
+    m_u x_u'' = k_s (x_s - x_u) + b_s (x_s' - x_u') - k_t (x_u - r), r = H sin(pi V t / L) on
+    [0, L/V], integrated by classical RK4 (8 steps per sample) for all rows at once."""
+    ms, ks, bs, kt, h = x.T
+    mu, length, v = 38.42, 0.4, SPEED / 3.6
+    sub = 8
+    dt = 1.0 / (FS * sub)
+
+    def road(t: float) -> np.ndarray:
+        return h * math.sin(math.pi * v * t / length) if t <= length / v else 0.0 * h
+
+    def deriv(t: float, s: np.ndarray) -> np.ndarray:
+        xs, vs, xu, vu = s
+        fs_ = ks * (xs - xu) + bs * (vs - vu)
+        return np.array([vs, -fs_ / ms, vu, (fs_ - kt * (xu - road(t))) / mu])
+
+    s = np.zeros((4, x.shape[0]))
+    peak = np.zeros(x.shape[0])
+    n = round(POST * FS)
+    for k in range(n):
+        t = k / FS
+        a = deriv(t, s)[1]
+        peak = np.maximum(peak, np.abs(a))
+        for j in range(sub):
+            tj = t + j * dt
+            k1 = deriv(tj, s)
+            k2 = deriv(tj + dt / 2, s + dt / 2 * k1)
+            k3 = deriv(tj + dt / 2, s + dt / 2 * k2)
+            k4 = deriv(tj + dt, s + dt * k3)
+            s = s + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return peak
+
+
+def test_u_input_of_the_peak_matches_an_independent_monte_carlo(tmp_path):
+    manifest = _manifest(tmp_path / "c")
+    inputs = _inputs()
+    (ours,) = propagate(peak_model(manifest, [_case()], inputs), inputs, ["a"])
+    rng = np.random.default_rng(2026)
+    values = np.array([p.value for p in inputs])
+    u = np.array([p.u for p in inputs])
+    draws = values + u * rng.standard_normal((3000, len(inputs)))
+    mc = _monte_carlo_peaks(draws)
+    nominal = _monte_carlo_peaks(values[None, :])[0]
+    assert ours.nominal == pytest.approx(nominal, rel=1e-4)  # the same model, two solvers
+    assert ours.u_input == pytest.approx(float(mc.std(ddof=1)), rel=0.05)
+
+
+def test_a_nearly_linear_case_first_order_and_sampling_agree(tmp_path):
+    manifest = _manifest(tmp_path / "c")
+    inputs = _inputs(scale=0.1)  # 0.5-1 %: the peak is linear over the range
+    (out,) = propagate(peak_model(manifest, [_case()], inputs), inputs, ["a"])
+    assert abs(out.u_first_order - out.u_sampling) <= 0.02 * out.u_sampling
+    assert not out.nonlinear and not out.warnings
+
+
+def test_the_unilateral_tire_makes_a_nonlinear_response_and_the_warning_fires(tmp_path):
+    """At 15 km/h the 50 mm bump throws the wheel off the road. With the linear tire the peak
+    is smooth in k_t (first order and sampling agree); with the unilateral tire the peak sits
+    where the flight's landing takes over, its slope in k_t is nearly zero at the nominal
+    value and the sampling u_input is several times the first-order one: the warning fires."""
+    manifest = _manifest(tmp_path / "c")
+    inputs = [
+        UncertainInput(
+            name="tire_stiffness",
+            label="k_t",
+            unit="N/m",
+            value=150000.0,
+            u=22500.0,
+            dist="lognormal",
+        )
+    ]
+    fs = 512.0
+    cases = {
+        tire: PeakCase(
+            run_id="a", speed_kmh=15.0, fs=fs, samples=round((PRE + POST) * fs), tire=tire
+        )
+        for tire in ("linear", "unilateral")
+    }
+    (linear,) = propagate(peak_model(manifest, [cases["linear"]], inputs), inputs, ["a"])
+    assert not linear.nonlinear and not linear.warnings
+    (out,) = propagate(peak_model(manifest, [cases["unilateral"]], inputs), inputs, ["a"], n_max=64)
+    assert out.nonlinear and out.u_sampling > 2 * out.u_first_order
+    assert any("nonlinear" in w for w in out.warnings)
+
+
+@pytest.mark.parametrize(
+    ("table", "match"),
+    [
+        ("wheelbase = 0.01", "unknown key 'wheelbase'"),
+        ("colour = 1", "unknown key 'colour'"),
+        ('height = "12 mm"', "expected a number, a percentage"),
+        ('height = "150%"', r"must lie in \(0 %, 100 %\)"),
+        ("height = -0.002", "must be > 0"),
+        ('height = { u = 0.002, dist = "cauchy" }', "dist must be one of normal, uniform"),
+        ('height = { dist = "normal" }', "missing required key 'u'"),
+        ('speed = "guessed"', 'or "measured"'),
+        ('from = "thin air"', 'from must be "calibrated"'),
+        ("", "is empty"),
+    ],
+)
+def test_bad_uncertainty_tables_are_refused(tmp_path, table, match):
+    with pytest.raises(ManifestError, match=match) as err:
+        _manifest(tmp_path / "c", f"\n[uncertainty]\n{table}\n")
+    assert "campaign.toml: [uncertainty]" in str(err.value)
+
+
+def test_a_good_table_parses_every_form(tmp_path):
+    spec = _manifest(
+        tmp_path / "c",
+        '\n[uncertainty]\nsuspension_damping = "10%"\nheight = { u = 0.002, dist = "uniform" }'
+        '\nsprung_mass = 10\nspeed = "measured"\n',
+    ).uncertainty
+    assert spec is not None and spec.speed == "measured"
+    by_name = {d.name: d for d in spec.parameters}
+    assert by_name["suspension_damping"].standard(475.0) == pytest.approx(47.5)
+    assert by_name["height"].dist == "uniform" and by_name["height"].standard(0.05) == 0.002
+    assert by_name["sprung_mass"].standard(378.25) == 10.0
+
+
+CALIBRATED = """
+[vehicle]
+sprung_mass = 378.25
+unsprung_mass = 38.42
+suspension_stiffness = {ks}
+suspension_damping = 475.0
+tire_stiffness = 150000.0
+
+[calibration]
+parameters = ["suspension_stiffness", "suspension_damping"]
+std_log = [0.05, 0.1]
+correlation = [[1.0, -0.5], [-0.5, 1.0]]
+"""
+
+
+def test_from_calibrated_takes_the_fitted_covariance(tmp_path):
+    from validate.campaign.input_uncertainty import uncertain_inputs
+
+    manifest = _manifest(tmp_path / "c", '\n[uncertainty]\nfrom = "calibrated"\nheight = "2%"\n')
+    (manifest.root / "calibrated.toml").write_text(CALIBRATED.format(ks=14900.0))
+    inputs, corr, missing = uncertain_inputs(manifest, [])
+    assert [p.name for p in inputs] == ["suspension_stiffness", "suspension_damping", "height"]
+    assert [p.dist for p in inputs][:2] == ["lognormal", "lognormal"]
+    assert inputs[0].sigma_ln == pytest.approx(0.05) and inputs[1].sigma_ln == pytest.approx(0.1)
+    assert corr is not None and corr[0, 1] == -0.5 and corr[2, 2] == 1.0 and corr[0, 2] == 0.0
+    assert not missing
+    (manifest.root / "calibrated.toml").write_text(CALIBRATED.format(ks=16000.0))
+    with pytest.raises(CampaignError, match="paste its \\[vehicle\\]"):
+        uncertain_inputs(manifest, [])
+    (manifest.root / "calibrated.toml").unlink()
+    with pytest.raises(CampaignError, match="validate calibrate --write"):
+        uncertain_inputs(manifest, [])
+
+
+def _campaign(root: Path, extra: str) -> Path:
+    rng = np.random.default_rng(17)
+    runs = [
+        {
+            "id": f"v{speed}{tag}",
+            "nominal": speed,
+            "data": model_record(
+                speed * scale, bump_time=1.0, duration=3.5, rng=rng, height=LOW_BUMP_HEIGHT
+            ),
+        }
+        for speed in (30, 40)
+        for tag, scale in (("a", 1.0), ("b", 1.03))
+    ]
+    write_campaign(root, runs, height=LOW_BUMP_HEIGHT, extra=extra)
+    ingest(root)
+    return root
+
+
+UNCERTAINTY = '\n[uncertainty]\nsuspension_damping = "10%"\nheight = 0.001\nspeed = "2%"\n'
+
+
+@pytest.fixture(scope="module")
+def declared(tmp_path_factory):
+    root = _campaign(tmp_path_factory.mktemp("declared") / "c", UNCERTAINTY)
+    return root, compare(root)
+
+
+def test_the_campaign_puts_u_input_into_the_vv20_check(declared):
+    _, result = declared
+    inputs = result.input_uncertainty
+    assert inputs is not None and inputs.samples >= 64
+    for group in result.groups:
+        u, p = group.uncertainty, group.input_uncertainty
+        assert u is not None and p is not None
+        # the nominal point is the comparison's own S: the same simulations, exactly
+        assert p.nominal == pytest.approx(group.simulated_peak, rel=1e-9)
+        assert u.u_input == p.u_sampling > 0
+        assert u.u_val == pytest.approx(math.sqrt(u.u_num**2 + u.u_input**2 + u.u_d**2))
+        assert {b.name for b in p.budget} >= {"suspension_damping", "height"}
+        speeds = {b.name for b in p.budget if b.name.startswith("speed:")}
+        assert speeds == {f"speed:{r}" for r in group.run_ids}  # only its own runs' speeds
+    for run in result.runs:
+        assert inputs.runs[run.run_id].nominal == pytest.approx(
+            run.compared.peak.simulated_peak, rel=1e-9
+        )
+
+
+def test_results_json_and_the_report_carry_the_budget(declared, tmp_path):
+    from validate.campaign.results import results_files
+    from validate.report import render
+
+    _, result = declared
+    doc = json.loads(results_files(result)["results.json"])
+    group = doc["groups"][0]
+    assert group["u_input_assessed"] and group["u_input"] > 0
+    assert {row["name"] for row in group["input_budget"]} >= {"suspension_damping", "height"}
+    assert doc["input_uncertainty"]["samples"] == result.input_uncertainty.samples
+    html = render(result)
+    assert 'class="budget"' in html and "Input uncertainty budget of S" in html
+    assert "suspension damping b_s" in html and 'data-u-input="not-assessed"' not in html
+
+
+def test_without_a_table_u_input_is_said_not_assessed(tmp_path):
+    from _report_fixture import make_comparison
+    from validate.campaign.results import results_files
+    from validate.report import render
+
+    result = make_comparison(with_full_car=False)  # built without [uncertainty]
+    assert result.input_uncertainty is None
+    doc = json.loads(results_files(result)["results.json"])
+    assert doc["input_uncertainty"] is None
+    assert doc["groups"][0]["u_input"] is None and not doc["groups"][0]["u_input_assessed"]
+    assert 'data-u-input="not-assessed"' in render(result)
+    # nothing declared: one error line before anything is compared
+    root = tmp_path / "c"
+    _manifest(root)
+    assert main(["uncertainty", str(root), "-q"]) == 2
+
+
+def test_the_uncertainty_command(declared, capsys):
+    from validate.campaign.uncertainty_summary import uncertainty_lines
+
+    root, result = declared
+    assert main(["uncertainty", str(root), "-q", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert [g["u_input"] for g in doc["groups"]] == pytest.approx(
+        [g.input_uncertainty.u_input for g in result.groups]
+    )
+    text = "\n".join(uncertainty_lines(result))
+    assert "S at 30 km/h" in text and "suspension_damping" in text and "speed:v30a" in text
