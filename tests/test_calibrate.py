@@ -229,6 +229,22 @@ def test_calibrated_toml_beside_the_manifest(campaign, two_param, tmp_path):
     assert loaded.quarter_car.suspension_damping == pytest.approx(
         result.parameter("suspension_damping").value, rel=1e-6
     )
+    # [calibration]: the fit's covariance, which [uncertainty] from = "calibrated" propagates
+    table = tomllib.loads(text)["calibration"]
+    fitted = [p for p in result.parameters if p.identified]
+    assert table["parameters"] == [p.name for p in fitted]
+    assert table["std_log"] == pytest.approx([p.std_log for p in fitted], rel=1e-6)
+    assert table["correlation"][0][1] == pytest.approx(float(result.correlation[0, 1]), abs=1e-6)
+    from validate.campaign.input_uncertainty import uncertain_inputs
+
+    (tmp_path / "calibrated.toml").write_text(text, encoding="utf-8")
+    new.write_text(
+        new.read_text(encoding="utf-8") + '\n[uncertainty]\nfrom = "calibrated"\n',
+        encoding="utf-8",
+    )
+    inputs, corr, _ = uncertain_inputs(load_manifest(new), [])
+    assert [p.sigma_ln for p in inputs] == pytest.approx(table["std_log"], rel=1e-9)
+    assert corr is not None and corr[0, 1] == table["correlation"][0][1]
 
 
 def test_three_parameters_with_sprung_mass(tmp_path):

@@ -89,6 +89,14 @@ max_lag_s = 0.15
 peak_error_max = 0.17
 sprague_geers_max = 0.23
 iso18571_min = 0.58
+
+[uncertainty]                   # standard uncertainties (k = 1) of the model's inputs, for V&V 20
+sprung_mass = "5%"              # the corner's share of the body, weighed with 4 persons +- 1
+suspension_stiffness = "5%"     # spring rate tolerance
+suspension_damping = {{ u = "10%", dist = "lognormal" }}  # damper at its test velocity
+tire_stiffness = "5%"           # with the tire pressure
+height = 0.002                  # m, the bump as surveyed
+speed = "measured"              # each run's speed estimate and its own uncertainty
 {references}"""
 
 TABLE_6_1 = [(20, "2.40"), (30, "3.34"), (40, "3.25"), (50, "2.82")]

@@ -352,9 +352,9 @@ def write_calibrated_toml(
         The file written: a comment header (date, fitted parameters with start, value and
         95 % interval, cost, convergence, warnings) and a ``[vehicle]`` table with all five
         quarter-car parameters (the fitted ones replaced) and the wheelbase when the manifest
-        gives one, ready to paste over ``[vehicle]`` in ``campaign.toml``, then a
-        ``[calibration]`` table (``parameters``, ``std_log``, ``correlation`` of the identified
-        ones) for ``[uncertainty] from = "calibrated"``.
+        gives one, ready to paste over ``[vehicle]`` in ``campaign.toml`` (it comes last);
+        before it a ``[calibration]`` table (``parameters``, ``std_log``, ``correlation`` of
+        the identified ones) for ``[uncertainty] from = "calibrated"``.
 
     Raises
     ------
@@ -382,6 +382,7 @@ def write_calibrated_toml(
     lines.append(f"# cost (1/2 sum r^2) {result.cost_before:.6g} -> {result.cost_after:.6g}")
     lines.append("# converged" if result.converged else f"# DID NOT CONVERGE: {result.message}")
     lines += [f"# warning: {w}" for w in result.warnings]
+    lines += _calibration_table(result)  # before [vehicle], which is pasted to the end
     lines += ["", "[vehicle]"]
     fitted = {p.name for p in result.parameters}
     declared = {p.name: p for p in QuarterCarParams.parameters()}
@@ -391,7 +392,6 @@ def write_calibrated_toml(
     for key, value in result.vehicle.items():
         if key not in declared:
             lines.append(f"{key} = {_toml_float(value)}")
-    lines += _calibration_table(result)
     path = check_output_file(folder / CALIBRATED_NAME, campaigns=[folder])
     write_file(path, "\n".join(lines) + "\n")
     return path
