@@ -359,3 +359,47 @@ def test_ratings_in_unit_interval(pair: tuple[list[float], list[float]]) -> None
         assert 0.0 <= v <= 1.0
     assert got.grade == iso18571_grade(got.overall)
     assert abs(got.shift_samples) <= 0.2 * len(t)
+
+
+def _phase_search_by_dot_products(t: np.ndarray, c: np.ndarray) -> tuple[int, float]:
+    """The phase search as it was written first: a dot product per shift, in the order
+    0, 1, -1, 2, -2, ... (the oracle of the FFT search)."""
+    from validate.iso18571 import EPS_P
+
+    n_total = t.size
+    n_max = min(int(np.floor(EPS_P * n_total)), n_total - 2)
+    t, c = t - t.mean(), c - c.mean()
+    ct1, cc1, ct2, cc2 = (np.concatenate(([0.0], np.cumsum(v))) for v in (t, c, t * t, c * c))
+    tol_t, tol_c = 1e-12 * float(ct2[-1]), 1e-12 * float(cc2[-1])
+    best_n, best_r = 0, -np.inf
+    for n in [0] + [s for k in range(1, n_max + 1) for s in (k, -k)]:
+        t0, t1, c0, c1 = (0, n_total - n, n, n_total) if n >= 0 else (-n, n_total, 0, n_total + n)
+        length = t1 - t0
+        st, sc = ct1[t1] - ct1[t0], cc1[c1] - cc1[c0]
+        stt = ct2[t1] - ct2[t0] - st * st / length
+        scc = cc2[c1] - cc2[c0] - sc * sc / length
+        stc = float(np.dot(t[t0:t1], c[c0:c1])) - st * sc / length
+        if stt <= tol_t or scc <= tol_c:
+            continue
+        r = stc / np.sqrt(stt * scc)
+        if r > best_r + 1e-12:
+            best_n, best_r = n, r
+    return best_n, float(min(best_r, 1.0))
+
+
+def test_fft_phase_search_equals_the_dot_product_search_exactly():
+    from validate.iso18571 import _phase_search
+
+    rng = np.random.default_rng(18571)
+    cases = [(np.tile([0.0, 1.0, 0.0, -1.0], 50),) * 2]  # exact ties at every period
+    step = np.r_[np.zeros(300), np.ones(300)]  # constant stretches: skipped shifts
+    cases.append((step, np.roll(step, 40)))
+    for n in (12, 257, 1000, 2900):
+        t = rng.standard_normal(n).cumsum()
+        cases += [
+            (t, t + 0.3 * rng.standard_normal(n)),
+            (t, np.roll(t, int(rng.integers(-n // 5, n // 5)))),
+            (t, rng.standard_normal(n)),
+        ]
+    for t, c in cases:
+        assert _phase_search(t.copy(), c.copy()) == _phase_search_by_dot_products(t, c)

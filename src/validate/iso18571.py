@@ -180,10 +180,20 @@ def _corridor_score(
 
 
 def _phase_search(t: FloatArray, c: FloatArray) -> tuple[int, float]:
-    """Shift n (|n| <= eps_P N) maximising the Pearson correlation over the overlap.
+    r"""Shift n (|n| <= eps_P N) maximising the Pearson correlation over the overlap.
 
     Positive n pairs ``t[i]`` with ``c[i + n]``. Ties (equal within 1e-12) go to the smallest
     |n|, and between +n and -n to +n. Shifts whose overlap has zero variance are skipped.
+
+    Notes
+    -----
+    For every shift the overlap's sums come from cumulative sums and the cross products
+    :math:`\sum_i t_i c_{i+n}` of all shifts from one FFT correlation, O(N log N) instead of
+    a dot product per shift. The FFT's rounding (~1e-13 of r) cannot decide the winner, so
+    the shifts within :data:`_PHASE_RECHECK` of the best are evaluated again with exact dot
+    products, in the order 0, 1, -1, 2, -2, ... with the tie rule above: the result is that
+    of checking every shift by dot product (tests/test_iso18571.py keeps that loop as an
+    oracle).
     """
     n_total = t.size
     n_max = int(np.floor(EPS_P * n_total))
@@ -194,32 +204,53 @@ def _phase_search(t: FloatArray, c: FloatArray) -> tuple[int, float]:
     ct1, cc1, ct2, cc2 = (np.concatenate(([0.0], np.cumsum(v))) for v in (t, c, t * t, c * c))
     # an overlap whose variance is rounding noise (a constant stretch) is treated as constant
     tol_t, tol_c = 1e-12 * float(ct2[-1]), 1e-12 * float(cc2[-1])
-    best_n, best_r = 0, -np.inf
-    candidates = [0]
-    for k in range(1, n_max + 1):
-        candidates += [k, -k]
-    for n in candidates:
-        if n >= 0:
-            t0, t1, c0, c1 = 0, n_total - n, n, n_total
-        else:
-            t0, t1, c0, c1 = -n, n_total, 0, n_total + n
+
+    def bounds(n: NDArray[np.intp]) -> tuple[NDArray[np.intp], ...]:
+        pos = n >= 0
+        t0 = np.where(pos, 0, -n)
+        t1 = np.where(pos, n_total - n, n_total)
+        c0 = np.where(pos, n, 0)
+        c1 = np.where(pos, n_total, n_total + n)
+        return t0, t1, c0, c1
+
+    def pearson(n: NDArray[np.intp], cross: FloatArray) -> FloatArray:
+        t0, t1, c0, c1 = bounds(n)
         length = t1 - t0
         st, sc = ct1[t1] - ct1[t0], cc1[c1] - cc1[c0]
         stt = ct2[t1] - ct2[t0] - st * st / length
         scc = cc2[c1] - cc2[c0] - sc * sc / length
-        stc = float(np.dot(t[t0:t1], c[c0:c1])) - st * sc / length
-        if stt <= tol_t or scc <= tol_c:
-            continue
-        r = stc / np.sqrt(stt * scc)
-        if r > best_r + 1e-12:
-            best_n, best_r = n, r
-    if not np.isfinite(best_r):
+        ok = (stt > tol_t) & (scc > tol_c)
+        r = np.full(n.size, -np.inf)
+        r[ok] = (cross[ok] - st[ok] * sc[ok] / length[ok]) / np.sqrt(stt[ok] * scc[ok])
+        return r
+
+    order = np.zeros(2 * n_max + 1, dtype=np.intp)  # 0, 1, -1, 2, -2, ...
+    order[1::2] = np.arange(1, n_max + 1)
+    order[2::2] = -np.arange(1, n_max + 1)
+    # full correlation: entry N - 1 + n is sum_i c[i + n] t[i]
+    full = _sps.correlate(c, t, mode="full", method="fft")
+    r_all = pearson(order, full[n_total - 1 + order])
+    if not np.isfinite(r_all).any():
         msg = (
             "iso18571: the phase rating is undefined because the reference or the comparison "
             "is constant over every allowed shift (Pearson correlation 0/0)"
         )
         raise ProcessingError(msg)
+    near = order[r_all >= np.max(r_all) - _PHASE_RECHECK]
+    t0, t1, c0, c1 = bounds(near)
+    exact = np.array(
+        [float(np.dot(t[a:b], c[p:q])) for a, b, p, q in zip(t0, t1, c0, c1, strict=True)]
+    )
+    r_near = pearson(near, exact)
+    best_n, best_r = 0, -np.inf
+    for n, r in zip(near, r_near, strict=True):
+        if r > best_r + 1e-12:
+            best_n, best_r = int(n), float(r)
     return best_n, float(min(best_r, 1.0))
+
+
+_PHASE_RECHECK = 1e-6
+"""Shifts whose FFT-based correlation lies within this of the best are checked by dot product."""
 
 
 def dtw_band(x: ArrayLike, y: ArrayLike, band: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
