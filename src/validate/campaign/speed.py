@@ -18,9 +18,10 @@ from scipy.optimize import minimize_scalar
 from validate.axle import AxleDelay, correlation_time, two_hit_delay
 from validate.campaign.manifest import Manifest
 from validate.campaign.sections import FullCarSpec
-from validate.campaign.simulated import condition, simulated_signal
+from validate.campaign.simulated import condition, simulated_record, simulated_signal
 from validate.errors import ValidateError
 from validate.metrics import align
+from validate.model import simulate_sweep
 from validate.signal import Signal
 
 __all__ = ["SPEED_GRID", "SPEED_TOLERANCE", "FullCarSpeed", "full_car_speed", "rear_axle_delay"]
@@ -84,8 +85,9 @@ def full_car_speed(
     duration: float,
 ) -> FullCarSpeed:
     r"""The speed at which the full car's sensor response (both axle hits, (a + b)/V apart)
-    correlates best with the measured event: a grid over ±12.5 % of nominal, then a bounded
-    scalar search between the grid neighbours of the best point.
+    correlates best with the measured event: a grid over ±12.5 % of nominal (one
+    :func:`~validate.model.simulate_sweep`), then a bounded scalar search between the grid
+    neighbours of the best point.
 
     Notes
     -----
@@ -98,6 +100,17 @@ def full_car_speed(
     """
     chain = manifest.processing["chain"]
 
+    def aligned(sim: Signal) -> tuple[float, Any]:
+        window = condition(sim, chain).data[:n_window]
+        alignment = align(
+            conditioned.data,
+            window,
+            conditioned.fs,
+            onset_index=onset_index,
+            max_lag_s=manifest.processing["max_lag_s"],
+        )
+        return -alignment.correlation, alignment
+
     def fit(speed: float) -> tuple[float, Any]:
         sim, _ = simulated_signal(
             spec.params,
@@ -109,21 +122,36 @@ def full_car_speed(
             sensor=spec.sensor,
             track=spec.bump_track,
         )
-        window = condition(sim, chain).data[:n_window]
-        alignment = align(
-            conditioned.data,
-            window,
-            conditioned.fs,
-            onset_index=onset_index,
-            max_lag_s=manifest.processing["max_lag_s"],
-        )
-        return -alignment.correlation, alignment
+        return aligned(sim)
 
     def cost(speed: float) -> float:
         return fit(speed)[0]
 
     grid = SPEED_GRID * nominal_kmh
-    costs = [cost(float(v)) for v in grid]
+    # the grid in one sweep: every speed shares the discretised model
+    rows = simulate_sweep(
+        spec.params,
+        manifest.road_model,
+        grid,
+        fs=fs_sim,
+        duration=duration,
+        sensor=spec.sensor,
+        track=spec.bump_track,
+    )
+    costs = [
+        aligned(
+            simulated_record(
+                row,
+                fs_sim,
+                pre=pre,
+                model=type(spec.params).__name__,
+                speed_kmh=float(v),
+                duration=duration,
+                sensor=manifest.sensor,
+            )
+        )[0]
+        for row, v in zip(rows, grid, strict=True)
+    ]
     k = int(np.argmin(costs))
     low, high = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
     best = minimize_scalar(
