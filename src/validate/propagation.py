@@ -50,6 +50,7 @@ __all__ = [
     "STEP_FRACTION",
     "BudgetRow",
     "Distribution",
+    "Model",
     "OutputUncertainty",
     "UncertainInput",
     "first_order_indices",

@@ -35,7 +35,7 @@ from validate.campaign.simulated import condition, simulated_record, simulation_
 from validate.campaign.uncertainty_spec import SPEED_KEY, DeclaredUncertainty, uncertainty_keys
 from validate.errors import CampaignError, ValidateError
 from validate.model import QuarterCarParams, simulate, simulate_sweep
-from validate.propagation import OutputUncertainty, UncertainInput, propagate
+from validate.propagation import Distribution, Model, OutputUncertainty, UncertainInput, propagate
 
 __all__ = [
     "SENSITIVITY_INPUT",
@@ -205,7 +205,7 @@ def _speed_inputs(
             u = None if r.speed is None else r.speed.measured_u_kmh
             method = "none" if r.speed is None else r.speed.method
             source = f"measured ({method})"
-            dist = "normal"
+            dist: Distribution = "normal"
         else:
             assert isinstance(speed, DeclaredUncertainty)
             u, source, dist = speed.standard(r.speed_used_kmh), f"declared {speed.text}", speed.dist
@@ -222,7 +222,7 @@ def _speed_inputs(
                 unit="km/h",
                 value=r.speed_used_kmh,
                 u=float(u),
-                dist=dist,  # type: ignore[arg-type]
+                dist=dist,
                 source=source,
             )
         )
@@ -311,7 +311,7 @@ def declares_uncertainty(manifest: Manifest) -> bool:
 
 def peak_model(
     manifest: Manifest, cases: Sequence[PeakCase], inputs: Sequence[UncertainInput]
-) -> Any:
+) -> Model:
     """The batched model ``(N, d) -> (N, len(cases))``: each case's simulated peak for each row
     of input values (columns in the order of ``inputs``).
 
