@@ -165,3 +165,31 @@ def test_processing_error_is_value_error():
     with pytest.raises(ValueError):
         detect_events(np.zeros(2), FS)
     assert issubclass(ProcessingError, ValidateError)
+
+
+def test_dominant_frequency_is_the_peak_of_the_analytic_fourier_transform():
+    """A decayed damped sine x = exp(-σt) sin(ω_d t) has |X(f)| = ω_d / |(j2πf + σ)² + ω_d²|,
+    whose peak lies at ω_n sqrt(1 - 2ζ²), not at the damped frequency (9.06 vs 9.54 Hz at
+    ζ = 0.3): the dominant frequency is that peak (rectangular window over the whole decay),
+    to a tenth of the zero-padded bin spacing. Its resolution is 1/T and the response has
+    decayed (tail ratio near 0)."""
+    fn, zeta = 10.0, 0.3
+    sigma, wd = zeta * 2 * np.pi * fn, 2 * np.pi * fn * np.sqrt(1 - zeta**2)
+    t = np.arange(4000) / FS
+    pk = event_peaks(np.exp(-sigma * t) * np.sin(wd * t), FS, resolution=0.05)
+    f = np.linspace(5.0, 15.0, 200_001)
+    s = 2j * np.pi * f
+    analytic = f[np.argmax(wd / np.abs((s + sigma) ** 2 + wd**2))]
+    assert analytic == pytest.approx(fn * np.sqrt(1 - 2 * zeta**2), abs=1e-4)
+    assert pk.dominant_frequency == pytest.approx(analytic, abs=0.005)
+    assert abs(pk.dominant_frequency - wd / (2 * np.pi)) > 0.4
+    assert pk.frequency_resolution == pytest.approx(FS / t.size)
+    assert pk.dominant_frequency_u == pytest.approx(0.5 * FS / t.size)
+    assert pk.tail_ratio < 1e-6
+
+
+def test_dominant_frequency_ignores_the_baseline():
+    """An offset under the event (the median of the window) is not a spectral peak at fmin."""
+    t = np.arange(3000) / FS
+    x = 2.0 + hit(t, 0.5, 4.0, f=12.0, zeta=0.05, body=0.0)
+    assert event_peaks(x, FS).dominant_frequency == pytest.approx(12.0, abs=0.2)

@@ -26,16 +26,27 @@ from validate.metric_table import (
     failed_criteria,
 )
 from validate.metrics import error_metrics, peak_error, russell, sprague_geers
+from validate.modes import Mode
 from validate.report import views
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "validate"
 
 
 def _pair(n: int = 2000, fs: float = 1000.0) -> MetricInput:
+    """A free decay of a body mode (2 Hz) and a wheel hop (12 Hz) on each side: every metric
+    of the table has a value (the whole record is the measured window)."""
     t = np.arange(n) / fs
     m = np.exp(-3 * t) * np.sin(2 * np.pi * 2.0 * t)
     s = 1.1 * np.exp(-3.2 * t) * np.sin(2 * np.pi * 2.05 * t + 0.05)
-    return MetricInput(measured=m, simulated=s, fs=fs)
+    m += 0.3 * np.exp(-6.0 * t) * np.sin(2 * np.pi * 12.0 * t)
+    s += 0.3 * np.exp(-6.5 * t) * np.sin(2 * np.pi * 12.5 * t)
+    model = (
+        Mode(frequency_hz=2.05, damping_ratio=0.25),
+        Mode(frequency_hz=12.5, damping_ratio=0.08),
+    )
+    return MetricInput(
+        measured=m, simulated=s, fs=fs, free_decay_start=0.0, model_modes=model, record=m
+    )
 
 
 def test_every_metric_gets_a_value_from_its_own_function():
@@ -70,12 +81,19 @@ def test_columns_and_keys_are_unique_and_ordered():
 
 
 def test_a_row_has_exactly_the_results_columns(two_runs):
-    """Compared and not-compared runs alike: one value (or None) per column, no other key."""
+    """Compared and not-compared runs alike: one value (or None) per column, no other key. A
+    compared run's value is None only with a note that says why (the report fixture gives
+    neither a free-decay start nor the whole record: no modes, no exposure)."""
     compared, stopped = two_runs
     for run in (compared, stopped):
         assert list(result_row(run)) == list(RESULT_COLUMNS)
     row = result_row(compared)
-    assert all(row[m.column] is not None for m in METRICS)
+    notes = compared.compared.metrics.notes
+    missing = {m.column for m in METRICS if row[m.column] is None}
+    exposure = {"a_w_exposure", "vdv_exposure"}
+    assert missing == {m.column for m in METRICS if m.family == "modes"} | exposure
+    assert all(notes[c] == "the start of the free decay is not known" for c in missing - exposure)
+    assert all(notes[c] == "no whole record given" for c in exposure)
     assert all(result_row(stopped)[m.column] is None for m in METRICS)
 
 

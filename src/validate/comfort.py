@@ -1,8 +1,10 @@
 """ISO 2631-1 whole-body vibration: frequency weighting and ride-comfort evaluation.
 
 Pure functions on arrays (:func:`frequency_response`, :func:`weight`, :func:`evaluate`,
-:func:`comfort_label`) and thin :class:`~validate.signal.Signal` wrappers
-(:func:`weight_signal`, :func:`evaluate_signal`).
+:func:`evaluate_exposure`, :func:`comfort_label`) and thin :class:`~validate.signal.Signal`
+wrappers (:func:`weight_signal`, :func:`evaluate_signal`). :func:`evaluate` gives the values of
+one record (an event); :func:`evaluate_exposure` those of a whole exposure, the only ones the
+Annex C comfort labels apply to.
 
 References
 ----------
@@ -10,6 +12,8 @@ ISO 2631-1:1997, Mechanical vibration and shock -- Evaluation of human exposure 
 whole-body vibration -- Part 1: General requirements. Annex A (frequency weightings),
 6.3 (additional evaluation: running r.m.s., MTVV, VDV), Annex C (comfort reactions).
 ISO 8041-1:2017 (the same weighting filters).
+BS 6841:1987, Guide to measurement and evaluation of human exposure to whole-body mechanical
+vibration and repeated shock (the estimated vibration dose value).
 """
 
 from __future__ import annotations
@@ -22,20 +26,25 @@ import numpy as np
 from scipy import fft as sfft
 
 from validate.errors import ProcessingError
+from validate.limits import MAX_DURATION_S, Range, check_range
 from validate.processing import check_array, check_fs
 from validate.signal import Signal, Step
 
 __all__ = [
     "AXES",
     "COMFORT_BANDS",
+    "EVDV_CREST_LIMIT",
+    "EXPOSURE_S",
     "ISO_LOCATIONS",
     "LOCATIONS",
     "WEIGHTINGS",
     "WEIGHTING_AXES",
     "ComfortResult",
+    "ExposureComfort",
     "WeightingParameters",
     "comfort_label",
     "evaluate",
+    "evaluate_exposure",
     "evaluate_signal",
     "frequency_response",
     "weight",
@@ -98,6 +107,12 @@ COMFORT_BANDS: tuple[tuple[float, float, str], ...] = (
 CREST_LIMIT = 9.0
 MTVV_RATIO_LIMIT = 1.5
 VDV_RATIO_LIMIT = 1.75
+EVDV_CREST_LIMIT = 6.0
+"""Largest crest factor for which BS 6841's estimated VDV, ``1.4 a_w T^(1/4)``, holds."""
+
+EXPOSURE_S = Range(1e-3, MAX_DURATION_S, "s")
+"""Declared exposure durations (``[[runs]] exposure_s``): up to a day (ISO 2631-1 B.3 speaks of
+4 to 8 hours)."""
 
 
 def frequency_response(f: Any, weighting: Weighting = "Wk") -> np.ndarray:
@@ -243,7 +258,9 @@ class ComfortResult:
     mtvv_exceeded, vdv_exceeded : bool
         The ratio limits of 6.3.3 exceeded.
     comfort : str
-        Annex C label(s) for ``a_w``; overlapping bands joined by ``" / "``.
+        Annex C label(s) for ``a_w``; overlapping bands joined by ``" / "``. They refer to
+        a whole exposure: meaningful when this record is one (:func:`evaluate_exposure`),
+        not for an event's window.
     duration : float
         ``T`` in seconds.
     fs : float
@@ -364,6 +381,126 @@ def evaluate(
         comfort=comfort_label(a_rms),
         duration=duration,
         fs=fs,
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class ExposureComfort:
+    """ISO 2631-1 evaluation of a whole exposure, from a record taken as representative of it.
+
+    Attributes
+    ----------
+    record : ComfortResult
+        :func:`evaluate` of the whole record (duration ``T = record.duration``).
+    exposure_s : float
+        The exposure duration ``T_e`` in s: declared, or the record's own ``T``.
+    declared : bool
+        ``T_e`` was declared (the record stands for a longer or shorter exposure).
+    vdv : float
+        VDV of the exposure, ``VDV_record (T_e/T)^(1/4)`` (m/s^1.75).
+    evdv : float
+        BS 6841's estimated VDV ``1.4 a_w T_e^(1/4)`` (m/s^1.75), for comparison.
+    """
+
+    record: ComfortResult
+    exposure_s: float
+    declared: bool
+    vdv: float
+    evdv: float
+
+    @property
+    def a_w(self) -> float:
+        """Weighted r.m.s. of the exposure (m/s^2): that of the representative record."""
+        return self.record.a_w
+
+    @property
+    def comfort(self) -> str:
+        """ISO 2631-1 Annex C comfort reaction(s) to :attr:`a_w` (an indication, not a limit)."""
+        return comfort_label(self.a_w)
+
+    @property
+    def evdv_valid(self) -> bool:
+        """Crest factor at most :data:`EVDV_CREST_LIMIT`: the estimate applies."""
+        return self.record.crest_factor <= EVDV_CREST_LIMIT
+
+    @property
+    def basic_method_enough(self) -> bool:
+        """None of the 6.3.3 ratio limits (nor the crest factor of 9) is exceeded: a_w alone
+        describes the exposure, and so does its comfort label."""
+        r = self.record
+        return not (r.mtvv_exceeded or r.vdv_exceeded or r.crest_exceeded)
+
+    @property
+    def method(self) -> str:
+        """How the exposure was evaluated, in words (for the report)."""
+        r = self.record
+        if not self.declared:
+            return (
+                f"the whole record of {r.duration:.3g} s taken as the exposure (no "
+                "[[runs]] exposure_s declared)"
+            )
+        return (
+            f"the record of {r.duration:.3g} s taken as representative of an exposure of "
+            f"{self.exposure_s:.4g} s ([[runs]] exposure_s): a_w unchanged, VDV scaled by "
+            f"(T_e/T)^(1/4) = {(self.exposure_s / r.duration) ** 0.25:.3g}"
+        )
+
+
+def evaluate_exposure(
+    x: Any, fs: float, weighting: Weighting = "Wk", *, exposure_s: float | None = None
+) -> ExposureComfort:
+    """ISO 2631-1 values of a whole exposure from a record that represents it.
+
+    Parameters
+    ----------
+    x : array_like
+        The whole record, acceleration in m/s^2 (unweighted).
+    fs : float
+        Sampling frequency in Hz.
+    weighting : {"Wk", "Wd", "band"}
+        As for :func:`evaluate`.
+    exposure_s : float, optional
+        The exposure ``T_e`` the record stands for, s (within :data:`EXPOSURE_S`); default:
+        the record's own duration.
+
+    Returns
+    -------
+    ExposureComfort
+
+    Raises
+    ------
+    ProcessingError
+        As :func:`evaluate`, or an exposure duration outside :data:`EXPOSURE_S`.
+
+    Notes
+    -----
+    With ``T`` the record's duration and the record taken as representative of the
+    exposure (a stationary vibration repeated for ``T_e``), the r.m.s. does not change and
+    the fourth-power integral grows with the duration (ISO 2631-1, 6.3.2):
+
+    .. math:: a_{w,e} = a_w, \\qquad
+              \\mathrm{VDV}_e = \\Big[\\frac{T_e}{T}\\int_0^T a_w^4\\,dt\\Big]^{1/4}
+              = \\mathrm{VDV}\\,(T_e/T)^{1/4}, \\qquad
+              \\mathrm{eVDV} = 1.4\\,a_w\\,T_e^{1/4}
+
+    (eVDV: BS 6841, for crest factors up to 6). The ratios of 6.3.3, ``MTVV/a_w`` and
+    ``VDV/(a_w T^(1/4))``, are the record's (the second does not change with the scaling).
+    When one exceeds its limit (1.5, 1.75), a_w alone underestimates the exposure: the
+    comfort label of Annex C, which refers to a_w, is then only indicative.
+    """
+    fs = check_fs(fs)
+    if exposure_s is not None:
+        exposure_s = check_range(
+            exposure_s, EXPOSURE_S, "exposure_s", "evaluate exposure", error=ProcessingError
+        )
+    record = evaluate(x, fs, weighting)
+    t_e = record.duration if exposure_s is None else float(exposure_s)
+    return ExposureComfort(
+        record=record,
+        exposure_s=t_e,
+        declared=exposure_s is not None,
+        vdv=record.vdv * (t_e / record.duration) ** 0.25,
+        evdv=1.4 * record.a_w * t_e**0.25,
     )
 
 

@@ -23,7 +23,7 @@ from validate.errors import ProcessingError
 from validate.limits import FACTOR, FRACTION, TIME_PARAMETER_S, Range, check_range, check_samples
 from validate.processing import check_array, check_fs, time_to_index
 from validate.signal import Signal
-from validate.spectra import amplitude_spectrum
+from validate.spectra import fourier_magnitude
 
 __all__ = [
     "DETECTION_LIMITS",
@@ -466,8 +466,17 @@ class EventPeaks:
     peak_to_peak : float
         ``positive - negative``.
     dominant_frequency : float
-        Frequency (Hz) of the largest amplitude-spectrum bin in ``[fmin, fmax]``, refined
-        by parabolic interpolation; ``nan`` when the window is flat.
+        Frequency (Hz) of the largest ``|X(f)|`` (Fourier-transform magnitude, rectangular
+        window over the whole window: :func:`validate.spectra.fourier_magnitude`) in
+        ``[fmin, fmax]``, refined by parabolic interpolation; ``nan`` when the window is flat.
+    frequency_resolution : float
+        ``1/T`` of the window (Hz): two spectral peaks closer than this are not resolved,
+        and the dominant frequency means no more than about half of it.
+    tail_ratio : float
+        ``max |x|`` over the window's last 5 % over ``max |x|``
+        (:attr:`validate.spectra.TransientSpectrum.tail_ratio`): near 0 when the response has
+        decayed inside the window, so that the rectangular window truncates nothing; a
+        noise floor (road, sensor) keeps it above 0.
     onset : float
         Onset used for ``time_from_onset`` (the window start when not given).
     window : (float, float)
@@ -483,8 +492,15 @@ class EventPeaks:
     negative_time: float
     peak_to_peak: float
     dominant_frequency: float
+    frequency_resolution: float
+    tail_ratio: float
     onset: float
     window: tuple[float, float]
+
+    @property
+    def dominant_frequency_u(self) -> float:
+        """Half the resolution, ``1/(2T)`` (Hz): what the dominant frequency is good to."""
+        return 0.5 * self.frequency_resolution
 
 
 def event_peaks(
@@ -515,8 +531,9 @@ def event_peaks(
     fmin, fmax : float
         Search range of the dominant frequency in Hz (``fmax`` default: Nyquist).
     resolution : float
-        Bin spacing (Hz) of the zero-padded Hann spectrum searched for the dominant
-        frequency; the true resolution is about ``1 / window length``.
+        Bin spacing (Hz) of the zero-padded Fourier transform searched for the dominant
+        frequency (an interpolation); the resolution is ``1 / window length``
+        (:attr:`EventPeaks.frequency_resolution`).
 
     Returns
     -------
@@ -539,6 +556,14 @@ def event_peaks(
     10 samples per pulse reads up to ``1 - cos(pi/20)`` = 1.2 % low (4.9 % at 5 samples);
     with the parabola the worst case is 2.3e-4 (0.023 %; 0.35 % at 5 samples), and below
     1e-6 for the sinusoidal cases above. Times are refined by the same parabola.
+
+    The dominant frequency is the largest peak of the Fourier-transform magnitude
+    ``|X(f)| = |Δt Σ (x_n - x̃) e^{-j2πfnΔt}|`` of the window (``x̃`` its median, the
+    baseline; no taper: a Hann window would weight an impact at the window's start by
+    almost nothing), zero padded to ``resolution`` and refined by a parabola. It is only
+    meaningful to about ``1/(2T)`` (:attr:`EventPeaks.dominant_frequency_u`), and it jumps
+    between modes of similar ``|X|`` (body mode, wheel hop): the modes themselves come from
+    :func:`validate.modes.free_decay_modes`.
     """
     arr = check_array(x, "event_peaks")
     fs = check_fs(fs)
@@ -579,13 +604,13 @@ def event_peaks(
         f"event_peaks: a spectrum at {resolution:g} Hz spacing",
         error=ProcessingError,
     )
-    spec = amplitude_spectrum(seg, fs, window="hann", resolution=resolution)
+    spec = fourier_magnitude(seg - np.median(seg), fs, resolution=resolution)
     band = np.flatnonzero((spec.frequency >= fmin) & (spec.frequency <= f_hi))
     f_dom = math.nan
-    if band.size and spec.amplitude[band].max() > 0:
-        k = int(band[np.argmax(spec.amplitude[band])])
-        d, _ = interpolate_peak(spec.amplitude, k)
-        f_dom = float(spec.frequency[k] + d * (spec.frequency[1] - spec.frequency[0]))
+    if band.size and spec.value[band].max() > 0:
+        k = int(band[np.argmax(spec.value[band])])
+        d, _ = interpolate_peak(spec.value, k)
+        f_dom = float(spec.frequency[k] + d * spec.bin_spacing_hz)
 
     return EventPeaks(
         max_abs=float(max_abs),
@@ -597,6 +622,8 @@ def event_peaks(
         negative_time=float(t_neg),
         peak_to_peak=float(v_pos - v_neg),
         dominant_frequency=f_dom,
+        frequency_resolution=spec.resolution_hz,
+        tail_ratio=spec.tail_ratio,
         onset=onset,
         window=(float(window[0]), float(window[1])),
     )

@@ -12,28 +12,39 @@ and one :class:`Family` entry)::
     Metric(column="theil_u", family="errors", attribute="theil_u", label="Theil's U")
 
 Every family is computed from the same aligned pair (:class:`MetricInput`): the measured and the
-simulated window, equally sampled, after the same processing chain.
+simulated window, equally sampled, after the same processing chain (the whole-exposure comfort
+values read the measured record beside it, the modal identification the model's eigenvalues).
+A value a family cannot give is None, and the metric's ``note`` says why.
 """
 
 from __future__ import annotations
 
 import operator
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-from validate.comfort import ISO_LOCATIONS, ComfortResult, Weighting, evaluate
+from validate.comfort import (
+    ISO_LOCATIONS,
+    ComfortResult,
+    ExposureComfort,
+    Weighting,
+    evaluate,
+    evaluate_exposure,
+)
 from validate.errors import ProcessingError, ValidateError
 from validate.iso18571 import iso18571
 from validate.metrics import error_metrics, peak_error, russell, sprague_geers
+from validate.modes import Mode, free_decay_modes
 
 __all__ = [
     "ACCEPTANCE_KEYS",
     "FAMILIES",
     "METRICS",
+    "NOT_ASSESSED",
     "Column",
     "ComfortPair",
     "Criterion",
@@ -47,6 +58,9 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+
+NOT_ASSESSED = "not assessed: the time origin is fit by cross-correlation"
+"""The note of a phase metric when the pair was aligned by cross-correlation."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -68,6 +82,20 @@ class MetricInput:
         False when the time origin of the pair was fit by cross-correlation (the comparison's
         alignment): the phase of the simulation was then removed before it could be scored,
         so the phase metrics (:attr:`Metric.phase`) are not assessed (None).
+    t0 : float
+        Time of the windows' first sample from the bump instant, s (``-window_pre``).
+    free_decay_start : float or None
+        When the free decay starts on that time base (s): after the last wheel leaves the bump
+        and the tire is back on the road. None: not known, no modal identification.
+    model_modes : tuple of Mode
+        The model's eigenvalues (:func:`~validate.modes.model_modes`): they name the body mode
+        and the wheel hop and are shown beside the identified ones.
+    record : ndarray or None
+        The whole measured record after the same chain, at ``fs``, for the whole-exposure
+        comfort values (None: not evaluated).
+    exposure_s : float or None
+        The exposure the record represents, s (``[[runs]] exposure_s``; None: the record's own
+        duration).
     """
 
     measured: FloatArray
@@ -76,14 +104,26 @@ class MetricInput:
     comfort_weighting: Weighting = "Wk"
     location: str = ""
     phase_assessed: bool = True
+    t0: float = 0.0
+    free_decay_start: float | None = None
+    model_modes: tuple[Mode, ...] = ()
+    record: FloatArray | None = None
+    exposure_s: float | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
 class ComfortPair:
-    """ISO 2631-1 evaluation of each side of the pair."""
+    """ISO 2631-1 evaluation of each side of the pair (the event: the compared window), and of
+    the whole exposure from the measured record (None without a record)."""
 
     measured: ComfortResult
     simulated: ComfortResult
+    exposure: ExposureComfort | None = None
+
+    @property
+    def exposure_note(self) -> str:
+        """Why :attr:`exposure` is None ("" when it is given)."""
+        return "" if self.exposure is not None else "no whole record given"
 
 
 def _comfort(pair: MetricInput) -> ComfortPair:
@@ -93,9 +133,15 @@ def _comfort(pair: MetricInput) -> ComfortPair:
             f"the {', '.join(ISO_LOCATIONS)}"
         )
         raise ProcessingError(msg)
+    exposure = None
+    if pair.record is not None:
+        exposure = evaluate_exposure(
+            pair.record, pair.fs, pair.comfort_weighting, exposure_s=pair.exposure_s
+        )
     return ComfortPair(
         measured=evaluate(pair.measured, pair.fs, pair.comfort_weighting),
         simulated=evaluate(pair.simulated, pair.fs, pair.comfort_weighting),
+        exposure=exposure,
     )
 
 
@@ -143,6 +189,19 @@ FAMILIES: tuple[Family, ...] = (
     ),
     Family(name="russell", title="Russell", compute=lambda p: russell(p.measured, p.simulated)),
     Family(name="comfort", title="ride comfort", compute=_comfort, required=False),
+    Family(
+        name="modes",
+        title="modes from the free decay",
+        compute=lambda p: free_decay_modes(
+            p.measured,
+            p.simulated,
+            p.fs,
+            start=p.free_decay_start,
+            t0=p.t0,
+            model=p.model_modes,
+        ),
+        required=False,
+    ),
 )
 """The computations, in the order they run."""
 
@@ -232,6 +291,9 @@ class Metric(Column):
     phase : bool
         A phase or timing metric: not assessed when the pair was aligned by
         cross-correlation (:attr:`MetricInput.phase_assessed`).
+    note : str
+        Dotted attribute path of the text that says why the value is None, when the family
+        can leave it so (a mode the data do not determine); empty: none.
     """
 
     family: str
@@ -239,11 +301,15 @@ class Metric(Column):
     criterion: Criterion | None = None
     per_run: bool = True
     phase: bool = False
+    note: str = ""
 
-    def read(self, result: Any) -> Any:
-        """This metric's value in a family result."""
+    def read(self, result: Any, attribute: str | None = None) -> Any:
+        """This metric's value (or the attribute at another dotted path) in a family result;
+        None where the path meets None."""
         value = result
-        for name in self.attribute.split("."):
+        for name in (self.attribute if attribute is None else attribute).split("."):
+            if value is None:
+                return None
             value = getattr(value, name)
         return value.item() if isinstance(value, np.generic) else value
 
@@ -258,6 +324,46 @@ def _metric(
 
 
 _COMFORT = {"summary": True, "per_run": False, "optional": True}
+
+
+def _mode_metrics(key: str, name: str) -> tuple[Metric, ...]:
+    """The identified frequency and damping ratio of one mode on each side, and the errors
+    (S - M)/M, each with a criterion (shown in the run's table of modes, not per run)."""
+    metrics = [
+        _metric(
+            f"{key}_{quantity}_{side}{suffix}",
+            "modes",
+            f"{key}.{side}.{attribute}",
+            f"{name} {symbol} {side}",
+            unit,
+            note=f"{key}.{side}.note",
+            per_run=False,
+        )
+        for quantity, attribute, symbol, unit, suffix in (
+            ("frequency", "frequency_hz", "f_n", "Hz", "_hz"),
+            ("damping", "damping_ratio", "ζ", "", ""),
+        )
+        for side in ("measured", "simulated")
+    ]
+    metrics += [
+        _metric(
+            f"{key}_{quantity}_error",
+            "modes",
+            f"{key}.{quantity}_error",
+            f"{name} {symbol} error (S − M)/M",
+            note=f"{key}.note",
+            per_run=False,
+            criterion=Criterion(
+                key=f"{key}_{quantity}_error_max",
+                op="<=",
+                absolute=True,
+                label=f"|{name} {quantity} error|",
+            ),
+        )
+        for quantity, symbol in (("frequency", "f_n"), ("damping", "ζ"))
+    ]
+    return tuple(metrics)
+
 
 METRICS: tuple[Metric, ...] = (
     _metric("measured_peak", "peak", "measured_peak", "measured peak", _MS2, summary=True),
@@ -302,6 +408,16 @@ METRICS: tuple[Metric, ...] = (
         for q, name, unit in (("a_w", "a_w", _MS2), ("vdv", "VDV", "m/s^1.75"))
         for side in ("measured", "simulated")
     ),
+    _metric(
+        "a_w_exposure", "comfort", "exposure.a_w", "a_w exposure", _MS2,
+        note="exposure_note", per_run=False,
+    ),
+    _metric(
+        "vdv_exposure", "comfort", "exposure.vdv", "VDV exposure", "m/s^1.75",
+        note="exposure_note", per_run=False,
+    ),
+    *_mode_metrics("body", "body mode"),
+    *_mode_metrics("wheel_hop", "wheel hop"),
 )  # fmt: skip
 """Every metric, in the order of the results table."""
 
@@ -326,15 +442,19 @@ class MetricResults:
     results : mapping
         Family name → its result; None for an optional family that could not be computed.
     values : mapping
-        Metric column → its value (None where its family is missing, or for a phase metric
-        that was not assessed), for every metric of :data:`METRICS`.
+        Metric column → its value (None where its family is missing, for a phase metric
+        that was not assessed, or where the family could not give it), for every metric of
+        :data:`METRICS`.
     phase_assessed : bool
         As :attr:`MetricInput.phase_assessed`.
+    notes : mapping
+        Metric column → why its value is None, for each such metric whose reason is known.
     """
 
     results: Mapping[str, Any]
     values: Mapping[str, Any]
     phase_assessed: bool = True
+    notes: Mapping[str, str] = field(default_factory=dict)
 
     def __getitem__(self, column: str) -> Any:
         return self.values[column]
@@ -355,6 +475,7 @@ def evaluate_metrics(pair: MetricInput) -> tuple[MetricResults, tuple[str, ...]]
     """
     results: dict[str, Any] = {}
     warnings: list[str] = []
+    failed: dict[str, str] = {}
     for family in FAMILIES:
         try:
             results[family.name] = family.compute(pair)
@@ -362,29 +483,47 @@ def evaluate_metrics(pair: MetricInput) -> tuple[MetricResults, tuple[str, ...]]
             if family.required:
                 raise
             results[family.name] = None
-            warnings.append(f"{family.title} not evaluated: {exc}")
-    values = {
-        m.column: None
-        if results[m.family] is None or (m.phase and not pair.phase_assessed)
-        else m.read(results[m.family])
-        for m in METRICS
-    }
-    metrics = MetricResults(results=results, values=values, phase_assessed=pair.phase_assessed)
+            failed[family.name] = f"{family.title} not evaluated: {exc}"
+            warnings.append(failed[family.name])
+    values: dict[str, Any] = {}
+    notes: dict[str, str] = {}
+    for m in METRICS:
+        result = results[m.family]
+        if m.phase and not pair.phase_assessed:
+            values[m.column], notes[m.column] = None, NOT_ASSESSED
+        elif result is None:
+            values[m.column], notes[m.column] = None, failed[m.family]
+        else:
+            values[m.column] = m.read(result)
+            if values[m.column] is None and m.note:
+                notes[m.column] = str(m.read(result, m.note) or "")
+    metrics = MetricResults(
+        results=results, values=values, phase_assessed=pair.phase_assessed, notes=notes
+    )
     return metrics, tuple(warnings)
 
 
-def failed_criteria(values: Mapping[str, Any], acceptance: Mapping[str, float]) -> tuple[str, ...]:
+def failed_criteria(
+    values: Mapping[str, Any],
+    acceptance: Mapping[str, float],
+    notes: Mapping[str, str] | None = None,
+) -> tuple[str, ...]:
     """The criteria of ``acceptance`` (``[acceptance]`` key → limit) that ``values`` fail.
 
-    A criterion whose metric has no value (its family failed) fails: a verdict is never
-    given on a metric that was not computed.
+    A criterion whose metric has no value (its family failed, the data did not determine
+    it) fails: a verdict is never given on a metric that was not computed. ``notes``
+    (:attr:`MetricResults.notes`) adds why to the failure.
     """
     failures = []
     for key, limit in acceptance.items():
         metric, crit = criterion(key)
         value = values.get(metric.column)
         if value is None:
-            failures.append(f"{crit.label} not computed (criterion {crit.op} {limit:g})")
+            why = (notes or {}).get(metric.column, "")
+            failures.append(
+                f"{crit.label} not computed{f': {why}' if why else ''} "
+                f"(criterion {crit.op} {limit:g})"
+            )
         elif not crit.passes(float(value), limit):
             failures.append(crit.failure(float(value), limit))
     return tuple(failures)

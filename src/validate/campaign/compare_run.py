@@ -33,10 +33,11 @@ from validate.errors import ProcessingError, ValidateError
 from validate.events import Event, detect_events, event_peaks
 from validate.metric_table import MetricInput, MetricResults, evaluate_metrics, failed_criteria
 from validate.metrics import Alignment, align
-from validate.model import tire_lift_off
+from validate.model import state_space, tire_lift_off
+from validate.modes import model_modes
 from validate.signal import Signal, Step
 
-__all__ = ["SNR_MIN", "compare_run", "detect", "measure", "model_extras"]
+__all__ = ["SNR_MIN", "compare_run", "detect", "free_decay_start", "measure", "model_extras"]
 
 SNR_MIN = 5.0
 """Event peak over the noise floor below this: a 'low signal-to-noise' warning."""
@@ -315,10 +316,35 @@ def _windows(
     return windows, step
 
 
+def free_decay_start(
+    manifest: Manifest, speed: SpeedEstimate, frame: Any, window_end: float
+) -> float:
+    """When the response is a free decay on the bump's time base (s): after the front wheel
+    has left the road's varying part (``extent / V`` at the simulated speed), after the rear
+    wheel has too where its hit falls inside the window (``(wheelbase + extent) / V`` at the
+    speed driven, which the measured record holds and the quarter car does not), and after
+    the simulated tire is back on the road (lift-off, whichever tire model)."""
+    extent = manifest.road_model.extent
+    start = extent / (speed.used_kmh / 3.6)
+    driven = (speed.measured_kmh or speed.used_kmh) / 3.6
+    if manifest.wheelbase is not None and manifest.wheelbase / driven < window_end:
+        start = max(start, (manifest.wheelbase + extent) / driven)
+    lift = tire_lift_off(frame, manifest.quarter_car)
+    return max([start, *(end for _, end in lift.intervals)])
+
+
 def measure(
-    manifest: Manifest, run: RunSpec, windows: AlignedWindows, warnings: list[str]
+    manifest: Manifest,
+    run: RunSpec,
+    windows: AlignedWindows,
+    warnings: list[str],
+    *,
+    record: Signal | None = None,
+    decay_start: float | None = None,
 ) -> MetricResults:
-    """Stage 4: every metric of :data:`~validate.metric_table.METRICS` on the aligned pair.
+    """Stage 4: every metric of :data:`~validate.metric_table.METRICS` on the aligned pair
+    (the whole-exposure comfort on the conditioned ``record``, the modes from the free decay
+    after ``decay_start``, s from the bump, against the quarter car's eigenvalues).
 
     Raises
     ------
@@ -333,6 +359,11 @@ def measure(
         location=run.location,
         # the time origin fit by cross-correlation removes the phase error before it is scored
         phase_assessed=run.bump_time is not None,
+        t0=windows.measured.t0,
+        free_decay_start=decay_start,
+        model_modes=model_modes(state_space(manifest.quarter_car)),
+        record=None if record is None else record.data,
+        exposure_s=run.exposure_s,
     )
     try:
         metrics, notes = evaluate_metrics(pair)
@@ -448,11 +479,19 @@ def compare_run(
         except ValidateError as exc:
             raise _NotCompared(f"not compared: {exc}") from exc
         windows, align_step = _windows(manifest, aligner, speed, sim, alignment, warnings)
-        metrics = measure(manifest, run, windows, warnings)
+        m = windows.measured
+        metrics = measure(
+            manifest,
+            run,
+            windows,
+            warnings,
+            record=detected.conditioned,
+            decay_start=free_decay_start(manifest, speed, frame, m.t0 + m.npts / m.fs),
+        )
     except _NotCompared as stop:
         return result(warnings=(*warnings, stop.why))
     extras = model_extras(manifest, aligner, speed, windows, frame, align_step, warnings)
-    failures = failed_criteria(metrics.values, manifest.acceptance)
+    failures = failed_criteria(metrics.values, manifest.acceptance, metrics.notes)
     return result(
         compared=ComparedRun(windows=windows, metrics=metrics, extras=extras),
         warnings=tuple(warnings),

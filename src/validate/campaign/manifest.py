@@ -30,7 +30,7 @@ from validate.campaign.sections import (
     parse_sensor,
 )
 from validate.campaign.uncertainty_spec import UncertaintySpec, parse_uncertainty
-from validate.comfort import AXES, LOCATIONS
+from validate.comfort import AXES, EXPOSURE_S, LOCATIONS
 from validate.errors import ManifestError
 from validate.io import FORMATS
 from validate.limits import MAX_NAME_LENGTH, SPEED_KMH
@@ -54,6 +54,7 @@ _RUN_KEYS = {
     "location",
     "bump_time",
     "axis",
+    "exposure_s",
 }
 _SECTIONS = {
     "campaign",
@@ -101,6 +102,10 @@ class RunSpec:
     location : str
         Where the accelerometer sits, one of :data:`~validate.comfort.LOCATIONS` (empty: not
         stated); ISO 2631-1 figures are given only at a seat, backrest or floor.
+    exposure_s : float or None
+        The exposure the record represents, s (within :data:`~validate.comfort.EXPOSURE_S`):
+        the whole-exposure comfort values scale the record's VDV to it
+        (:func:`~validate.comfort.evaluate_exposure`). None: the record is the exposure.
     """
 
     id: str
@@ -113,6 +118,7 @@ class RunSpec:
     location: str = ""
     bump_time: float | None = None
     axis: str = ""
+    exposure_s: float | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -273,6 +279,9 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
         bump_time = None
         if "bump_time" in entry:
             bump_time = number(path, where, "bump_time", entry["bump_time"], positive=False)
+        exposure = None
+        if "exposure_s" in entry:
+            exposure = number(path, where, "exposure_s", entry["exposure_s"], limit=EXPOSURE_S)
         if "format" in optional and optional["format"] not in FORMATS:
             known = ", ".join(sorted(FORMATS))
             raise fail(path, where, f"format {optional['format']!r} is not one of {known}")
@@ -283,6 +292,7 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
                 file=file,
                 path=resolved,
                 bump_time=bump_time,
+                exposure_s=exposure,
                 **optional,
             )
         )
@@ -314,9 +324,7 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
         tire=parse_model(path, doc.get("model", {}))["tire"],
         sensor=parse_sensor(path, doc["sensor"]) if "sensor" in doc else None,
         uncertainty=(
-            parse_uncertainty(path, doc["uncertainty"], road.type)
-            if "uncertainty" in doc
-            else None
+            parse_uncertainty(path, doc["uncertainty"], road.type) if "uncertainty" in doc else None
         ),
     )
 

@@ -185,7 +185,8 @@ def _fmax(freq: np.ndarray, *amps: np.ndarray, share: float = 0.01) -> float:
 def spectrum_figure(run: RunComparison, key: str) -> Markup | None:
     """Fourier-transform magnitudes |X(f)| (m/s) of the aligned measured and simulated windows:
     the whole event with a rectangular window, as a transient asks (a Hann window would weight
-    the impact at the window's start by almost nothing)."""
+    the impact at the window's start by almost nothing); dotted, the model's natural
+    frequencies (body mode, wheel hop) inside the plotted band."""
     if run.compared is None:
         return None
     m, s = run.compared.measured, run.compared.simulated
@@ -205,6 +206,16 @@ def spectrum_figure(run: RunComparison, key: str) -> Markup | None:
         ax = fig.add_subplot()
         ax.plot(f[idx], am[idx], color=COLORS["measured"], lw=1.2, label="measured")
         ax.plot(f[idx], asim[idx], color=COLORS["quarter"], lw=1.2, ls="--", label="quarter car")
+        modes = run.compared.metrics.results.get("modes")
+        natural = [] if modes is None else [p.model for p in modes.pairs if p.model is not None]
+        for i, mode in enumerate(m_ for m_ in natural if f.size and m_.frequency_hz <= f[-1]):
+            ax.axvline(
+                mode.frequency_hz,
+                color="0.35",
+                lw=0.9,
+                ls=":",
+                label="model's natural frequencies" if i == 0 else None,
+            )
         ax.set_xlabel("frequency (Hz)")
         ax.set_ylabel("|X(f)| (m/s)")
         ax.set_xlim(0.0, float(f[-1]) if f.size else 1.0)

@@ -61,24 +61,19 @@ def summary_columns(comparison: CampaignComparison) -> list[dict[str, Any]]:
 
 def metric_rows(metrics: MetricResults) -> list[dict[str, Any]]:
     """The per-run metrics table: ``{"col", "header", "value", "text", "note"}`` for each
-    metric of the metric table shown per run; ``note`` says why a phase metric has no value."""
-    rows = []
-    for m in METRICS:
-        if not m.per_run:
-            continue
-        unassessed = m.phase and not metrics.phase_assessed
-        rows.append(
-            {
-                "col": m.column,
-                "header": header(m),
-                "value": metrics[m.column],
-                "text": m.text,
-                "note": "not assessed: the time origin is fit by cross-correlation"
-                if unassessed
-                else "",
-            }
-        )
-    return rows
+    metric of the metric table shown per run; ``note`` says why a metric has no value (a
+    phase metric not assessed, say: :attr:`~validate.metric_table.MetricResults.notes`)."""
+    return [
+        {
+            "col": m.column,
+            "header": header(m),
+            "value": metrics[m.column],
+            "text": m.text,
+            "note": metrics.notes.get(m.column, "") if metrics[m.column] is None else "",
+        }
+        for m in METRICS
+        if m.per_run
+    ]
 
 
 def parameter_rows(params: Mapping[str, Any] | None) -> list[dict[str, Any]]:
