@@ -13,6 +13,8 @@ Public names::
     simulate_sweep(params, road, speeds)     (speeds, samples) array, vectorised
     peak_table(params, road, speeds, ...)    one row of peaks per speed
     tire_lift_off(df, params)                LiftOff: when the tire would leave the road
+    DynamicModel, LinearDynamics,            the protocol simulate() accepts besides the
+    HybridDynamics, RoadInput                parameter objects (a bond graph implements it)
 
 Speeds are km/h at this interface and m/s inside; time 0 is the instant the (front) wheel
 reaches the bump; all outputs are dynamic (zero at the static equilibrium).
@@ -21,6 +23,7 @@ reaches the bump; all outputs are dynamic (zero at the static equilibrium).
 from __future__ import annotations
 
 from validate.model.contact import LiftOff, simulate_unilateral, tire_lift_off
+from validate.model.dynamics import DynamicModel, HybridDynamics, LinearDynamics, RoadInput
 from validate.model.full_car import CORNERS
 from validate.model.linear import StateSpace
 from validate.model.params import (
@@ -44,13 +47,17 @@ __all__ = [
     "ROADS",
     "SEED_ANTI_ROLL_AS_PRINTED",
     "VEHICLE_PARAMETERS",
+    "DynamicModel",
     "FullCarParams",
     "HalfSineBump",
+    "HybridDynamics",
     "ISO8608Road",
     "LiftOff",
+    "LinearDynamics",
     "Parameter",
     "QuarterCarParams",
     "Road",
+    "RoadInput",
     "RoadProfile",
     "StateSpace",
     "StaticEquilibrium",

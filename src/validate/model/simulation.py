@@ -5,36 +5,37 @@ and m/s inside. Linear models are solved with the matrix exponential and a first
 on the road displacement (:mod:`validate.model.linear`): the output grid is ``t = k/fs``,
 and while the road under a wheel changes the recursion sub-steps so that every
 ``max_step_length`` of road (1/1000 of a half-sine bump) gets at least one step.
+
+Besides the built-in parameter objects, :func:`simulate` and :func:`simulate_sweep` take any
+:class:`~validate.model.dynamics.DynamicModel` (a bond graph): a linear one runs on the same
+exact solution, a nonlinear one on an adaptive integrator (:mod:`validate.model.dynamic_run`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 import pandas as pd
 
 from validate.errors import ModelError
-from validate.limits import (
-    MAX_SIMULATION_VALUES,
-    check_samples,
-)
 from validate.model.contact import simulate_unilateral
+from validate.model.dynamic_run import simulate_dynamic, sweep_dynamic
+from validate.model.dynamics import DynamicModel
 from validate.model.full_car import full_car_state_space
-from validate.model.linear import StateSpace, lti_response
+from validate.model.linear import StateSpace
 from validate.model.params import FullCarParams, QuarterCarParams
+from validate.model.plant import Plant, run_plant
 from validate.model.quarter_car import quarter_car_state_space
 from validate.model.road import Road
-from validate.model.run_checks import MIN_BUMP_SAMPLES, check_run, speeds_ms, substeps
+from validate.model.run_checks import MIN_BUMP_SAMPLES, check_run, speeds_ms
 
 __all__ = ["MIN_BUMP_SAMPLES", "simulate", "simulate_sweep", "state_space"]
 
-_MAX_FINE_SAMPLES = 50_000_000
-_CHUNK_ELEMENTS = 2_000_000
-
 Track = Literal["both", "left", "right"]
+
+_run = run_plant  # the name peak_table imports
 
 
 def state_space(
@@ -82,19 +83,12 @@ def state_space(
     raise ModelError(msg)
 
 
-@dataclass(frozen=True, kw_only=True, eq=False)
-class _Plant:
-    ss: StateSpace  # displacement-driven
-    offsets: np.ndarray  # distance (m) by which each input lags the front wheel
-    gains: np.ndarray  # 1 where the input sees the road, 0 where its track is flat
-
-
 def _plant(
     params: QuarterCarParams | FullCarParams,
     *,
     sensor: tuple[float, float] | None,
     track: Track,
-) -> _Plant:
+) -> Plant:
     if isinstance(params, QuarterCarParams):
         if sensor is not None:
             msg = "sensor=(x, y) applies to the full car only; the quarter car has one body point"
@@ -103,82 +97,32 @@ def _plant(
             msg = f"track={track!r} applies to the full car only"
             raise ModelError(msg)
         ss = quarter_car_state_space(params, road_input="displacement")
-        return _Plant(ss=ss, offsets=np.zeros(1), gains=np.ones(1))
+        return Plant(ss=ss, offsets=np.zeros(1), gains=np.ones(1))
     ss = state_space(params, sensor=sensor)
     wb = params.wheelbase
     gains = {"both": [1, 1, 1, 1], "left": [1, 0, 1, 0], "right": [0, 1, 0, 1]}.get(track)
     if gains is None:
         msg = f"track must be 'both', 'left' or 'right' (the bump's lateral extent), got {track!r}"
         raise ModelError(msg)
-    return _Plant(ss=ss, offsets=np.array([0.0, 0.0, wb, wb]), gains=np.array(gains, float))
-
-
-def _run(
-    plant: _Plant,
-    road: Road,
-    speeds: np.ndarray,
-    *,
-    fs: float,
-    n: int,
-    rows: Sequence[int] | None = None,
-) -> np.ndarray:
-    """Outputs ``rows`` (all by default) for every speed (m/s): shape (p, s, n)."""
-    ss = plant.ss
-    if rows is not None:
-        idx = list(rows)
-        ss = StateSpace(
-            A=ss.A,
-            B=ss.B,
-            C=ss.C[idx],
-            D=ss.D[idx],
-            states=ss.states,
-            inputs=ss.inputs,
-            outputs=tuple(ss.outputs[i] for i in idx),
-            input_kind=ss.input_kind,
-        )
-    h = 1.0 / fs
-    duration = n * h
-    subs = np.array([substeps(road, v, fs, duration) for v in speeds])
-    active = (road.extent + plant.offsets.max()) / speeds  # road under all wheels constant after
-    k_end = np.minimum(n - 1, np.ceil(np.minimum(active * fs - 1e-9, n)).astype(int))
-    check_samples(
-        ss.C.shape[0] * speeds.size * n,
-        f"a simulation of {n} samples x {speeds.size} speed(s) x {ss.C.shape[0]} output(s)",
-        error=ModelError,
-        limit=MAX_SIMULATION_VALUES,
-    )
-    out = np.empty((ss.C.shape[0], speeds.size, n))
-    for m in np.unique(subs):
-        group = np.flatnonzero(subs == m)
-        k1 = int(k_end[group].max())
-        if (k1 * m + 1) * group.size > _MAX_FINE_SAMPLES:
-            msg = (
-                f"the road needs {m} sub-steps per sample over {k1} samples; raise fs or "
-                "use a coarser road profile"
-            )
-            raise ModelError(msg)
-        chunk = max(1, _CHUNK_ELEMENTS // max(k1 * m + 1, n))
-        t_fine = np.arange(k1 * m + 1) * (h / m)
-        for start in range(0, group.size, chunk):
-            sel = group[start : start + chunk]
-            u = _inputs(plant, road, speeds[sel], t_fine)
-            u_end = plant.gains[None, :] * road.end_height * np.ones((sel.size, 1))
-            out[:, sel] = lti_response(ss, u, h=h, substeps=int(m), n=n, u_end=u_end)
-    return out
-
-
-def _inputs(plant: _Plant, road: Road, speeds: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Road displacement under each wheel, shape (s, m, len(t))."""
-    x = speeds[:, None, None] * t[None, None, :] - plant.offsets[None, :, None]
-    return plant.gains[None, :, None] * road.elevation(x)
+    return Plant(ss=ss, offsets=np.array([0.0, 0.0, wb, wb]), gains=np.array(gains, float))
 
 
 def _columns(ss: StateSpace) -> list[str]:
     return list(ss.outputs)
 
 
+def _no_vehicle_options(*, sensor: object, unilateral_tire: bool) -> None:
+    """Refuse the options that only the built-in parameter objects take."""
+    if sensor is not None:
+        msg = "sensor=(x, y) applies to FullCarParams; declare the sensor as a model output"
+        raise ModelError(msg)
+    if unilateral_tire:
+        msg = "unilateral_tire=True applies to QuarterCarParams; declare the C unilateral"
+        raise ModelError(msg)
+
+
 def simulate(
-    params: QuarterCarParams | FullCarParams,
+    params: QuarterCarParams | FullCarParams | DynamicModel,
     road: Road,
     speed_kmh: float,
     *,
@@ -192,8 +136,9 @@ def simulate(
 
     Parameters
     ----------
-    params : QuarterCarParams or FullCarParams
-        The vehicle model.
+    params : QuarterCarParams, FullCarParams or DynamicModel
+        The vehicle model: a built-in one, or a model with ``dynamics()`` (a
+        :class:`~validate.bondgraph.BondGraph`), whose declared outputs become the columns.
     road : Road
         The road input (:class:`HalfSineBump`, :class:`TrapezoidalBump`,
         :class:`RoadProfile`, :class:`ISO8608Road`).
@@ -207,7 +152,8 @@ def simulate(
         Full car: body point (x forward, y left, m from the CG) whose acceleration is
         ``sensor_acceleration`` and ``sprung_acceleration``; default front-left strut top.
     track : {"both", "left", "right"}
-        Full car: the bump spans the road, or lies under the left or right wheels only.
+        Full car (or a model with left/right road inputs): the bump spans the road, or lies
+        under the left or right wheels only.
     unilateral_tire : bool
         Quarter car: let the tire leave the road (no tension) and integrate the switching
         model with event detection (:func:`validate.model.contact.simulate_unilateral`).
@@ -222,6 +168,7 @@ def simulate(
         ``pitch_acceleration``, ``roll_acceleration`` (rad/s²) and per corner
         (``fl``, ``fr``, ``rl``, ``rr``) ``suspension_deflection_*``, ``wheel_acceleration_*``,
         ``tire_deflection_*``, ``tire_force_*``. ``df.attrs`` records the model and settings.
+        A DynamicModel: its declared outputs; ``df.attrs["solver"]`` says how it was solved.
 
     Raises
     ------
@@ -234,13 +181,24 @@ def simulate(
     if speeds.size != 1:
         msg = "simulate takes one speed; use simulate_sweep for several"
         raise ModelError(msg)
+    if not isinstance(params, QuarterCarParams | FullCarParams):
+        _no_vehicle_options(sensor=sensor, unilateral_tire=unilateral_tire)
+        return simulate_dynamic(
+            params,
+            road,
+            float(speeds[0]),
+            speed_kmh=float(speed_kmh),
+            fs=float(fs),
+            n=n,
+            track=track,
+        )
     plant = _plant(params, sensor=sensor, track=track)
     if unilateral_tire:
         if not isinstance(params, QuarterCarParams):
             msg = "unilateral_tire=True is available for the quarter car only"
             raise ModelError(msg)
         return simulate_unilateral(params, road, float(speeds[0] * 3.6), fs=fs, duration=duration)
-    y = _run(plant, road, speeds, fs=float(fs), n=n)[:, 0, :]
+    y = run_plant(plant, road, speeds, fs=float(fs), n=n)[:, 0, :]
     time = pd.Index(np.arange(n) / float(fs), name="time")
     df = pd.DataFrame(y.T, index=time, columns=_columns(plant.ss))
     df.attrs.update(
@@ -257,7 +215,7 @@ def simulate(
 
 
 def simulate_sweep(
-    params: QuarterCarParams | FullCarParams,
+    params: QuarterCarParams | FullCarParams | DynamicModel,
     road: Road,
     speeds_kmh: Sequence[float] | np.ndarray,
     *,
@@ -292,6 +250,9 @@ def simulate_sweep(
     """
     n = check_run(fs, duration)
     speeds = speeds_ms(speeds_kmh)
+    if not isinstance(params, QuarterCarParams | FullCarParams):
+        _no_vehicle_options(sensor=sensor, unilateral_tire=False)
+        return sweep_dynamic(params, road, speeds, fs=float(fs), n=n, output=output, track=track)
     plant = _plant(params, sensor=sensor, track=track)
     row = plant.ss.output_index(output)
-    return _run(plant, road, speeds, fs=float(fs), n=n, rows=[row])[0]
+    return run_plant(plant, road, speeds, fs=float(fs), n=n, rows=[row])[0]
