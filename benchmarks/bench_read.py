@@ -7,6 +7,14 @@ payload (8 bytes per sample).
 
 Baseline: ``pandas.read_csv`` (C engine) reading the same numbers from a plain one-column
 text file (for NVGate) or a whitespace-separated six-column file (for UFF 58 ASCII).
+
+The irregular-CSV case is a phone's log (``;``, decimal commas, clock times with four
+sub-second digits, ~200 Hz irregular steps with bursts and pauses, a tilted 3-axis sensor in
+g, a GPS speed column with missing fixes): the whole ``validate ingest`` of one run with the
+reader keys ``time_format``, ``unit``, ``axes`` (channel ``vertical``), ``resample = 200``,
+``speed_channel`` (parse, time stamps, gravity estimate, projection, resampling, saturation
+check, speed track, both SHA-256 passes, the Parquet write and read-back, the catalog),
+against ``pandas.read_csv(path, sep=";", decimal=",")`` of the same file.
 """
 
 from __future__ import annotations
@@ -40,6 +48,20 @@ elif kind == "validate-chunked":
     import validate.io._common as common
     common.CHUNKED_ABOVE_BYTES = 0
     n = sum(s.npts for s in validate.read(path))
+elif kind == "validate-ingest":
+    import shutil
+    from pathlib import Path
+    campaign = Path(path)
+    shutil.rmtree(campaign / ".validate", ignore_errors=True)
+    import validate.campaign.ingest  # the modules, not the work: as for the readers above
+    from validate.irregular import resample_irregular
+    resample_irregular(np.arange(50) * 0.003, np.zeros(50), 100.0)  # numba's cached kernel
+    before = hwm_kib()
+    start = time.perf_counter()
+    result = validate.ingest(campaign)
+    n = result.added[0].npts
+elif kind == "pandas-phone":
+    n = pd.read_csv(path, sep=";", decimal=",").shape[0]
 elif kind == "pandas-1col":
     n = pd.read_csv(path, header=None, dtype=np.float64, engine="c").to_numpy().size
 else:
@@ -94,27 +116,107 @@ def write_files(folder: Path, megabytes: float) -> dict[str, Path]:
     return {"nvgate": nv, "nvgate_baseline": plain, "uff": uf, "uff_baseline": six}
 
 
+PHONE_RUN = """
+[campaign]
+name = "bench-phone"
+
+[vehicle]
+sprung_mass = 378.25
+unsprung_mass = 38.42
+suspension_stiffness = 14900.0
+suspension_damping = 475.0
+tire_stiffness = 150000.0
+
+[road]
+type = "half_sine_bump"
+height = 0.05
+length = 0.4
+
+[[runs]]
+id = "phone"
+speed_kmh = 30
+file = "raw/phone.csv"
+channel = "vertical"
+time_format = "%H:%M:%S:%f"
+unit = "g"
+axes = ["gFx", "gFy", "gFz"]
+resample = 200.0
+speed_channel = "speed"
+speed_unit = "m/s"
+"""
+
+
+def write_phone_campaign(folder: Path, megabytes: float) -> tuple[Path, Path]:
+    """A campaign holding one phone-style CSV of about ``megabytes`` MB."""
+    import pandas as pd
+
+    rng = np.random.default_rng(1)
+    n = int(megabytes * 1e6 / 43)  # "19:00:25:0160;0,6119;-0,2113;0,7832;8,31\n"
+    steps = rng.uniform(0.004, 0.006, n)
+    steps[rng.random(n) < 0.02] = 0.001
+    steps[rng.random(n) < 0.004] = 0.158
+    t = np.concatenate([[0.0], np.cumsum(steps[:-1])])
+    ticks = np.floor((19 * 3600 + t) * 1e4).astype(np.int64) % (86_400 * 10_000)
+    h, rest = np.divmod(ticks, 36_000_000)
+    m, rest = np.divmod(rest, 600_000)
+    sec, frac = np.divmod(rest, 10_000)
+    parts = [np.char.zfill(v.astype(str), w) for v, w in ((h, 2), (m, 2), (sec, 2), (frac, 4))]
+    clock = parts[0]
+    for part in parts[1:]:
+        clock = np.char.add(np.char.add(clock, ":"), part)
+    tilt = np.radians(35.0)
+    vertical = 0.2 * rng.normal(size=n) + 0.5 * np.sin(2 * np.pi * 1.3 * t)
+    up = 1.0 + vertical / 9.80665
+    frame = pd.DataFrame(
+        {
+            "time": clock,
+            "gFx": np.clip(np.sin(tilt) * up + 0.01 * rng.normal(size=n), -2, 2),
+            "gFy": 0.01 * rng.normal(size=n),
+            "gFz": np.clip(np.cos(tilt) * up, -2, 2),
+            "speed": np.where(rng.random(n) < 0.05, -1.0, 8.3),
+        }
+    )
+    campaign = folder / "phone-campaign"
+    (campaign / "raw").mkdir(parents=True)
+    csv = campaign / "raw" / "phone.csv"
+    frame.to_csv(csv, sep=";", decimal=",", index=False, float_format="%.4f")
+    (campaign / "campaign.toml").write_text(PHONE_RUN)
+    return campaign, csv
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mb", type=float, default=100.0, help="size of each file in MB")
     parser.add_argument("--repeat", type=int, default=2, help="best of this many reads")
+    parser.add_argument(
+        "--only", choices=["nvgate", "uff", "phone"], help="run this case alone (default: all)"
+    )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
-        files = write_files(Path(tmp), args.mb)
+        files: dict[str, Path] = {}
+        if args.only != "phone":
+            files.update(write_files(Path(tmp), args.mb))
+        if args.only in (None, "phone"):
+            files["phone"], files["phone_baseline"] = write_phone_campaign(Path(tmp), args.mb)
         print(f"wrote test files in {time.perf_counter() - start:.1f} s")
         cases = (
             ("nvgate", "validate", "pandas-1col"),
             ("nvgate", "validate-chunked", "pandas-1col"),
             ("uff", "validate", "pandas-6col"),
+            ("phone", "validate-ingest", "pandas-phone"),
         )
         for fmt, kind, baseline_kind in cases:
+            if args.only is not None and fmt != args.only:
+                continue
             path, base = files[fmt], files[f"{fmt}_baseline"]
             ours = measure(kind, path, args.repeat)
             ref = measure(baseline_kind, base, args.repeat)
-            size = path.stat().st_size / 1e6
+            size = (base if fmt == "phone" else path).stat().st_size / 1e6
             payload_kib = ours["n"] * 8 / 1024
             label = f"{fmt}{' (chunked mode)' if kind.endswith('chunked') else ''}"
+            if fmt == "phone":
+                label = "phone CSV, ingest"
             print(
                 f"{label:22s} {size:6.1f} MB, {ours['n']:,} samples: {ours['seconds']:.2f} s "
                 f"({size / ours['seconds']:.0f} MB/s), pandas.read_csv {ref['seconds']:.2f} s "

@@ -163,7 +163,8 @@ def test_lift_off_under_the_linear_tire_is_outside_validity(linear_report, capsy
     assert code == 1
     assert _verdicts(out) == {"v30": "outside_validity"}
     html = (out / "index.html").read_text(encoding="utf-8")
-    assert "1 outside_validity" in html and "inside the compared window" in html
+    assert 'data-verdict="outside_validity"><span class="n">1</span>' in html  # the verdict box
+    assert "inside the compared window" in html
     assert main(["report", "--quiet", "--allow-fail", "--out", str(out), str(root)]) == 0
     assert "1 outside_validity" in capsys.readouterr().out
 

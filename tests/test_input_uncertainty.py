@@ -40,9 +40,10 @@ DECLARED = (
 )
 
 
-def _manifest(root: Path, extra: str = "", height: float = 0.05):
+def _manifest(root: Path, extra: str = "", height: float = 0.05, window_post: float = POST):
     root.mkdir(parents=True, exist_ok=True)
-    text = HEAD.format(wheelbase=2.85, height=height) + PROCESSING + extra
+    processing = PROCESSING.replace(f"window_post = {POST}", f"window_post = {window_post}")
+    text = HEAD.format(wheelbase=2.85, height=height) + processing + extra
     text += '\n[[runs]]\nid = "a"\nspeed_kmh = 30\nfile = "a.txt"\n'
     (root / "campaign.toml").write_text(text, encoding="utf-8")
     return load_manifest(root)
@@ -120,7 +121,7 @@ def test_the_unilateral_tire_makes_a_nonlinear_response_and_the_warning_fires(tm
     is smooth in k_t (first order and sampling agree); with the unilateral tire the peak sits
     where the flight's landing takes over, its slope in k_t is nearly zero at the nominal
     value and the sampling u_input is several times the first-order one: the warning fires."""
-    manifest = _manifest(tmp_path / "c")
+    manifest = _manifest(tmp_path / "c", window_post=0.4)
     inputs = [
         UncertainInput(
             name="tire_stiffness",
@@ -134,13 +135,15 @@ def test_the_unilateral_tire_makes_a_nonlinear_response_and_the_warning_fires(tm
     fs = 512.0
     cases = {
         tire: PeakCase(
-            run_id="a", speed_kmh=15.0, fs=fs, samples=round((PRE + POST) * fs), tire=tire
+            run_id="a", speed_kmh=15.0, fs=fs, samples=round((PRE + 0.4) * fs), tire=tire
         )
         for tire in ("linear", "unilateral")
     }
     (linear,) = propagate(peak_model(manifest, [cases["linear"]], inputs), inputs, ["a"])
     assert not linear.nonlinear and not linear.warnings
-    (out,) = propagate(peak_model(manifest, [cases["unilateral"]], inputs), inputs, ["a"], n_max=64)
+    unilateral = peak_model(manifest, [cases["unilateral"]], inputs)
+    # few points: each is an event-detecting solution of the contact
+    (out,) = propagate(unilateral, inputs, ["a"], n_start=16, n_max=32)
     assert out.nonlinear and out.u_sampling > 2 * out.u_first_order
     assert any("nonlinear" in w for w in out.warnings)
 

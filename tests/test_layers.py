@@ -30,7 +30,12 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("events", "axle"),
     ("comfort", "chain", "spectra", "sensor"),
     ("bondgraph",),
-    ("processing",),
+    (
+        "processing",
+        "irregular",  # irregular time stamps: gaps, resampling (pure arrays)
+        "orientation",  # a tilted 3-axis sensor: the gravity direction (pure arrays)
+        "speed_track",  # a speed channel kept beside a record (pure arrays)
+    ),
     ("model",),
     ("io",),
     ("signal",),

@@ -14,6 +14,7 @@ import pytest
 from scipy import signal as sps
 
 from validate.campaign.compare_run import free_decay_start
+from validate.campaign.manifest import NO_MODEL
 from validate.campaign.results import SpeedEstimate
 from validate.metric_table import METRICS, MetricInput, evaluate_metrics, failed_criteria
 from validate.model import HalfSineBump, QuarterCarParams, simulate, state_space
@@ -221,7 +222,9 @@ def test_free_decay_starts_after_the_last_wheel_and_the_landing():
     speed = SpeedEstimate(nominal_kmh=30.0, measured_kmh=31.0, used_kmh=30.0, method="axle hits")
     for bump in (low, high):
         frame = simulate(params, bump, 30.0, fs=1024.0, duration=2.0)
-        manifest = SimpleNamespace(road_model=bump, wheelbase=2.85, quarter_car=params)
+        manifest = SimpleNamespace(
+            road_model=bump, wheelbase=2.85, quarter_car=params, model=NO_MODEL
+        )
         rear = (2.85 + 0.4) / (31.0 / 3.6)
         starts = (
             free_decay_start(manifest, speed, frame, 2.5),

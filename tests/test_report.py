@@ -18,9 +18,15 @@ import pytest
 from _report_fixture import HOSTILE, default_specs, make_comparison
 from validate.campaign.results import VERDICTS, CampaignComparison
 from validate.report import MISSING, SIGNIFICANT_DIGITS, format_number, render, run_anchor
-from validate.report.format import anchor_ids, format_uncertain, format_value, verdict
+from validate.report.format import (
+    anchor_ids,
+    format_percent,
+    format_uncertain,
+    format_value,
+    verdict,
+)
 from validate.report.render import render_run, render_trend
-from validate.report.views import SUMMARY_COLUMNS
+from validate.report.views import SUMMARY_COLUMNS, in_percent
 
 ESCAPED = "&lt;script&gt;alert(1)&lt;/script&gt;"
 
@@ -58,9 +64,9 @@ class Page(HTMLParser):
         if self._table_depth == 1:
             if tag == "tbody":
                 self._in_body = True
-            if self._in_body and tag == "tr":
+            if self._in_body and tag == "tr" and "data-run" in a:  # its warnings row follows
                 self.rows.append({})
-                self.row_runs.append(a.get("data-run", ""))
+                self.row_runs.append(a["data-run"])
             if self._in_body and tag in ("td", "th") and "data-col" in a:
                 self._cell, self._cell_text = a["data-col"], []
         if tag == "span" and "ref-value" in a.get("class", "").split():
@@ -169,11 +175,18 @@ def test_one_summary_row_per_run(comparison: CampaignComparison, page: Page) -> 
 
 def test_summary_numbers_equal_the_table(comparison: CampaignComparison, page: Page) -> None:
     assert SIGNIFICANT_DIGITS == 4
+    percent = {c.column for c in SUMMARY_COLUMNS if in_percent(c)}
+    assert len(percent) == 1  # the peak error
     for row, record in zip(page.rows, comparison.table.to_dict("records"), strict=True):
         for col in (c.column for c in SUMMARY_COLUMNS):
             value, shown = record[col], row[col]
             if col == "iso18571_grade":
                 assert shown == (MISSING if not isinstance(value, str) else value)
+                continue
+            if col in percent:  # a relative error, shown in % (display only)
+                assert shown == format_percent(value)
+                if shown != MISSING:
+                    assert float(shown) / 100 == pytest.approx(float(value), rel=5e-4)
                 continue
             assert shown == format_number(value)
             if shown != MISSING:

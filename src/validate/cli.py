@@ -172,11 +172,48 @@ def _cmd_status(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _cmd_inspect(args: argparse.Namespace) -> int:
-    from validate.io import read
+def _reader_keys(args: argparse.Namespace) -> Any:
+    """The reader-key flags of ``inspect`` and ``events`` as a ReaderKeys (checked there)."""
+    from validate.campaign.run_keys import keys_from_flags
 
-    signals = read(args.file, format=args.format, **({"unit": args.unit} if args.unit else {}))
-    fmt = signals[0].meta.get("format", args.format)
+    return keys_from_flags(
+        unit=args.unit,
+        units=args.units,
+        time_column=args.time_column,
+        time_format=args.time_format,
+        axes=args.axes,
+        resample=args.resample,
+        max_gap=args.max_gap,
+        start=args.start,
+        end=args.end,
+        speed_channel=args.speed_channel,
+        speed_unit=args.speed_unit,
+    )
+
+
+def _read_with_keys(args: argparse.Namespace) -> Any:
+    from validate.campaign.recording import read_recording
+
+    return read_recording(args.file, _reader_keys(args), format=args.format)
+
+
+def _speed_line(recording: Any) -> str | None:
+    track = recording.speed
+    if track is None:
+        return None
+    valid = track.samples - track.invalid
+    mean = track.mean(float("-inf"), float("inf"))
+    shown = "-" if mean is None else f"{3.6 * mean:.1f} km/h"
+    return (
+        f"speed channel {track.name!r} ({track.original_unit}): {valid} valid of "
+        f"{track.samples} values, mean {shown}"
+    )
+
+
+def _cmd_inspect(args: argparse.Namespace) -> int:
+    recording = _read_with_keys(args)
+    signals = recording.signals
+    fmt = recording.format
     if args.json:
         doc = {
             "file": str(args.file),
@@ -190,12 +227,14 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
                     "duration": s.duration,
                     "unit": s.unit,
                     "quantity": s.quantity,
-                    "meta": s.meta,
+                    "meta": {k: v for k, v in s.meta.items() if k != "speed_channel"},
+                    "history": [step.to_dict() for step in s.history],
                     "min": float(s.data.min()),
                     "max": float(s.data.max()),
                 }
                 for s in signals
             ],
+            "speed_channel": None if recording.speed is None else recording.speed.to_dict(),
         }
         _print_json(doc)
         return EXIT_OK
@@ -212,6 +251,7 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
             f"{s.data.min():.4g}",
             f"{s.data.max():.4g}",
             _fmt(s.meta.get("clipped_samples")),
+            _fmt(s.meta.get("saturation", {}).get("samples")),
         ]
         for s in signals
     ]
@@ -228,14 +268,55 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
             "min",
             "max",
             "clipped",
+            "flat top",
         ],
         sys.stdout,
     )
-    header = signals[0].meta.get("header")
+    line = _speed_line(recording)
+    if line:
+        print(line)
+    for s in signals:
+        for step in s.history:
+            params = ", ".join(f"{k}={v}" for k, v in step.params.items())
+            print(f"{s.name}: {step.name}: {params}")
+    header = signals[0].meta.get("header") if signals else None
     if header:
         print("header:")
         for key, value in header.items():
             print(f"  {key} = {value}")
+    return EXIT_OK
+
+
+def _cmd_events(args: argparse.Namespace) -> int:
+    from validate.campaign.drive import drive_events
+
+    recording = _read_with_keys(args)
+    found = drive_events(recording, args.channel)
+    if args.json:
+        _print_json({"file": str(args.file), "format": recording.format, **found.to_dict()})
+        return EXIT_OK
+    print(
+        f"{args.file}: channel {found.channel!r}, {found.fs:g} Hz, {found.duration:.1f} s: "
+        f"{len(found.events)} event(s) above {found.threshold:.3g} m/s^2 (noise floor "
+        f"{found.noise_floor:.3g}); times in s from the first sample, as [[runs]] start/end"
+    )
+    rows = [
+        [
+            str(e.number),
+            f"{e.onset:.2f}",
+            f"{e.end:.2f}",
+            f"{e.peak_time:.2f}",
+            f"{e.peak:.3g}",
+            f"{e.dominant_frequency:.2f}",
+            _fmt(e.speed_kmh, ".1f"),
+        ]
+        for e in found.events
+    ]
+    _table(
+        rows,
+        ["event", "onset", "end", "peak at", "peak [m/s^2]", "dominant [Hz]", "speed [km/h]"],
+        sys.stdout,
+    )
     return EXIT_OK
 
 
@@ -576,12 +657,21 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="one JSON document for scripts")
     p.set_defaults(func=_cmd_status)
 
-    p = sub.add_parser("inspect", parents=[common], help="what an exported file holds")
+    reader = _reader_flags()
+    p = sub.add_parser("inspect", parents=[common, reader], help="what an exported file holds")
     p.add_argument("file", metavar="FILE")
-    p.add_argument("--format", choices=sorted(_formats()), help="skip format sniffing")
-    p.add_argument("--unit", help="unit of CSV channels whose header gives none")
     p.add_argument("--json", action="store_true", help="one JSON document for scripts")
     p.set_defaults(func=_cmd_inspect)
+
+    p = sub.add_parser(
+        "events",
+        parents=[common, reader],
+        help="the events of a recording (a long drive): onset, end, peak, frequency, speed",
+    )
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--channel", help="the channel (default: vertical with --axes, or the only one)")
+    p.add_argument("--json", action="store_true", help="one JSON document for scripts")
+    p.set_defaults(func=_cmd_events)
 
     p = sub.add_parser(
         "simulate", parents=[common], help="simulate the model over the bump at given speeds"
@@ -702,6 +792,29 @@ def _parser() -> argparse.ArgumentParser:
         help="compare N runs at once in worker processes (same results)",
     )
     p.set_defaults(func=_cmd_uncertainty)
+    return parser
+
+
+def _reader_flags() -> argparse.ArgumentParser:
+    """The reader keys of ``[[runs]]`` as flags (``inspect``, ``events``)."""
+    parser = argparse.ArgumentParser(add_help=False)
+    g = parser.add_argument_group("reader keys (as in [[runs]])")
+    g.add_argument("--format", choices=sorted(_formats()), help="skip format sniffing")
+    g.add_argument("--unit", help="unit of CSV channels whose header gives none")
+    g.add_argument("--units", metavar="NAME=UNIT,...", help="unit per CSV column")
+    g.add_argument("--time-column", metavar="NAME", help="the CSV time column (default: first)")
+    g.add_argument(
+        "--time-format",
+        metavar="FORMAT",
+        help="s, ms, unix (seconds since 1970) or a strptime pattern such as %%H:%%M:%%S:%%f",
+    )
+    g.add_argument("--axes", metavar="X,Y,Z", help="build the channel 'vertical' from three axes")
+    g.add_argument("--resample", type=float, metavar="FS", help="irregular stamps onto FS Hz")
+    g.add_argument("--max-gap", type=float, metavar="S", help="longest pause allowed (1 s)")
+    g.add_argument("--start", type=float, metavar="S", help="window start, s from the first sample")
+    g.add_argument("--end", type=float, metavar="S", help="window end, s from the first sample")
+    g.add_argument("--speed-channel", metavar="NAME", help="a speed channel (mean per event)")
+    g.add_argument("--speed-unit", metavar="UNIT", help="its unit when the file gives none")
     return parser
 
 

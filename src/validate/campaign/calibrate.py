@@ -386,6 +386,13 @@ def calibrate(
         msg = f"max_nfev must be a positive integer, got {max_nfev!r}"
         raise ValidateError(msg)
     manifest = load_manifest(campaign_dir)
+    if manifest.model.graph is not None:
+        msg = (
+            f"{manifest.path}: [model] bond_graph: calibration fits the built-in quarter car's "
+            "[vehicle] parameters; fitting a bond graph's parameters is not available yet "
+            "(vary them in [model.parameters] or declare their uncertainty in [uncertainty])"
+        )
+        raise CampaignError(msg)
     if manifest.tire != "linear":
         msg = (
             f"{manifest.path}: calibration fits the linear quarter car, but [model] tire = "

@@ -27,6 +27,7 @@ import pandas as pd
 from validate._version import __version__
 from validate.campaign.calibrate_result import CALIBRATED_NAME
 from validate.campaign.compare_run import compare_run
+from validate.campaign.compared_model import model_name
 from validate.campaign.input_uncertainty import InputUncertainty, input_uncertainty
 from validate.campaign.manifest import Manifest, load_manifest
 from validate.campaign.results import (
@@ -38,7 +39,7 @@ from validate.campaign.results import (
     RunComparison,
     SpeedGroup,
 )
-from validate.campaign.sections import COMPARED_QUANTITY
+from validate.campaign.sections import COMPARED_QUANTITY, DEFAULT_OUTPUT
 from validate.campaign.simulated import condition, simulated_signal
 from validate.campaign.store import SignalRecord, Store, load_signal
 from validate.errors import CampaignError, ValidateError
@@ -119,6 +120,9 @@ def compare(
         created_at=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
         command=command,
         tire=manifest.tire,
+        model=model_name(manifest),
+        graph=manifest.model.graph,
+        model_output=manifest.model.output,
         calibrated=calibrated,
         input_uncertainty=inputs,
     )
@@ -162,7 +166,7 @@ def _calibrated(
 ) -> CalibratedComparison | None:
     """The runs compared again with the quarter car of ``calibrated.toml``, if there is one."""
     found = load_calibrated(manifest)
-    if found is None:
+    if found is None or manifest.model.graph is not None:  # it holds a quarter car
         return None
     path, vehicle = found
     runs = compare_runs(_with_vehicle(manifest, vehicle), tasks, jobs=jobs, progress=None)
@@ -360,6 +364,7 @@ def _conditioned_peak(
     *,
     sensor: tuple[float, float] | None = None,
     track: Track = "both",
+    output: str = DEFAULT_OUTPUT,
 ) -> float:
     """max |a| of a simulation conditioned by the campaign's chain, over the compared window."""
     proc = manifest.processing
@@ -372,16 +377,24 @@ def _conditioned_peak(
         duration=proc["window_post"],
         sensor=sensor,
         track=track,
+        output=output,
     )
     return float(np.max(np.abs(condition(sim, proc["chain"]).data)))
+
+
+def _model_peak(manifest: Manifest, speed_kmh: float, fs: float) -> float:
+    """:func:`_conditioned_peak` of the compared model (the quarter car, or the bond graph's
+    ``[model] output``)."""
+    return _conditioned_peak(
+        manifest, manifest.compared_model, speed_kmh, fs, output=manifest.model.output
+    )
 
 
 def _numerical_uncertainty(manifest: Manifest, run: RunComparison) -> float:
     """|peak at fs - peak at 2 fs| of the conditioned simulation: the discretisation's share
     (the solution is exact for the held input; what remains is the output sampling)."""
     coarse, fine = (
-        _conditioned_peak(manifest, manifest.quarter_car, run.speed_used_kmh, fs)
-        for fs in (run.raw.fs, 2 * run.raw.fs)
+        _model_peak(manifest, run.speed_used_kmh, fs) for fs in (run.raw.fs, 2 * run.raw.fs)
     )
     return abs(coarse - fine)
 
@@ -407,7 +420,7 @@ def _references(manifest: Manifest, runs: list[RunComparison]) -> tuple[Referenc
                     track=spec.bump_track,
                 )
             elif r.model != "full":
-                model_value = _conditioned_peak(manifest, manifest.quarter_car, r.speed_kmh, fs)
+                model_value = _model_peak(manifest, r.speed_kmh, fs)
         except ValidateError:
             model_value = None
         written = {k: v for k, v in dataclasses.asdict(r).items() if k != "model"}
@@ -436,7 +449,9 @@ def _trend(manifest: Manifest, runs: list[RunComparison]) -> pd.DataFrame:
             return math.nan
 
     columns: dict[str, Any] = {"speed_kmh": grid}
-    columns["quarter_car"] = [peak(manifest.quarter_car, float(v)) for v in grid]
+    columns["quarter_car"] = [  # the compared model's curve (a bond graph's, with [model])
+        peak(manifest.compared_model, float(v), output=manifest.model.output) for v in grid
+    ]
     if manifest.full_car is not None:
         spec = manifest.full_car
         columns["full_car"] = [

@@ -16,7 +16,9 @@ from typing import Any
 import numpy as np
 
 from validate.axle import AxleDelay
+from validate.campaign.compared_model import eigen_model, lift_off, model_name, model_tire
 from validate.campaign.manifest import Manifest, RunSpec
+from validate.campaign.record_checks import channel_speed_kmh, record_warnings
 from validate.campaign.results import (
     AlignedWindows,
     ComparedRun,
@@ -33,7 +35,6 @@ from validate.errors import ProcessingError, ValidateError
 from validate.events import Event, detect_events, event_peaks
 from validate.metric_table import MetricInput, MetricResults, evaluate_metrics, failed_criteria
 from validate.metrics import Alignment, align
-from validate.model import state_space, tire_lift_off
 from validate.modes import model_modes
 from validate.signal import Signal, Step
 
@@ -51,7 +52,7 @@ class _NotCompared(Exception):
         self.why = why
 
 
-def _record_warnings(raw: Signal) -> list[str]:
+def _record_warnings(raw: Signal, manifest: Manifest) -> list[str]:
     warnings = []
     if raw.meta.get("clipped_samples"):
         warnings.append(
@@ -60,6 +61,7 @@ def _record_warnings(raw: Signal) -> list[str]:
         )
     if raw.unit != "m/s^2":
         warnings.append(f"channel unit is {raw.unit!r}, not m/s^2")
+    warnings.extend(record_warnings(raw, manifest.quarter_car))
     return warnings
 
 
@@ -98,7 +100,8 @@ def detect(raw: Signal, manifest: Manifest, warnings: list[str]) -> tuple[Detect
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class _Aligner:
-    """Simulates the quarter car at a speed and aligns it with the measured event.
+    """Simulates the compared model (the quarter car, or ``[model] bond_graph``) at a speed
+    and aligns it with the measured event.
 
     The simulation is sampled like the raw record (``fs_sim``) and goes through the same
     chain, so both conditioned signals share the conditioned rate (a resample step changes it):
@@ -153,13 +156,14 @@ class _Aligner:
         either way). Returns the conditioned simulation, its DataFrame and the alignment."""
         proc = self.manifest.processing
         sim_raw, frame = simulated_signal(
-            self.manifest.quarter_car,
+            self.manifest.compared_model,
             self.manifest,
             speed,
             self.fs_sim,
             pre=self.pre,
             duration=self.duration,
             unilateral_tire=self.tire == "unilateral",
+            output=self.manifest.model.output,
         )
         sim = condition(sim_raw, proc["chain"])
         if not np.isclose(sim.fs, self.conditioned.fs, rtol=1e-9, atol=0.0):
@@ -196,17 +200,29 @@ class _Aligner:
 
 
 def speed_and_align(
-    manifest: Manifest, run: RunSpec, aligner: _Aligner, warnings: list[str]
+    manifest: Manifest,
+    run: RunSpec,
+    aligner: _Aligner,
+    warnings: list[str],
+    event: Event | None = None,
 ) -> tuple[SpeedEstimate, Signal, Any, Alignment]:
-    """Stage 2 and 3: the run's speed (full-car fit, or the rear-axle hit's delay), and the
-    simulation at the speed used, aligned with the record."""
+    """Stage 2 and 3: the run's speed (the speed channel's mean over ``event``, the full-car
+    fit, or the rear-axle hit's delay), and the simulation at the speed used, aligned with the
+    record. A speed channel's speed is used like ``speed_source = "measured"``."""
     proc = manifest.processing
     sim, frame, alignment = aligner(run.speed_kmh)
     delay = None
     method = "none"
     speed_measured: float | None = None
     speed_u: float | None = None
-    if manifest.full_car is not None:
+    channel = (
+        None
+        if event is None
+        else channel_speed_kmh(aligner.conditioned, event.onset, event.end, warnings)
+    )
+    if channel is not None:
+        speed_measured, method = channel, "speed channel"
+    elif manifest.full_car is not None:
         fitted = full_car_speed(
             run.speed_kmh,
             manifest,
@@ -231,7 +247,7 @@ def speed_and_align(
             delay = rear_axle_delay(run.speed_kmh, manifest, alignment, []) or delay
         speed_measured, method = delay.speed_kmh, "axle hits"
     speed_used = run.speed_kmh
-    if proc["speed_source"] == "measured":
+    if proc["speed_source"] == "measured" or method == "speed channel":
         if speed_measured is None:
             warnings.append(
                 "speed_source = 'measured' but the rear-axle hit is not seen "
@@ -264,8 +280,7 @@ def _finite_or_none(value: float) -> float | None:
 
 def _lifts_off(frame: Any, manifest: Manifest, window_end: float) -> bool:
     """Whether the quarter car's tire leaves the road before ``window_end`` s after the bump."""
-    lift = tire_lift_off(frame, manifest.quarter_car)
-    return any(start < window_end for start, _ in lift.intervals)
+    return any(start < window_end for start, _ in lift_off(manifest, frame).intervals)
 
 
 def _windows(
@@ -329,8 +344,7 @@ def free_decay_start(
     driven = (speed.measured_kmh or speed.used_kmh) / 3.6
     if manifest.wheelbase is not None and manifest.wheelbase / driven < window_end:
         start = max(start, (manifest.wheelbase + extent) / driven)
-    lift = tire_lift_off(frame, manifest.quarter_car)
-    return max([start, *(end for _, end in lift.intervals)])
+    return max([start, *(end for _, end in lift_off(manifest, frame).intervals)])
 
 
 def measure(
@@ -361,7 +375,7 @@ def measure(
         phase_assessed=run.bump_time is not None,
         t0=windows.measured.t0,
         free_decay_start=decay_start,
-        model_modes=model_modes(state_space(manifest.quarter_car)),
+        model_modes=() if (eigen := eigen_model(manifest)) is None else model_modes(eigen),
         record=None if record is None else record.data,
         exposure_s=run.exposure_s,
     )
@@ -384,15 +398,15 @@ def model_extras(
 ) -> ModelExtras:
     """Stage 5: the quarter car's tire contact, the event peaks of both windows and, when
     configured, the full car's response on the same window."""
-    tire = "unilateral" if frame.attrs.get("unilateral_tire") else "linear"
-    lift = tire_lift_off(frame, manifest.quarter_car)
+    tire = model_tire(manifest, frame)
+    lift = lift_off(manifest, frame, warnings)
     window_end = windows.measured.t0 + windows.measured.npts / windows.measured.fs
     assumptions: tuple[str, ...] = ()
     if tire == "linear" and lift.lifted:
         inside = [a for a, _ in lift.intervals if a < window_end]
         where = "inside" if inside else "after"
         warnings.append(
-            f"tire lift-off in the quarter car at {speed.used_kmh:.1f} km/h (dynamic "
+            f"tire lift-off in the {model_name(manifest)} at {speed.used_kmh:.1f} km/h (dynamic "
             f"unloading {lift.peak_force:.0f} N > static load {lift.static_load:.0f}"
             f" N) {where} the compared window: the linear model is outside its assumptions"
         )
@@ -446,7 +460,7 @@ def compare_run(
     Never raises for a run that cannot be compared (no event, window outside the record):
     the result then holds the stages it passed and a warning that says why.
     """
-    warnings = _record_warnings(raw)
+    warnings = _record_warnings(raw, manifest)
     weighting = manifest.processing["comfort_weighting"]
     if run.axis and run.axis not in WEIGHTING_AXES[weighting]:
         warnings.append(
@@ -475,7 +489,7 @@ def compare_run(
             manifest, detected, event, fs_sim=raw.fs, bump_time=run.bump_time
         )
         try:
-            speed, sim, frame, alignment = speed_and_align(manifest, run, aligner, warnings)
+            speed, sim, frame, alignment = speed_and_align(manifest, run, aligner, warnings, event)
         except ValidateError as exc:
             raise _NotCompared(f"not compared: {exc}") from exc
         windows, align_step = _windows(manifest, aligner, speed, sim, alignment, warnings)

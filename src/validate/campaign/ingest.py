@@ -28,6 +28,7 @@ from pathlib import Path
 
 from validate._version import __version__
 from validate.campaign.manifest import Manifest, RunSpec, load_manifest
+from validate.campaign.recording import Recording, read_recording
 from validate.campaign.store import (
     Store,
     StoreLock,
@@ -171,9 +172,11 @@ def raw_file_kind(path: Path) -> str:
 
 
 def reader_options(run: RunSpec) -> dict[str, object]:
-    """The options an ingest passes to the reader for ``run``: part of the ingest key, so a
-    change of any of them makes a new version."""
-    return {"unit": run.unit} if run.unit else {}
+    """The reader keys of ``run`` that differ from the defaults (:meth:`ReaderKeys.options
+    <validate.campaign.run_keys.ReaderKeys.options>`: ``unit``, ``time_format``, ``axes``,
+    ``resample``, ``start``, ...): part of the ingest key, so a change of any of them makes a
+    new version."""
+    return run.reader.options()
 
 
 def _options_json(options: dict[str, object]) -> str:
@@ -198,26 +201,34 @@ def _now() -> str:
     return dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
 
 
-def _select(run: RunSpec, signals: list[Signal]) -> int:
-    names = [s.name for s in signals]
+def _select(run: RunSpec, recording: Recording) -> Signal:
+    """The signal the run stores: its ``channel``, or the file's only one."""
+    names = [s.name for s in recording.signals]
     if run.channel is None:
-        if len(signals) == 1:
-            return 0
+        if len(names) == 1:
+            return recording.signals[0]
         msg = (
-            f"{run.path}: holds {len(signals)} channels ({', '.join(map(repr, names))}); "
+            f"{run.path}: holds {len(names)} channels ({', '.join(map(repr, names))}); "
             f"name one with channel = ... in run {run.id!r}"
         )
         raise CampaignError(msg)
-    if run.channel not in names:
+    known = list(recording.channels)
+    if run.channel not in known:
         msg = (
             f"{run.path}: no channel {run.channel!r} (run {run.id!r}); the file holds "
-            f"{', '.join(map(repr, names))}"
+            f"{', '.join(map(repr, known))}"
         )
         raise CampaignError(msg)
-    if names.count(run.channel) > 1:
-        msg = f"{run.path}: channel name {run.channel!r} appears {names.count(run.channel)} times"
+    if known.count(run.channel) > 1:
+        msg = f"{run.path}: channel name {run.channel!r} appears {known.count(run.channel)} times"
         raise CampaignError(msg)
-    return names.index(run.channel)
+    if run.channel == run.reader.speed_channel:
+        msg = (
+            f"{run.path}: channel {run.channel!r} is the run's speed_channel (run {run.id!r}); "
+            "choose the acceleration channel"
+        )
+        raise CampaignError(msg)
+    return recording.signal(run.channel)
 
 
 def _check_raw_file(run: RunSpec) -> None:
@@ -342,9 +353,9 @@ def _prepare(
         return None
     if fmt is None:
         msg = f"{run.path}: not a known export format (run {run.id!r}); set format = ..."
-        read(run.path, format=None, **options)  # raises the reader's own, more precise reason
+        read(run.path)  # raises the reader's own, more precise reason
         raise IngestError(msg)
-    signals = read(run.path, format=fmt, **options)
+    recording = read_recording(run.path, run.reader, format=fmt, select=run.channel, reader=read)
     after = run.path.stat()
     # the hash again: a rewrite within the mtime granularity keeps size and mtime
     if (after.st_size, after.st_mtime_ns) != (before.st_size, before.st_mtime_ns) or (
@@ -352,9 +363,9 @@ def _prepare(
     ):
         msg = f"{run.path}: the file changed while it was read (run {run.id!r}); ingest again"
         raise IngestError(msg)
-    position = _select(run, signals)
-    signal = signals[position]
-    del signals  # only the selected channel is stored
+    signal = _select(run, recording)
+    position = recording.position(signal.name)
+    del recording  # only the selected channel is stored
     if repair and latest is not None:
         version, final = latest.version, latest.selected.file
     else:

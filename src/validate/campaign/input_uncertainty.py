@@ -248,7 +248,7 @@ def uncertain_inputs(
     if spec is not None:
         if spec.from_calibrated:
             inputs, correlation = _calibration(manifest)
-        keys = uncertainty_keys(manifest.road.type)
+        keys = uncertainty_keys(manifest.road.type, manifest.model.graph)
         for declared in spec.parameters:
             if any(p.name == declared.name for p in inputs):
                 msg = (
@@ -257,9 +257,11 @@ def uncertain_inputs(
                 )
                 raise CampaignError(msg)
             p = keys[declared.name]
+            graph = manifest.model.graph
+            model_values = manifest.vehicle if graph is None else graph.parameters
             value = float(
-                manifest.vehicle[p.name]
-                if p.name in manifest.vehicle
+                model_values[p.name]
+                if p.name in model_values
                 else getattr(manifest.road_model, p.name)
             )
             u = declared.standard(value)
@@ -326,12 +328,16 @@ def peak_model(
     pre = proc["window_pre"]
     duration = simulation_duration(proc)
     columns = {p.name: i for i, p in enumerate(inputs)}
-    vehicle_keys = [k for k in manifest.vehicle if k in columns]
+    graph = manifest.model.graph
+    output = manifest.model.output
+    vehicle_keys = [
+        k for k in (manifest.vehicle if graph is None else graph.parameters) if k in columns
+    ]
     road_keys = [p.name for p in type(manifest.road_model).parameters() if p.name in columns]
     nominal_gain = manifest.sensor.sensitivity if manifest.sensor is not None else 1.0
     sweeps: dict[float, list[int]] = {}
     for j, case in enumerate(cases):
-        if case.tire == "linear":
+        if case.tire == "linear" or graph is not None:  # a graph sweeps its own contact too
             sweeps.setdefault(case.fs, []).append(j)
 
     def peak(acceleration: np.ndarray, case: PeakCase, speed: float) -> float:
@@ -339,7 +345,7 @@ def peak_model(
             acceleration,
             case.fs,
             pre=pre,
-            model="QuarterCarParams",
+            model="QuarterCarParams" if graph is None else graph.name,
             speed_kmh=speed,
             duration=duration,
             sensor=manifest.sensor,
@@ -350,16 +356,19 @@ def peak_model(
         out = np.empty((x.shape[0], len(cases)))
         for i, row in enumerate(x):
             try:
-                params = replace(
-                    manifest.quarter_car, **{k: float(row[columns[k]]) for k in vehicle_keys}
+                values = {k: float(row[columns[k]]) for k in vehicle_keys}
+                params: Any = (
+                    replace(manifest.quarter_car, **values)
+                    if graph is None
+                    else graph.with_parameters(values)
                 )
                 road: Any = manifest.road_model  # every registered road is a dataclass
                 if road_keys:
                     road = replace(road, **{k: float(row[columns[k]]) for k in road_keys})
             except ValidateError as exc:
-                values = ", ".join(f"{p.name} = {row[j]:.4g}" for j, p in enumerate(inputs))
+                sample = ", ".join(f"{p.name} = {row[j]:.4g}" for j, p in enumerate(inputs))
                 msg = (
-                    f"{manifest.path}: [uncertainty]: a sample of the inputs ({values}) leaves "
+                    f"{manifest.path}: [uncertainty]: a sample of the inputs ({sample}) leaves "
                     f"the model's range ({exc}); give such an input dist = 'lognormal' or a "
                     "smaller u"
                 )
@@ -372,12 +381,17 @@ def peak_model(
             ]
             for fs, members in sweeps.items():
                 rows = simulate_sweep(
-                    params, road, [speeds[j] for j in members], fs=fs, duration=duration
+                    params,
+                    road,
+                    [speeds[j] for j in members],
+                    fs=fs,
+                    duration=duration,
+                    output=output,
                 )
                 for acc, j in zip(rows, members, strict=True):
                     out[i, j] = peak(acc, cases[j], speeds[j])
             for j, case in enumerate(cases):
-                if case.tire != "linear":
+                if case.tire != "linear" and graph is None:
                     frame = simulate(
                         params,
                         road,

@@ -16,8 +16,10 @@ from pathlib import Path
 from typing import Any
 
 from validate.campaign._checks import build, check_keys, fail, inside, number, string, table
+from validate.campaign.run_keys import NO_KEYS, READER_KEYS, ReaderKeys, parse_run_keys
 from validate.campaign.sections import (
     FullCarSpec,
+    ModelSpec,
     ReferenceSpec,
     RoadSpec,
     parameter_value,
@@ -39,6 +41,9 @@ from validate.sensor import SensorSpec
 
 __all__ = ["MANIFEST_NAME", "Manifest", "RunSpec", "load_manifest"]
 
+NO_MODEL = ModelSpec()
+"""``[model]`` left out: the built-in quarter car with the linear tire."""
+
 MANIFEST_NAME = "campaign.toml"
 
 _NAME = re.compile(r"[a-z0-9_-]+")
@@ -55,6 +60,7 @@ _RUN_KEYS = {
     "bump_time",
     "axis",
     "exposure_s",
+    *READER_KEYS,
 }
 _SECTIONS = {
     "campaign",
@@ -106,6 +112,9 @@ class RunSpec:
         The exposure the record represents, s (within :data:`~validate.comfort.EXPOSURE_S`):
         the whole-exposure comfort values scale the record's VDV to it
         (:func:`~validate.comfort.evaluate_exposure`). None: the record is the exposure.
+    reader : ReaderKeys
+        How to read the raw file (:mod:`validate.campaign.run_keys`: time column and format,
+        units, axes, resample, max_gap, start/end, speed channel; ``unit`` as above).
     """
 
     id: str
@@ -119,6 +128,7 @@ class RunSpec:
     bump_time: float | None = None
     axis: str = ""
     exposure_s: float | None = None
+    reader: ReaderKeys = NO_KEYS
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -151,6 +161,14 @@ class Manifest:
     TIRES` (``linear``, the thesis' model, by default)."""
     uncertainty: UncertaintySpec | None = None
     """``[uncertainty]``: the declared input uncertainties (None: u_input not assessed)."""
+    model: ModelSpec = NO_MODEL
+    """``[model]``: the bond graph validated instead of the quarter car, and its output."""
+
+    @property
+    def compared_model(self) -> Any:
+        """What the runs are compared with: ``[model] bond_graph`` when given, else the quarter
+        car of ``[vehicle]``."""
+        return self.model.graph if self.model.graph is not None else self.quarter_car
 
     def run(self, run_id: str) -> RunSpec:
         """Return the run with id ``run_id``."""
@@ -293,6 +311,7 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
                 path=resolved,
                 bump_time=bump_time,
                 exposure_s=exposure,
+                reader=parse_run_keys(path, where, entry),
                 **optional,
             )
         )
@@ -300,6 +319,7 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
     if wheelbase is None and full_car is not None:
         wheelbase = full_car.params.wheelbase
     processing = parse_processing(path, doc.get("processing", {}))
+    model = parse_model(path, doc.get("model", {}), root)
     if processing["window_end"] == "rear_axle" and wheelbase is None:
         raise fail(
             path,
@@ -321,10 +341,13 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
         references=parse_references(path, doc.get("reference", [])),
         full_car=full_car,
         wheelbase=wheelbase,
-        tire=parse_model(path, doc.get("model", {}))["tire"],
+        tire=model.tire,
+        model=model,
         sensor=parse_sensor(path, doc["sensor"]) if "sensor" in doc else None,
         uncertainty=(
-            parse_uncertainty(path, doc["uncertainty"], road.type) if "uncertainty" in doc else None
+            parse_uncertainty(path, doc["uncertainty"], road.type, model.graph)
+            if "uncertainty" in doc
+            else None
         ),
     )
 

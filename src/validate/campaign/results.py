@@ -413,6 +413,12 @@ class CampaignComparison:
     command: str = ""
     tire: str = "linear"
     """``[model] tire`` of the quarter car (:data:`~validate.campaign.sections.TIRES`)."""
+    model: str = "quarter car"
+    """The compared model: ``quarter car``, or ``bond graph NAME`` (``[model] bond_graph``)."""
+    graph: Any = None
+    """The :class:`~validate.bondgraph.BondGraph` compared (None: the quarter car)."""
+    model_output: str = "sprung_acceleration"
+    """The model output compared with the measured channel."""
     calibrated: CalibratedComparison | None = None
     """Present when ``calibrated.toml`` (from ``validate calibrate --write``) lies beside the
     manifest: the report then shows nominal and calibrated results side by side."""

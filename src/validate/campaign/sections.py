@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from validate.bondgraph import BUILTIN_PREFIX, BondGraph, load_bond_graph
 from validate.campaign._checks import build, check_keys, fail, inside, number, string, table
 from validate.chain import validate_chain
 from validate.errors import ValidateError
@@ -25,12 +26,14 @@ __all__ = [
     "ACCEPTANCE_KEYS",
     "COMPARED_QUANTITY",
     "DEFAULT_CHAIN",
+    "DEFAULT_OUTPUT",
     "DEFAULT_PROCESSING",
     "RECORD_TIME_STEPS",
     "SENSOR_KEYS",
     "TIRES",
     "WINDOW_ENDS",
     "FullCarSpec",
+    "ModelSpec",
     "ReferenceSpec",
     "RoadSpec",
     "parameter_value",
@@ -341,15 +344,86 @@ where it would leave the road inside the compared window is ``outside_validity``
 and unilateral for a run where the linear tire would leave the road in the window)."""
 
 
-def parse_model(path: Path, value: Any) -> dict[str, Any]:
-    """``[model]``: ``tire`` (one of :data:`TIRES`, default ``linear``)."""
+DEFAULT_OUTPUT = "sprung_acceleration"
+"""The model output compared with the measured channel unless ``[model] output`` says."""
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class ModelSpec:
+    """``[model]``: the quarter car's tire, or the bond graph validated instead of it.
+
+    Attributes
+    ----------
+    tire : str
+        One of :data:`TIRES` (the built-in quarter car's tire).
+    bond_graph : str
+        ``bond_graph`` as written (a file inside the campaign or ``builtin:NAME``); empty: the
+        built-in quarter car of ``[vehicle]``.
+    graph : BondGraph or None
+        The loaded graph with ``[model.parameters]`` applied.
+    output : str
+        The model output compared with the measured channel.
+    """
+
+    tire: str = "linear"
+    bond_graph: str = ""
+    graph: BondGraph | None = None
+    output: str = DEFAULT_OUTPUT
+
+
+def parse_model(path: Path, value: Any, root: Path | None = None) -> ModelSpec:
+    """``[model]``: ``tire`` (one of :data:`TIRES`, default ``linear``), or ``bond_graph`` (a
+    file inside the campaign folder, or ``builtin:NAME`` of
+    :data:`validate.bondgraph.BUILTIN_MODELS`) with ``output`` (default
+    :data:`DEFAULT_OUTPUT`) and ``[model.parameters]`` overrides of the graph's parameters.
+
+    Raises
+    ------
+    ManifestError
+        Unknown keys, a tire other than linear with a bond graph (the graph models its own
+        contact: ``unilateral = true`` on the tire's C), a file outside the campaign, any
+        refusal of the graph (its one-line message), an unknown parameter or output.
+    """
     where = "[model]"
     section = table(path, where, value)
-    check_keys(path, where, section, ("tire",))
+    check_keys(path, where, section, ("tire", "bond_graph", "output", "parameters"))
     tire = string(path, where, "tire", section.get("tire", "linear"))
     if tire not in TIRES:
         raise fail(path, where, f"tire must be one of {', '.join(TIRES)}, found {tire!r}")
-    return {"tire": tire}
+    if "bond_graph" not in section:
+        for key in ("output", "parameters"):
+            if key in section:
+                raise fail(path, where, f"{key} needs bond_graph (the model it belongs to)")
+        return ModelSpec(tire=tire)
+    if tire != "linear":
+        raise fail(
+            path,
+            where,
+            f"tire = {tire!r} is for the built-in quarter car; a bond graph models its own "
+            "contact (unilateral = true on the tire's C element)",
+        )
+    source = string(path, where, "bond_graph", section["bond_graph"])
+    overrides = table(path, f"{where} parameters", section.get("parameters", {}))
+    for key, v in overrides.items():
+        number(path, f"{where} parameters", key, v, positive=False)
+    if source.startswith(BUILTIN_PREFIX):
+        target: str | Path = source
+    else:
+        target = inside(path, root or path.parent, where, source)
+    try:
+        graph = load_bond_graph(target, parameters=overrides or None)
+    except ValidateError as exc:
+        raise fail(path, f"{where} bond_graph {source!r}", str(exc)) from None
+    unknown = sorted(set(overrides) - set(graph.parameters))
+    if unknown:
+        known = ", ".join(graph.parameters)
+        raise fail(path, f"{where} parameters", f"unknown {unknown} (the graph has {known})")
+    output = string(path, where, "output", section.get("output", DEFAULT_OUTPUT))
+    if output not in graph.outputs:
+        raise fail(
+            path, where, f"output {output!r} is not one of the graph's: {', '.join(graph.outputs)}"
+        )
+    return ModelSpec(tire=tire, bond_graph=source, graph=graph, output=output)
 
 
 SENSOR_KEYS = tuple(f.name for f in dataclasses.fields(SensorSpec))

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from validate.campaign.manifest import Manifest
+from validate.campaign.sections import DEFAULT_OUTPUT
 from validate.chain import apply_chain
 from validate.model import simulate
 from validate.model.simulation import Track
@@ -121,10 +122,12 @@ def simulated_signal(
     sensor: tuple[float, float] | None = None,
     track: Track = "both",
     unilateral_tire: bool = False,
+    output: str = DEFAULT_OUTPUT,
 ) -> tuple[Signal, Any]:
-    """Simulate a run over the campaign's road and return the sensor acceleration as a
+    """Simulate a run over the campaign's road and return the model's ``output`` as a
     :func:`simulated_record` (through the campaign's ``[sensor]`` chain), plus the full
-    simulation DataFrame (for the tire-contact check).
+    simulation DataFrame (for the tire-contact check). ``params`` is a vehicle parameter object
+    or a bond graph (``manifest.compared_model``).
     ``unilateral_tire``: the quarter car's tire may leave the road
     (:func:`validate.model.simulate_unilateral`)."""
     frame = simulate(
@@ -138,10 +141,10 @@ def simulated_signal(
         unilateral_tire=unilateral_tire,
     )
     signal = simulated_record(
-        frame["sprung_acceleration"].to_numpy(),
+        frame[output].to_numpy(),
         fs,
         pre=pre,
-        model=type(params).__name__,
+        model=getattr(params, "name", type(params).__name__),
         speed_kmh=speed_kmh,
         duration=duration,
         sensor=manifest.sensor,

@@ -96,10 +96,15 @@ class UncertaintySpec:
     from_calibrated: bool = False
 
 
-def uncertainty_keys(road_type: str) -> dict[str, Parameter]:
-    """The model parameters ``[uncertainty]`` may name for a road type: the quarter car's and
-    the road's numeric ones (their names are distinct; ValueError if a road reuses one)."""
-    vehicle = {p.name: p for p in QuarterCarParams.parameters()}
+def uncertainty_keys(road_type: str, graph: Any = None) -> dict[str, Parameter]:
+    """The model parameters ``[uncertainty]`` may name for a road type: the quarter car's (or,
+    with ``[model] bond_graph``, the graph's ``[parameters]``, SI) and the road's numeric ones
+    (their names must be distinct; ValueError, or for a graph ManifestError, if one clashes)."""
+    vehicle = (
+        {p.name: p for p in QuarterCarParams.parameters()}
+        if graph is None
+        else {name: Parameter(name=name, quantity=f"parameter {name}") for name in graph.parameters}
+    )
     road = {p.name: p for p in ROADS[road_type].parameters() if p.kind == "number"}
     clash = set(vehicle) & set(road)
     if clash:  # a road type declared a [vehicle] name: the table could not tell them apart
@@ -139,7 +144,7 @@ def _declared(path: Path, key: str, value: Any, *, allow_measured: bool) -> Any:
     return DeclaredUncertainty(name=key, u=u, dist=dist)
 
 
-def parse_uncertainty(path: Path, value: Any, road_type: str) -> UncertaintySpec:
+def parse_uncertainty(path: Path, value: Any, road_type: str, graph: Any = None) -> UncertaintySpec:
     """``[uncertainty]``: see the module docstring.
 
     Raises
@@ -151,7 +156,10 @@ def parse_uncertainty(path: Path, value: Any, road_type: str) -> UncertaintySpec
     """
     where = "[uncertainty]"
     section = table(path, where, value)
-    keys = uncertainty_keys(road_type)
+    try:
+        keys = uncertainty_keys(road_type, graph)
+    except ValueError as exc:
+        raise fail(path, where, str(exc)) from None
     check_keys(path, where, section, {*keys, SPEED_KEY, _FROM_KEY})
     if not section:
         raise fail(path, where, "is empty: declare at least one uncertainty or remove the table")

@@ -1,164 +1,32 @@
-"""Pieces the readers share: sample-rate rounding, numeric-table loading, clipping checks."""
+"""Pieces the readers share: numeric-table loading (and, re-exported, the number parsing of
+:mod:`validate.io._numbers` and the clipping checks of :mod:`validate.io._clipping`)."""
 
 from __future__ import annotations
 
 import math
 import os
-import re
 from collections.abc import Iterator
-from typing import Literal, TypedDict
+from typing import Any, Literal, TypedDict
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 
 from validate.errors import FormatError
+from validate.io._clipping import CLIP_FRACTION, clipping_meta
+from validate.io._numbers import check_last_line, convert_to_si, parse_number, round_sample_rate
 from validate.limits import MAX_TABLE_EXPANSION, MIN_BYTES_PER_VALUE, check_samples
 
 __all__ = [
+    "CLIP_FRACTION",
     "check_last_line",
     "clipping_meta",
     "convert_to_si",
     "load_numeric_table",
+    "load_table",
     "parse_number",
     "round_sample_rate",
 ]
-
-CLIP_FRACTION = 0.995
-"""Samples whose magnitude reaches this fraction of the input range are counted as clipped."""
-
-
-_NUMBER = re.compile(
-    r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|nan|inf|infinity)", re.IGNORECASE
-)
-
-
-def parse_number(text: str, *, decimal_comma: bool = False) -> float:
-    """Parse one number as written in a header (``4.09600e+003`` or ``4,09600e+003``).
-
-    Only the decimal syntax of the exports is accepted (and ``nan``/``inf``, which the callers
-    refuse as non-finite): not Python's extras such as ``2_048``.
-
-    Raises ``ValueError`` when ``text`` is not a number.
-    """
-    text = text.strip()
-    if decimal_comma:
-        text = text.replace(",", ".")
-    if not _NUMBER.fullmatch(text):
-        msg = f"not a number: {text[:40]!r}"
-        raise ValueError(msg)
-    return float(text)
-
-
-def convert_to_si(
-    values: np.ndarray, scale: float, offset: float, where: str, *, inplace: bool = False
-) -> np.ndarray:
-    """``values * scale + offset``, refusing a result that is not finite.
-
-    With ``inplace`` (the caller owns a writable ``values``, e.g. a freshly parsed column)
-    the conversion overwrites ``values`` instead of allocating a second array.
-
-    Raises
-    ------
-    FormatError
-        ``"<where>: sample i (v) is out of range after the conversion to SI ..."`` when a
-        finite value overflows (a huge value, or a tiny ``Coef_A``).
-    """
-    inplace = inplace and values.flags.writeable
-    with np.errstate(over="ignore", invalid="ignore"):
-        out = np.multiply(values, scale, out=values if inplace else None)
-        if offset != 0.0:
-            out += offset
-    if not np.all(np.isfinite(out)):
-        bad = int(np.flatnonzero(~np.isfinite(out))[0])
-        shown = "" if inplace else f" ({float(values[bad]):g})"
-        msg = (
-            f"{where}: sample {bad}{shown} is out of range after the "
-            f"conversion to SI (x {scale:g} + {offset:g})"
-        )
-        raise FormatError(msg)
-    return out
-
-
-def check_last_line(path: os.PathLike[str] | str) -> None:
-    """Refuse a text export whose last line has no line end: it was cut mid-line.
-
-    A file cut in the middle of its last number still has the declared number of values
-    (``0.8880885`` cut to ``0.88``), so only the missing line end shows the truncation.
-
-    Raises
-    ------
-    FormatError
-        Naming the last line.
-    """
-    with open(path, "rb") as fh:
-        fh.seek(0, os.SEEK_END)
-        if fh.tell() == 0:
-            return
-        fh.seek(-1, os.SEEK_END)
-        if fh.read(1) in (b"\n", b"\r"):
-            return
-        fh.seek(0)
-        lines = 1 + sum(chunk.count(b"\n") for chunk in iter(lambda: fh.read(1 << 20), b""))
-    msg = (
-        f"{path}: line {lines}: the file ends without a line end after the last value "
-        "(truncated mid-line?)"
-    )
-    raise FormatError(msg)
-
-
-def round_sample_rate(fs: float, rel_tol: float = 5e-6) -> float:
-    """Return the shortest decimal sample rate consistent with a rounded increment.
-
-    Parameters
-    ----------
-    fs : float
-        ``1 / dx`` where the increment ``dx`` was stored with limited precision.
-    rel_tol : float
-        Relative precision of the stored increment: ``5e-6`` for the six significant digits
-        of a Fortran ``E13.5`` field (half a unit in the last digit).
-
-    Returns
-    -------
-    float
-        ``round(fs, d)`` for the smallest ``d`` in 0..3 with
-        ``|round(fs, d) - fs| <= rel_tol * fs``; ``fs`` itself when none is close enough.
-
-    Notes
-    -----
-    An increment of 1/65536 s written as ``1.52588E-05`` reads back as 65535.95 Hz; the
-    written value is within 3.4e-6 (relative) of 1/65536, so this returns 65536.0. A true rate
-    of 2560.5 Hz stays 2560.5: the nearest integers are 2e-4 away.
-    """
-    if not math.isfinite(fs) or fs <= 0:
-        return fs
-    for digits in range(4):
-        candidate = round(fs, digits)
-        if candidate > 0 and abs(candidate - fs) <= rel_tol * fs:
-            return float(candidate)
-    return float(fs)
-
-
-def clipping_meta(values: np.ndarray, range_peak: float | None) -> dict[str, object]:
-    """Count samples at or near the input range.
-
-    Parameters
-    ----------
-    values : numpy.ndarray
-        Samples in the same unit as ``range_peak`` (SI).
-    range_peak : float or None
-        The analyzer's input range; None or non-positive when unknown.
-
-    Returns
-    -------
-    dict
-        ``{"clipped_samples": n, "clipped": bool, "clip_level": level}`` where a sample counts
-        when ``|x| >= 0.995 * range_peak``; empty when the range is unknown.
-    """
-    if range_peak is None or not math.isfinite(range_peak) or range_peak <= 0:
-        return {}
-    level = CLIP_FRACTION * range_peak
-    n = int(np.count_nonzero(values >= level) + np.count_nonzero(values <= -level))
-    return {"clipped_samples": n, "clipped": n > 0, "clip_level": level}
 
 
 def _iter_lines(path: os.PathLike[str] | str, skip: int) -> Iterator[tuple[int, str]]:
@@ -176,8 +44,11 @@ def _diagnose(
     sep: str | None,
     decimal_comma: bool,
     allow_short: bool,
+    text_column: int | None = None,
+    missing_ok: frozenset[int] = frozenset(),
 ) -> str:
-    """Find the first data line that does not hold ``ncols`` finite numbers; describe it."""
+    """Find the first data line that does not hold ``ncols`` finite numbers (text in
+    ``text_column``, a missing value allowed in ``missing_ok``); describe it."""
     for number, line in _iter_lines(path, skip):
         text = line.strip()
         if not text:
@@ -185,7 +56,13 @@ def _diagnose(
         tokens = text.split(sep) if sep else text.split()
         if len(tokens) > ncols or (len(tokens) < ncols and not allow_short):
             return f"line {number}: expected {ncols} values, found {len(tokens)}"
-        for token in tokens:
+        for j, token in enumerate(tokens):
+            if j == text_column:
+                if not token.strip():
+                    return f"line {number}: column {j + 1} (the time) is empty"
+                continue
+            if j in missing_ok and token.strip() in MISSING:
+                continue
             if decimal_comma and "." in token:
                 return (
                     f"line {number}: {token.strip()[:40]!r} has a decimal point; the file "
@@ -195,9 +72,13 @@ def _diagnose(
                 value = parse_number(token, decimal_comma=decimal_comma)
             except ValueError:
                 return f"line {number}: {token.strip()[:40]!r} is not a number"
-            if not math.isfinite(value):
+            if not math.isfinite(value) and not (j in missing_ok and math.isnan(value)):
                 return f"line {number}: {token.strip()[:40]!r} is not a finite sample"
     return _NOTHING_FOUND
+
+
+MISSING = frozenset({"", "nan", "NaN", "NA", "N/A", "n/a", "null", "NULL", "None", "-nan"})
+"""Cells that are a missing value in a column where one is allowed (pandas reads them so)."""
 
 
 _NOTHING_FOUND = "a data line could not be parsed"
@@ -209,7 +90,8 @@ def count_lines(path: os.PathLike[str] | str) -> int:
     with open(path, "rb") as fh:
         for chunk in iter(lambda: fh.read(1 << 20), b""):
             lf += chunk.count(b"\n")
-            cr += chunk.count(b"\r")
+            if b"\r" in chunk:  # a quick scan where there is none (LF files): count only then
+                cr += chunk.count(b"\r")
     return max(lf, cr)
 
 
@@ -264,6 +146,7 @@ def load_numeric_table(
     allow_short: bool = False,
     expected_rows: int | None = None,
     chunked: bool | None = None,
+    missing_ok: frozenset[int] = frozenset(),
 ) -> np.ndarray:
     """Load the numeric block of a text export into a ``(rows, ncols)`` float64 array.
 
@@ -289,6 +172,9 @@ def load_numeric_table(
     chunked : bool, optional
         Parse in chunks of :data:`CHUNK_ROWS` rows copied into one array (bounded memory);
         by default only for files above :data:`CHUNKED_ABOVE_BYTES`.
+    missing_ok : frozenset of int
+        Columns where a cell may be missing (:data:`MISSING`: empty, ``nan``, ``NA``, ...):
+        NaN there (a GPS speed that was not available).
 
     Returns
     -------
@@ -311,6 +197,42 @@ def load_numeric_table(
     numpy.loadtxt, numpy.fromfile and pyarrow.csv in ``benchmarks/bench_read.py``'s setting).
     Only when it fails or finds a non-finite value is the file walked line by line to name
     the culprit.
+    """
+    values, _ = load_table(
+        path,
+        skip=skip,
+        ncols=ncols,
+        sep=sep,
+        decimal_comma=decimal_comma,
+        allow_short=allow_short,
+        expected_rows=expected_rows,
+        chunked=chunked,
+        missing_ok=missing_ok,
+    )
+    return values
+
+
+def load_table(
+    path: os.PathLike[str] | str,
+    *,
+    skip: int,
+    ncols: int,
+    sep: str | None = None,
+    decimal_comma: bool = False,
+    allow_short: bool = False,
+    expected_rows: int | None = None,
+    chunked: bool | None = None,
+    missing_ok: frozenset[int] = frozenset(),
+    text_column: int | None = None,
+) -> tuple[np.ndarray, Any]:
+    """:func:`load_numeric_table` with one column of text (clock times) besides the numbers.
+
+    Returns
+    -------
+    values : numpy.ndarray
+        As :func:`load_numeric_table`; NaN in ``text_column``.
+    text : pyarrow.Array or None
+        ``text_column`` as strings (None without one).
     """
     check_last_line(path)
     size = os.path.getsize(path)
@@ -340,9 +262,10 @@ def load_numeric_table(
     if chunked is None:
         chunked = size > CHUNKED_ABOVE_BYTES
     tries = [sep] if sep is not None else [_guess_separator(path, skip, ncols), r"\s+"]
-    values = None
+    values: np.ndarray | None = None
+    text = None
     for separator in dict.fromkeys(tries):
-        values = _parse(
+        parsed = _parse(
             path,
             skip=skip,
             ncols=ncols,
@@ -350,10 +273,13 @@ def load_numeric_table(
             decimal_comma=decimal_comma,
             expected_rows=expected_rows,
             chunked=chunked,
+            text_column=text_column,
         )
-        if values is not None:
+        if parsed is not None:
+            values, text = parsed
             break
-    if values is None or not _finite_or_padding(values, allow_short):
+    skipped = missing_ok | ({text_column} if text_column is not None else set())
+    if values is None or not _finite_or_padding(values, allow_short, skipped):
         where = _diagnose(
             path,
             skip=skip,
@@ -361,10 +287,12 @@ def load_numeric_table(
             sep=sep,
             decimal_comma=decimal_comma,
             allow_short=allow_short,
+            text_column=text_column,
+            missing_ok=missing_ok,
         )
         msg = f"{path}: {where}"
         raise FormatError(msg)
-    return values
+    return values, text
 
 
 class _CsvOptions(TypedDict):
@@ -373,7 +301,7 @@ class _CsvOptions(TypedDict):
     sep: str
     header: None
     skiprows: int
-    dtype: type[np.float64]
+    dtype: type[np.float64] | dict[int, type[np.float64]]
     engine: Literal["c"]
     decimal: str
     skip_blank_lines: bool
@@ -388,8 +316,10 @@ def _parse(
     decimal_comma: bool,
     expected_rows: int | None,
     chunked: bool,
-) -> np.ndarray | None:
-    """Parse the data block; None when the tokenizer fails or the column count is wrong."""
+    text_column: int | None = None,
+) -> tuple[np.ndarray, Any] | None:
+    """Parse the data block (and the text column); None when the tokenizer fails or the
+    column count is wrong."""
     options: _CsvOptions = {
         "sep": sep,
         "header": None,
@@ -399,14 +329,38 @@ def _parse(
         "decimal": "," if decimal_comma else ".",
         "skip_blank_lines": True,
     }
+    if text_column is not None:
+        options["dtype"] = {j: np.float64 for j in range(ncols) if j != text_column}
+    texts: list[Any] = []
+
+    def numbers(frame: pd.DataFrame) -> np.ndarray | None:
+        if frame.shape[1] != ncols:
+            return None
+        if text_column is None:
+            return frame.to_numpy(dtype=np.float64)
+        texts.append(_text(frame.iloc[:, text_column]))
+        values = np.empty(frame.shape, order="F")
+        for j in range(ncols):
+            values[:, j] = np.nan if j == text_column else frame.iloc[:, j].to_numpy(np.float64)
+        return values
+
+    def joined() -> Any:
+        if not texts:
+            return None
+        if any(t is None for t in texts):
+            assert text_column is not None
+            return _reread_text(path, options, text_column)
+        chunks = [c for t in texts for c in (t.chunks if isinstance(t, pa.ChunkedArray) else [t])]
+        return pa.chunked_array(chunks, type=pa.large_string()).combine_chunks()
+
     if not chunked:
         try:
-            values = pd.read_csv(path, **options).to_numpy(dtype=np.float64)
+            values = numbers(pd.read_csv(path, **options))
         except pd.errors.EmptyDataError:
-            return np.empty((0, ncols), order="F")
+            return np.empty((0, ncols), order="F"), pa.array([], pa.large_string())
         except (ValueError, pd.errors.ParserError, UnicodeDecodeError):
             return None
-        return np.asfortranarray(values) if values.shape[1] == ncols else None
+        return None if values is None else (np.asfortranarray(values), joined())
     out = np.empty((max(expected_rows or 0, 0), ncols), order="F")
     extra: list[np.ndarray] = []
     filled = 0
@@ -414,8 +368,8 @@ def _parse(
         reader = pd.read_csv(path, chunksize=CHUNK_ROWS, **options)
         with reader:
             for frame in reader:
-                chunk = frame.to_numpy(dtype=np.float64)
-                if chunk.shape[1] != ncols:
+                chunk = numbers(frame)
+                if chunk is None:
                     return None
                 room = min(out.shape[0] - filled, chunk.shape[0])
                 out[filled : filled + room] = chunk[:room]
@@ -423,20 +377,51 @@ def _parse(
                 if room < chunk.shape[0]:
                     extra.append(chunk[room:])
     except pd.errors.EmptyDataError:
-        return np.empty((0, ncols), order="F")
+        return np.empty((0, ncols), order="F"), pa.array([], pa.large_string())
     except (ValueError, pd.errors.ParserError, UnicodeDecodeError):
         return None
     if extra:
-        return np.asfortranarray(np.concatenate([out, *extra]))
-    return out[:filled]
+        return np.asfortranarray(np.concatenate([out, *extra])), joined()
+    return out[:filled], joined()
 
 
-def _finite_or_padding(values: np.ndarray, allow_short: bool) -> bool:
-    """True when every value is finite, or (``allow_short``) NaN only below a column's end."""
+def _text(column: pd.Series) -> Any:
+    """A parsed column as an Arrow string array; None when the parser took it for numbers
+    (``190025``: digits only), which may have dropped leading zeros: then it is read again."""
+    if pd.api.types.is_string_dtype(column.dtype) or column.isna().all():
+        return pa.array(column, type=pa.large_string(), from_pandas=True)
+    return None
+
+
+def _reread_text(path: os.PathLike[str] | str, options: _CsvOptions, column: int) -> Any:
+    """``column`` alone, read as text (the parser inferred numbers from its cells)."""
+    frame = pd.read_csv(
+        path,
+        sep=options["sep"],
+        header=None,
+        skiprows=options["skiprows"],
+        usecols=[column],
+        dtype=str,
+        engine="c",
+        skip_blank_lines=True,
+        keep_default_na=False,
+    )
+    return pa.array(frame.iloc[:, 0], type=pa.large_string())
+
+
+def _finite_or_padding(
+    values: np.ndarray, allow_short: bool, skipped: frozenset[int] | set[int] = frozenset()
+) -> bool:
+    """True when every value is finite, or (``allow_short``) NaN only below a column's end;
+    columns in ``skipped`` (text, or missing values allowed) may hold NaN but not inf."""
     for j in range(values.shape[1]):
         column = values[:, j]
         finite = np.isfinite(column)
         if finite.all():
+            continue
+        if j in skipped:
+            if np.isinf(column).any():
+                return False
             continue
         if not allow_short or np.isinf(column).any():
             return False

@@ -22,7 +22,7 @@ reaches the bump; all outputs are dynamic (zero at the static equilibrium).
 
 from __future__ import annotations
 
-from validate.model.contact import LiftOff, simulate_unilateral, tire_lift_off
+from validate.model.contact import LiftOff, simulate_unilateral, tire_lift_off, tire_lift_off_at
 from validate.model.dynamics import DynamicModel, HybridDynamics, LinearDynamics, RoadInput
 from validate.model.full_car import CORNERS
 from validate.model.linear import StateSpace
@@ -69,4 +69,5 @@ __all__ = [
     "state_space",
     "static_equilibrium",
     "tire_lift_off",
+    "tire_lift_off_at",
 ]

@@ -28,6 +28,7 @@ __all__ = [
     "simulate_unilateral",
     "static_loads",
     "tire_lift_off",
+    "tire_lift_off_at",
 ]
 
 
@@ -135,6 +136,16 @@ def _one(t: np.ndarray, f: np.ndarray, load: float, corner: str) -> LiftOff:
         static_load=load,
         corner=corner,
     )
+
+
+def tire_lift_off_at(df: pd.DataFrame, static_load: float, column: str = "tire_force") -> LiftOff:
+    """:func:`tire_lift_off` of one tire whose static load is known (a bond graph's, from its
+    equilibrium): ``df[column]`` is the dynamic tire force (compression positive)."""
+    if column not in df:
+        msg = f"the DataFrame has no {column!r} column for the tire contact check"
+        raise ModelError(msg)
+    t = np.asarray(df.index, dtype=float)
+    return _one(t, df[column].to_numpy(), float(static_load), "")
 
 
 def tire_lift_off(df: pd.DataFrame, params: QuarterCarParams | FullCarParams) -> LiftOff:

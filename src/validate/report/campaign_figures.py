@@ -17,6 +17,7 @@ from markupsafe import Markup
 
 from validate.campaign.results import CampaignComparison, Reference, SpeedGroup
 from validate.propagation import INPUT_COVERAGE_FACTOR
+from validate.report import figure_text
 from validate.report.figures import COLORS, new_figure, report_style, thin, to_svg
 from validate.report.format import is_missing
 
@@ -24,6 +25,12 @@ __all__ = ["REFERENCE_MARKERS", "group_figure", "reference_keys", "trend_figure"
 
 REFERENCE_MARKERS = ("D", "P", "X", "*", "h", "p", "<", ">")
 """Marker per reference source, in order of first appearance (cycled)."""
+
+
+def _model(comparison: CampaignComparison) -> str:
+    """The compared model in a legend: ``quarter car`` or ``bond graph`` (its name is file
+    text, which figures do not carry)."""
+    return "quarter car" if comparison.graph is None else "bond graph"
 
 
 def reference_keys(references: Sequence[Reference]) -> dict[tuple[str, str], int]:
@@ -54,7 +61,7 @@ def trend_figure(comparison: CampaignComparison, key: str) -> Markup:
                 color=COLORS["quarter"],
                 lw=1.4,
                 ls="--",
-                label="quarter car, simulated",
+                label=f"{_model(comparison)}, simulated",
             )
         if "full_car" in trend and trend["full_car"].notna().any():
             ax.plot(
@@ -78,7 +85,7 @@ def trend_figure(comparison: CampaignComparison, key: str) -> Markup:
                 mew=1.3,
                 ms=7,
                 ls="none",
-                label="quarter car at the run speeds",
+                label=f"{_model(comparison)} at the run speeds",
             )
         band = sorted(
             (g.driven_speed_kmh, g.simulated_peak, g.input_uncertainty.u_input)
@@ -104,7 +111,7 @@ def trend_figure(comparison: CampaignComparison, key: str) -> Markup:
                 color=COLORS["quarter"],
                 alpha=0.15,
                 lw=0,
-                label=f"quarter car ± {k:.2f}·u_input (95 %)",
+                label=f"{_model(comparison)} ± {k:.2f}·u_input (95 %)",
             )
         full = [
             (g.driven_speed_kmh, g.full_car_peak)
@@ -178,11 +185,15 @@ def trend_figure(comparison: CampaignComparison, key: str) -> Markup:
         ax.set_ylim(bottom=0.0)
         if ax.get_legend_handles_labels()[0]:
             fig.legend(loc="upper right", bbox_to_anchor=(1.0, 0.98), frameon=False)
-        return to_svg(fig, key)
+        return to_svg(fig, key, **figure_text.trend(comparison))
 
 
 def group_figure(
-    group: SpeedGroup, measured: Mapping[str, np.ndarray], simulated: np.ndarray | None, key: str
+    group: SpeedGroup,
+    measured: Mapping[str, np.ndarray],
+    simulated: np.ndarray | None,
+    key: str,
+    model: str = "quarter car",
 ) -> Markup | None:
     """Measured runs of one speed, their mean ± k·σ corridor and the simulation.
 
@@ -194,6 +205,8 @@ def group_figure(
         Aligned measured window of each run of the group, by run id.
     simulated : ndarray or None
         The simulated window at this speed.
+    model : str
+        What simulated it, for the legend (``CampaignComparison.model``).
     key : str
         Unique figure key.
     """
@@ -234,10 +247,8 @@ def group_figure(
         if simulated is not None and simulated.size:
             k = min(n, simulated.size)
             j = idx[idx < k]
-            ax.plot(
-                t[j], simulated[j], color=COLORS["quarter"], lw=1.4, ls="--", label="quarter car"
-            )
+            ax.plot(t[j], simulated[j], color=COLORS["quarter"], lw=1.4, ls="--", label=model)
         ax.set_xlabel("time from the bump (s)")
         ax.set_ylabel("acceleration (m/s²)")
         fig.legend(loc="lower center", ncols=4, frameon=False)
-        return to_svg(fig, key)
+        return to_svg(fig, key, **figure_text.group(group, len(measured)))

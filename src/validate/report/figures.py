@@ -9,6 +9,14 @@ No string that came from a file (run ids, channel names, reference sources) is e
 into a figure: legends use fixed words and numbered reference keys that the HTML tables
 explain. The SVG is therefore built from our own text only, and is the one thing the
 templates mark safe.
+
+For screen readers every figure is one image (``role="img"``) named by its ``<title>`` and
+described by its ``<desc>`` (:func:`to_svg`): what it shows and its main numbers, so that the
+hundreds of tick labels and paths inside are not read out one by one.
+
+Colours are the Okabe–Ito palette (M. Okabe and K. Ito, "Color Universal Design", 2008),
+chosen to stay distinguishable with protanopia, deuteranopia and tritanopia; every curve also
+differs by line style or marker, so the figures read in greyscale print too.
 """
 
 from __future__ import annotations
@@ -21,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 
 import matplotlib as mpl
 import numpy as np
-from markupsafe import Markup
+from markupsafe import Markup, escape
 from matplotlib.figure import Figure
 
 if TYPE_CHECKING:  # the rcParams key names, for the type checker only
@@ -29,6 +37,7 @@ if TYPE_CHECKING:  # the rcParams key names, for the type checker only
 
 __all__ = [
     "COLORS",
+    "PALETTE",
     "Figure",
     "new_figure",
     "report_style",
@@ -46,7 +55,12 @@ COLORS = {
     "corridor_outer": "#CCE6F4",
     "raw": "#555555",
 }
-"""Okabe–Ito colours; every curve also differs by line style or marker (greyscale print)."""
+"""Okabe–Ito colours (black, blue, vermillion, bluish green, orange, sky blue and a tint of
+it, and grey), distinguishable with protanopia, deuteranopia and tritanopia; every curve also
+differs by line style or marker (greyscale print)."""
+
+PALETTE = "Okabe–Ito"
+"""The name of the palette of :data:`COLORS`, as the report states it."""
 
 _RC: dict[RcKeyType, Any] = {
     "svg.fonttype": "none",  # text as <text> elements: small, selectable, escaped
@@ -150,7 +164,7 @@ def thin(x: np.ndarray, *ys: np.ndarray, max_points: int = _MAX_POINTS) -> np.nd
     return np.unique(np.concatenate(keep))
 
 
-def to_svg(fig: Figure, key: str) -> Markup:
+def to_svg(fig: Figure, key: str, *, title: str = "", description: str = "") -> Markup:
     """Encode ``fig`` as inline SVG markup for an HTML document.
 
     Parameters
@@ -160,6 +174,12 @@ def to_svg(fig: Figure, key: str) -> Markup:
     key : str
         A prefix made unique per figure by the caller (``[A-Za-z0-9_-]``): every SVG
         ``id`` and ``#`` reference gets it, so figures in one page never share an id.
+    title, description : str
+        The figure's accessible name and description for screen readers: ``<title
+        id="KEY-title">`` and ``<desc id="KEY-desc">`` first in the ``<svg>``, which gets
+        ``role="img"`` and ``aria-labelledby`` them. Escaped here; write them from our own
+        words and numbers (never a string from a file). Empty: none (the SVG stays a plain
+        graphic).
 
     Returns
     -------
@@ -194,7 +214,21 @@ def to_svg(fig: Figure, key: str) -> Markup:
     text = _URL.sub(lambda m: f"url(#{key}-{m.group(1)})", text)
     text = _GEOMETRY.sub(lambda m: f' {m.group(1)}="{_compact(m.group(2))}"', text)
     text = _drop_bare_groups(re.sub(r"\n\s*", "\n", text))
-    return Markup(text.strip())  # our own matplotlib output; its text is escaped
+    text = _accessible(text.strip(), key, title, description)
+    return Markup(text)  # our own matplotlib output; its text is escaped
+
+
+def _accessible(svg: str, key: str, title: str, description: str) -> str:
+    """Put ``<title>``/``<desc>`` first in ``svg`` and name the image by them (escaped)."""
+    parts = [(f"{key}-title", "title", title), (f"{key}-desc", "desc", description)]
+    parts = [p for p in parts if p[2]]
+    if not parts:
+        return svg
+    head_end = svg.index(">")
+    labelled = " ".join(i for i, _, _ in parts)
+    head = f'{svg[:head_end]} role="img" aria-labelledby="{labelled}">'
+    inner = "".join(f'<{tag} id="{i}">{escape(text)}</{tag}>' for i, tag, text in parts)
+    return head + "\n" + inner + svg[head_end + 1 :]
 
 
 def _compact(value: str) -> str:

@@ -8,21 +8,27 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 __all__ = [
     "MISSING",
+    "SHORT_TEXT",
     "SIGNIFICANT_DIGITS",
     "anchor_ids",
     "clean_text",
+    "css_string",
     "format_number",
+    "format_percent",
     "format_uncertain",
     "format_value",
     "is_missing",
+    "merge_texts",
     "run_anchor",
+    "shorten",
+    "text_key",
     "verdict",
     "verdict_class",
 ]
@@ -33,7 +39,14 @@ SIGNIFICANT_DIGITS = 4
 MISSING = "—"
 """What the report prints for a missing value (None, NaN, an empty cell)."""
 
+SHORT_TEXT = 72
+"""Longest warning, in characters, that the summary table shows whole on screen
+(:func:`shorten`); the run's section and the printed page show every warning whole."""
+
 _ANCHOR_BAD = re.compile(r"[^A-Za-z0-9_-]")
+_NUMBER = re.compile(r"(?<![\w.])-?\d+(?:\.\d+)?(?:[eE][+-]?\d+)?(?![\w])")
+"""A number in a sentence: not part of a word (``v20a``, ``s^2`` keeps its ``2``)."""
+_CLAUSE_END = re.compile(r": | \(|; |, | — ")
 
 
 def is_missing(value: Any) -> bool:
@@ -77,6 +90,17 @@ def format_number(value: Any, digits: int = SIGNIFICANT_DIGITS) -> str:
         return "inf" if x > 0 else "-inf"
     out = format(x, f".{digits}g")
     return "0" if out == "-0" else out
+
+
+def format_percent(value: Any, *, signed: bool = True) -> str:
+    """A fraction shown in percent: ``100 * value`` to :data:`SIGNIFICANT_DIGITS` significant
+    digits, with an explicit ``+`` on a positive signed value (``0.08588`` prints as
+    ``+8.588``), or :data:`MISSING`. The unit (``%``) goes in the header or after the number;
+    the files keep the fraction (display only)."""
+    if is_missing(value):
+        return MISSING
+    text = format_number(100 * float(value))
+    return f"+{text}" if signed and float(value) > 0 and text[0].isdigit() else text
 
 
 def format_uncertain(value: Any, uncertainty: Any, digits: int = 2) -> str:
@@ -164,6 +188,76 @@ def clean_text(text: str) -> str:
     report's templates print, so a title or file name from a manifest cannot reorder or hide
     text."""
     return _UNSAFE.sub("\ufffd", text)
+
+
+def shorten(text: str, limit: int = SHORT_TEXT) -> str:
+    """``text`` cut for a table cell: whole when it has at most ``limit`` characters, else up
+    to the end of its first clause (``": "``, ``" ("``, ``"; "``, ``", "``) when that ends
+    after a third of ``limit``, else at the last space before ``limit``; then ``" …"``.
+
+    Examples: ``"tire lift-off in the quarter car at 20.1 km/h (dynamic unloading ...) ..."``
+    gives ``"tire lift-off in the quarter car at 20.1 km/h …"``.
+    """
+    if len(text) <= limit:
+        return text
+    for m in _CLAUSE_END.finditer(text):
+        if m.start() > limit:
+            break
+        if m.start() >= limit // 3:
+            return text[: m.start()].rstrip() + " …"
+    cut = text.rfind(" ", 0, limit)
+    return text[: cut if cut > 0 else limit].rstrip() + " …"
+
+
+def text_key(text: str) -> str:
+    """``text`` with each number replaced by ``#``: warnings of several runs that differ only
+    in their numbers (a speed, a force) share a key (:func:`merge_texts`)."""
+    return _NUMBER.sub("#", text)
+
+
+def merge_texts(texts: Sequence[str]) -> str:
+    """Texts that share one :func:`text_key` written once, each number as the range it takes.
+
+    Parameters
+    ----------
+    texts : sequence of str
+        Non-empty; all with the same :func:`text_key`.
+
+    Returns
+    -------
+    str
+        The common text; where the texts hold different numbers, ``"lo–hi"`` (``"lo to hi"``
+        when ``lo`` is negative) with the numbers as written: ``"at 20.1 km/h"`` and ``"at
+        46.9 km/h"`` give ``"at 20.1–46.9 km/h"``.
+
+    Raises
+    ------
+    ValueError
+        When ``texts`` is empty or their keys differ.
+    """
+    if not texts or len({text_key(t) for t in texts}) != 1:
+        msg = f"merge_texts needs texts of one key, got {len(texts)} text(s) of different keys"
+        raise ValueError(msg)
+    numbers = [_NUMBER.findall(t) for t in texts]
+    slots = iter(list(zip(*numbers, strict=True)))
+
+    def slot(_: re.Match[str]) -> str:
+        values = next(slots)
+        if len(set(values)) == 1:
+            return values[0]
+        lo = min(values, key=float)
+        hi = max(values, key=float)
+        return f"{lo} to {hi}" if float(lo) < 0 else f"{lo}–{hi}"
+
+    return _NUMBER.sub(slot, texts[0])
+
+
+def css_string(text: str) -> str:
+    """``text`` as the body of a CSS string (``content: "..."``): every character but ASCII
+    letters and digits written as a CSS hex escape and its terminating space (``<`` as
+    ``\\3c ``, a space as ``\\20 ``), so that nothing in it can end the string, the rule or
+    the ``<style>`` element."""
+    return "".join(ch if ch.isascii() and ch.isalnum() else f"\\{ord(ch):x} " for ch in text)
 
 
 def verdict(value: str | None) -> str:

@@ -31,11 +31,14 @@ from validate.propagation import (
     STEP_FRACTION,
 )
 from validate.report import campaign_figures, run_figures, views
+from validate.report.bondgraph_figure import bond_graph_figure
 from validate.report.format import (
     SIGNIFICANT_DIGITS,
     anchor_ids,
     clean_text,
+    css_string,
     format_number,
+    format_percent,
     format_uncertain,
     format_value,
     is_missing,
@@ -60,6 +63,8 @@ def environment() -> jinja2.Environment:
     )
     env.filters.update(
         num=format_number,
+        percent=format_percent,
+        css_string=css_string,
         uncertain=format_uncertain,
         value=format_value,
         verdict=verdict,
@@ -90,6 +95,12 @@ def _finalize(value: Any) -> Any:
 
 def _template(name: str, **context: Any) -> Markup:
     return Markup(environment().get_template(name).render(**context))
+
+
+def render_verdict(comparison: CampaignComparison, anchors: dict[str, str]) -> Markup:
+    """The verdict box at the top: verdict counts, campaign metrics, shared warnings
+    (``verdict.html.j2``, :func:`~validate.report.views.verdict_box`)."""
+    return _template("verdict.html.j2", box=views.verdict_box(comparison, anchors))
 
 
 def render_summary(comparison: CampaignComparison, anchors: dict[str, str]) -> Markup:
@@ -154,6 +165,7 @@ def render_trend(comparison: CampaignComparison) -> Markup:
         ref_columns=views.reference_columns(keys),
         show_full=any(r["full"] is not None for r in rows),
         band=any(g.input_uncertainty is not None for g in comparison.groups),
+        model=comparison.model,
     )
 
 
@@ -165,7 +177,13 @@ def render_group(
     compared = [(r.run_id, r.compared) for r in runs if r.compared is not None]
     measured = {run_id: np.asarray(c.measured.data) for run_id, c in compared}
     sim = next((np.asarray(c.simulated.data) for _, c in compared), None)
-    figure = campaign_figures.group_figure(group, measured, sim, f"fig-group-{index}")
+    figure = campaign_figures.group_figure(
+        group,
+        measured,
+        sim,
+        f"fig-group-{index}",
+        model="quarter car" if comparison.graph is None else "bond graph",
+    )
     inputs = comparison.input_uncertainty
     return _template(
         "group.html.j2",
@@ -173,6 +191,7 @@ def render_group(
         anchor=f"group-{index}",
         runs=[(rid, anchors.get(rid)) for rid in group.run_ids],
         figure=figure,
+        model=comparison.model,
         correlated=inputs.correlated if inputs is not None else (),
         not_assessed=inputs.not_assessed if inputs is not None else (),
     )
@@ -219,6 +238,7 @@ def render_run(run: RunComparison, anchor: str) -> Markup:
             run.detected.conditioned.history if run.detected else ()
         ),
         lifted=bool(c is not None and c.extras.lift_off.lifted),
+        model=run_figures.model_label(c.simulated) if c is not None else "quarter car",
     )
 
 
@@ -240,6 +260,13 @@ def render_method(comparison: CampaignComparison) -> Markup:
         weighting=other.get("comfort_weighting", DEFAULT_PROCESSING["comfort_weighting"]),
         acceptance=views.parameter_rows(comparison.acceptance),
         tire=comparison.tire,
+        graph=comparison.graph,
+        graph_source=comparison.graph.spec.source if comparison.graph is not None else "",
+        graph_figure=(
+            bond_graph_figure(comparison.graph, "fig-bond-graph")
+            if comparison.graph is not None
+            else ""
+        ),
     )
 
 
@@ -271,6 +298,7 @@ def render(comparison: CampaignComparison) -> str:
     page = environment().get_template("report.html.j2")
     return page.render(
         c=comparison,
+        verdict=render_verdict(comparison, anchors),
         summary=render_summary(comparison, anchors),
         calibration=render_calibration(comparison, anchors),
         trend=render_trend(comparison),

@@ -9,6 +9,7 @@ figures read in greyscale print.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from markupsafe import Markup
@@ -16,6 +17,7 @@ from matplotlib.axes import Axes
 
 from validate.campaign.results import RunComparison
 from validate.events import EventPeaks
+from validate.report import figure_text
 from validate.report.figures import COLORS, new_figure, report_style, thin, to_svg
 from validate.spectra import fourier_magnitude
 
@@ -24,6 +26,18 @@ __all__ = ["iso_figure", "overlay_figure", "raw_figure", "spectrum_figure"]
 ACC = "acceleration (m/s²)"
 BAND_POINTS = 400
 """Vertices per corridor edge in the ISO 18571 figure (the lines keep more)."""
+
+
+def model_label(simulated: Any) -> str:
+    """What a simulated Signal comes from, for legends and captions: ``quarter car`` or
+    ``bond graph`` (the simulation records its model in ``meta["model"]``; the graph's own
+    name is file text, which the figures do not carry: the method section names it)."""
+    meta = getattr(simulated, "meta", None) or {}
+    return (
+        "quarter car"
+        if meta.get("model", "QuarterCarParams") == "QuarterCarParams"
+        else "bond graph"
+    )
 
 
 def raw_figure(run: RunComparison, key: str) -> Markup:
@@ -64,7 +78,7 @@ def raw_figure(run: RunComparison, key: str) -> Markup:
         ax.set_xlabel("time (s)")
         ax.set_ylabel(ACC)
         fig.legend(loc="lower center", ncols=6, frameon=False)
-        return to_svg(fig, key)
+        return to_svg(fig, key, **figure_text.raw(run))
 
 
 def _peak_marks(ax: Axes, peaks: EventPeaks | None, marker: str, color: str, label: str) -> None:
@@ -100,7 +114,7 @@ def overlay_figure(run: RunComparison, key: str) -> Markup | None:
         fig = new_figure(7.6, 4.0, left=0.85, bottom=0.45)
         top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(3, 1.3))
         top.plot(t[idx], md[idx], color=COLORS["measured"], lw=1.3, label="measured")
-        top.plot(t[idx], sd[idx], color=COLORS["quarter"], lw=1.3, ls="--", label="quarter car")
+        top.plot(t[idx], sd[idx], color=COLORS["quarter"], lw=1.3, ls="--", label=model_label(s))
         if full is not None:
             k = min(n, full.npts)
             fidx = idx[idx < k]
@@ -121,7 +135,7 @@ def overlay_figure(run: RunComparison, key: str) -> Markup | None:
         bottom.axhline(0.0, color="0.4", lw=0.6)
         bottom.set_ylabel("residual\nM − S (m/s²)")
         bottom.set_xlabel("time from the bump (s)")
-        return to_svg(fig, key)
+        return to_svg(fig, key, **figure_text.overlay(run))
 
 
 def iso_figure(run: RunComparison, key: str) -> Markup | None:
@@ -169,7 +183,7 @@ def iso_figure(run: RunComparison, key: str) -> Markup | None:
         ax.set_xlabel("time (s), resampled to 10 kHz")
         ax.set_ylabel(ACC)
         fig.legend(loc="lower center", ncols=4, frameon=False)
-        return to_svg(fig, key)
+        return to_svg(fig, key, **figure_text.iso(run))
 
 
 def _fmax(freq: np.ndarray, *amps: np.ndarray, share: float = 0.01) -> float:
@@ -205,7 +219,7 @@ def spectrum_figure(run: RunComparison, key: str) -> Markup | None:
         fig = new_figure(7.6, 2.4, bottom=0.45)
         ax = fig.add_subplot()
         ax.plot(f[idx], am[idx], color=COLORS["measured"], lw=1.2, label="measured")
-        ax.plot(f[idx], asim[idx], color=COLORS["quarter"], lw=1.2, ls="--", label="quarter car")
+        ax.plot(f[idx], asim[idx], color=COLORS["quarter"], lw=1.2, ls="--", label=model_label(s))
         modes = run.compared.metrics.results.get("modes")
         natural = [] if modes is None else [p.model for p in modes.pairs if p.model is not None]
         for i, mode in enumerate(m_ for m_ in natural if f.size and m_.frequency_hz <= f[-1]):
@@ -220,4 +234,4 @@ def spectrum_figure(run: RunComparison, key: str) -> Markup | None:
         ax.set_ylabel("|X(f)| (m/s)")
         ax.set_xlim(0.0, float(f[-1]) if f.size else 1.0)
         ax.legend(loc="upper right", framealpha=0.9)
-        return to_svg(fig, key)
+        return to_svg(fig, key, **figure_text.spectrum(run))

@@ -7,26 +7,40 @@ Strings from files stay plain ``str``: the templates escape them.
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Mapping, Sequence
+import math
+from collections.abc import Hashable, Iterable, Mapping, Sequence
 from typing import Any
 
-from validate.campaign.results import RESULT_TABLE, VERDICTS, CampaignComparison, RunComparison
-from validate.metric_table import METRICS, Column, MetricResults
+from validate.campaign.results import (
+    EXIT_VERDICTS_OK,
+    RESULT_TABLE,
+    VERDICTS,
+    CampaignComparison,
+    RunComparison,
+)
+from validate.iso18571 import iso18571_grade
+from validate.metric_table import METRICS, Column, Metric, MetricResults
 from validate.model import ROADS, VEHICLE_PARAMETERS, Parameter
-from validate.report.format import is_missing, verdict
+from validate.report.format import is_missing, merge_texts, shorten, text_key, verdict
 
 __all__ = [
+    "PRINT_COLUMNS",
+    "RELATIVE_ERROR",
     "SUMMARY_COLUMNS",
+    "campaign_metrics",
     "display_unit",
     "group_runs",
     "header",
+    "in_percent",
     "metric_rows",
     "parameter_rows",
     "reference_columns",
+    "shared_texts",
     "step_rows",
     "summary_columns",
     "summary_rows",
     "trend_rows",
+    "verdict_box",
     "verdict_counts",
 ]
 
@@ -36,9 +50,22 @@ def display_unit(unit: str) -> str:
     return unit.replace("^2", "²").replace("^3", "³")
 
 
-def header(column: Column) -> str:
-    """``label (unit)`` with the unit as printed."""
-    return f"{column.label} ({display_unit(column.unit)})" if column.unit else column.label
+RELATIVE_ERROR = "(S − M)/M"
+"""How the metric table labels a relative error (``peak error (S − M)/M``): a dimensionless
+fraction that the report shows in percent (:func:`in_percent`). Display only: ``results.csv``
+and ``results.json`` keep the fraction."""
+
+
+def in_percent(column: Column) -> bool:
+    """Whether the report shows ``column`` ×100 in %: a dimensionless relative error
+    (:data:`RELATIVE_ERROR` in its metric-table label)."""
+    return not column.unit and not column.text and column.label.endswith(RELATIVE_ERROR)
+
+
+def header(column: Column, *, percent: bool = False) -> str:
+    """``label (unit)`` with the unit as printed (``%`` with ``percent``)."""
+    unit = "%" if percent else display_unit(column.unit)
+    return f"{column.label} ({unit})" if unit else column.label
 
 
 SUMMARY_COLUMNS: tuple[Column, ...] = tuple(
@@ -48,14 +75,33 @@ SUMMARY_COLUMNS: tuple[Column, ...] = tuple(
 ``summary`` flags."""
 
 
+PRINT_COLUMNS = 9
+"""Most value columns the printed summary table holds beside the run and its verdict (portrait
+A4 or US Letter): with more, the optional ones (ride comfort, the full car) print in a second
+table under it. On screen the table stays whole."""
+
+
 def summary_columns(comparison: CampaignComparison) -> list[dict[str, Any]]:
-    """The summary's columns for this comparison: ``{"col", "header", "text"}``; an optional
-    column (the full car's peak) only when some run has a value."""
+    """The summary's columns for this comparison: ``{"col", "header", "text", "percent",
+    "extra"}`` (``percent``: shown ×100 in %, :func:`in_percent`; ``extra``: printed in the
+    second table, :data:`PRINT_COLUMNS`); an optional column (the full car's peak) only when
+    some run has a value."""
     table = comparison.table
-    return [
-        {"col": c.column, "header": header(c), "text": c.text}
+    shown = [
+        c
         for c in SUMMARY_COLUMNS
         if not c.optional or (c.column in table and table[c.column].notna().any())
+    ]
+    split = len(shown) > PRINT_COLUMNS
+    return [
+        {
+            "col": c.column,
+            "header": header(c, percent=in_percent(c)),
+            "text": c.text,
+            "percent": in_percent(c),
+            "extra": split and c.optional,
+        }
+        for c in shown
     ]
 
 
@@ -133,8 +179,10 @@ def summary_rows(
     """One row per row of ``comparison.table``: its values, verdict, warnings and anchor.
 
     The numbers are the table's own values (the template formats them with
-    :func:`~validate.report.format.format_number`); a run whose table cell is missing
-    shows :data:`~validate.report.format.MISSING`.
+    :func:`~validate.report.format.format_number`, a relative error with
+    :func:`~validate.report.format.format_percent`); a run whose table cell is missing
+    shows :data:`~validate.report.format.MISSING`. ``warnings`` are the run's warnings whole,
+    ``short`` the same shortened for the screen (:func:`~validate.report.format.shorten`).
     """
     runs = {r.run_id: r for r in comparison.runs}
     rows = []
@@ -150,6 +198,7 @@ def summary_rows(
                 "verdict": _cell(record, "verdict"),
                 "cells": {c.column: _cell(record, c.column) for c in SUMMARY_COLUMNS},
                 "warnings": warnings,
+                "short": [shorten(w) for w in warnings],
             }
         )
     return rows
@@ -160,6 +209,144 @@ def verdict_counts(rows: Sequence[Mapping[str, Any]]) -> list[tuple[str, int]]:
     order, over :func:`summary_rows` (zero counts included, so that a reader sees each)."""
     shown = [verdict(r.get("verdict")) for r in rows]
     return [(v, shown.count(v)) for v in VERDICTS]
+
+
+def shared_texts(
+    items: Iterable[tuple[str, str | None, Sequence[str]]], *, min_runs: int = 1
+) -> list[dict[str, Any]]:
+    """Texts (warnings, failed criteria) of several runs, each kind stated once.
+
+    Parameters
+    ----------
+    items : iterable of (run_id, anchor, texts)
+        Each run's texts; ``anchor`` links to its section (None: no link).
+    min_runs : int
+        Keep a kind only when at least this many runs have it.
+
+    Returns
+    -------
+    list of dict
+        ``{"text", "runs", "count"}`` per kind (texts equal but for their numbers,
+        :func:`~validate.report.format.text_key`), most runs first, then in order of first
+        appearance: ``text`` merged with its numbers as ranges
+        (:func:`~validate.report.format.merge_texts`), ``runs`` the ``(run_id, anchor)``
+        that have it.
+    """
+    kinds: dict[str, dict[str, Any]] = {}
+    for run_id, anchor, texts in items:
+        for text in dict.fromkeys(texts):  # a run counts once per kind
+            kind = kinds.setdefault(text_key(text), {"texts": [], "runs": []})
+            kind["texts"].append(text)
+            if (run_id, anchor) not in kind["runs"]:
+                kind["runs"].append((run_id, anchor))
+    out = [
+        {"text": merge_texts(k["texts"]), "runs": k["runs"], "count": len(k["runs"])}
+        for k in kinds.values()
+        if len(k["runs"]) >= min_runs
+    ]
+    return sorted(out, key=lambda k: -k["count"])  # stable: first appearance within a count
+
+
+def _reasons(run: RunComparison) -> tuple[str, ...]:
+    """Why a run has its verdict: the criteria it fails and the model assumptions that fail in
+    its window; for a run that could not be compared, its warnings (they say why)."""
+    c = run.compared
+    return (*run.failures, *(c.extras.assumptions if c is not None else run.warnings))
+
+
+def campaign_metrics(
+    comparison: CampaignComparison, anchors: Mapping[str, str]
+) -> list[dict[str, Any]]:
+    """The campaign-level metrics of the verdict box: one per summary metric with an acceptance
+    criterion, in the metric table's order.
+
+    Each: ``label``, ``mean`` (of ``|value|`` when the criterion is on ``|value|``) over the
+    ``n`` runs with a value, ``percent`` (:func:`in_percent`), ``worst`` (``(run_id, anchor,
+    value)`` of the run farthest on the failing side, or None), ``op`` and ``limit`` of the
+    manifest's criterion (None without one), and ``grade``: for the ISO 18571 rating, the grade
+    of the mean (:func:`~validate.iso18571.iso18571_grade`), else None.
+    """
+    out = []
+    for m in METRICS:
+        crit = m.criterion
+        if crit is None or not m.summary or m.column not in comparison.table:
+            continue
+        table = comparison.table
+        values = [
+            (str(run_id), abs(float(v)) if crit.absolute else float(v))
+            for run_id, v in zip(table["run_id"], table[m.column], strict=True)
+            if not is_missing(v) and math.isfinite(float(v))
+        ]
+        mean = sum(v for _, v in values) / len(values) if values else None
+        worst = None
+        if values:
+            run_id, value = (max if crit.op == "<=" else min)(values, key=lambda rv: rv[1])
+            worst = (run_id, anchors.get(run_id), value)
+        out.append(
+            {
+                "col": m.column,
+                "label": crit.label if crit.absolute else m.label,
+                "mean": mean,
+                "n": len(values),
+                "percent": in_percent(m),
+                "worst": worst,
+                "op": crit.op,
+                "limit": comparison.acceptance.get(crit.key),
+                "grade": _grade(m, mean),
+            }
+        )
+    return out
+
+
+def _grade(metric: Metric, mean: float | None) -> str | None:
+    """The ISO 18571 grade of a mean overall rating (the rating of the ``iso18571`` family)."""
+    if mean is None or metric.family != "iso18571" or metric.text:
+        return None
+    return iso18571_grade(mean)
+
+
+def verdict_box(comparison: CampaignComparison, anchors: Mapping[str, str]) -> dict[str, Any]:
+    """What the verdict box at the top of the report shows.
+
+    Returns
+    -------
+    dict
+        ``total`` runs; ``accepted``: how many have a verdict of
+        :data:`~validate.campaign.results.EXIT_VERDICTS_OK` (those with which ``validate
+        report`` exits 0) and ``ok_verdicts``, those verdicts in :data:`VERDICTS` order;
+        ``all_ok``; ``counts``: for each of :data:`VERDICTS` ``{"verdict", "count", "runs",
+        "reasons"}`` (``runs`` as ``(run_id, anchor)``, ``reasons`` the failed criteria, failed
+        model assumptions or, for a run not compared, its warnings, stated once
+        (:func:`shared_texts`)); ``metrics`` (:func:`campaign_metrics`); ``shared``: the
+        warnings that hold for most runs (more than half, :func:`shared_texts`).
+    """
+    runs = comparison.runs
+    counts = []
+    for v in VERDICTS:
+        these = [r for r in runs if r.verdict == v]
+        counts.append(
+            {
+                "verdict": v,
+                "count": len(these),
+                "runs": [(r.run_id, anchors.get(r.run_id)) for r in these],
+                "reasons": []
+                if v in EXIT_VERDICTS_OK
+                else shared_texts((r.run_id, anchors.get(r.run_id), _reasons(r)) for r in these),
+            }
+        )
+    accepted = sum(r.verdict in EXIT_VERDICTS_OK for r in runs)
+    return {
+        "total": len(runs),
+        "accepted": accepted,
+        "ok_verdicts": [v for v in VERDICTS if v in EXIT_VERDICTS_OK],
+        "all_ok": bool(runs) and accepted == len(runs),
+        "counts": counts,
+        "metrics": campaign_metrics(comparison, anchors),
+        "shared": shared_texts(
+            ((r.run_id, anchors.get(r.run_id), r.warnings) for r in runs),
+            min_runs=len(runs) // 2 + 1,
+        ),
+    }
 
 
 def _speed_key(speed: float) -> float:

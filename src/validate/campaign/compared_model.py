@@ -1,0 +1,79 @@
+"""The model the runs are compared with, whichever it is: the built-in quarter car of
+``[vehicle]``, or the bond graph of ``[model] bond_graph``.
+
+What a comparison needs to know of it beyond its simulation is here: its tire contact check
+(the linear tire leaving the road puts a run outside the model's validity), which tire it has,
+and its eigenvalues for the modal metrics. For a bond graph the contact check needs the
+static load of its tire, read off the graph's equilibrium: the graph must declare an output
+``tire_force`` that is the effort of one C element (``"effort:C11"``, as the built-in graphs
+do). Without it the contact is not checked, and the run says so.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from validate.campaign.manifest import Manifest
+from validate.model import LiftOff, StateSpace, state_space, tire_lift_off, tire_lift_off_at
+
+__all__ = ["TIRE_OUTPUT", "eigen_model", "lift_off", "model_name", "model_tire"]
+
+TIRE_OUTPUT = "tire_force"
+"""The output of a bond graph its tire contact is checked on (the effort of one C element)."""
+
+
+def _tire_element(graph: Any) -> Any | None:
+    """The C element whose effort the graph's ``tire_force`` output is, or None."""
+    for output in graph.spec.outputs:
+        if output.name != TIRE_OUTPUT:
+            continue
+        terms = output.form.terms
+        if len(terms) == 1 and terms[0][1] == 1.0 and terms[0][0].kind == "effort":
+            name = terms[0][0].element
+            return next((e for e in graph.spec.elements if e.name == name and e.kind == "C"), None)
+    return None
+
+
+def model_name(manifest: Manifest) -> str:
+    """``quarter car``, or ``bond graph NAME``."""
+    graph = manifest.model.graph
+    return "quarter car" if graph is None else f"bond graph {graph.name}"
+
+
+def model_tire(manifest: Manifest, frame: Any) -> str:
+    """``unilateral`` when the simulation let the tire leave the road (the quarter car's
+    unilateral tire, or a bond graph whose tire C is ``unilateral = true``), else ``linear``."""
+    graph = manifest.model.graph
+    if graph is None:
+        return "unilateral" if frame.attrs.get("unilateral_tire") else "linear"
+    tire = _tire_element(graph)
+    return "unilateral" if tire is not None and tire.unilateral else "linear"
+
+
+def lift_off(manifest: Manifest, frame: Any, warnings: list[str] | None = None) -> LiftOff:
+    """Where the compared model's tire would leave the road in ``frame``.
+
+    For a bond graph without a checkable ``tire_force`` output the result is empty and, when
+    ``warnings`` is given, a warning says the contact was not checked.
+    """
+    graph = manifest.model.graph
+    if graph is None:
+        return tire_lift_off(frame, manifest.quarter_car)
+    tire = _tire_element(graph)
+    if tire is None or TIRE_OUTPUT not in frame:
+        if warnings is not None:
+            warnings.append(
+                f"tire contact not checked: the bond graph {graph.name!r} declares no output "
+                f'{TIRE_OUTPUT} = "effort:C..." of its tire'
+            )
+        return LiftOff(intervals=(), peak_force=0.0, time_of_peak=0.0, static_load=0.0)
+    static = abs(float(graph.equilibrium().efforts[tire.name]))
+    return tire_lift_off_at(frame, static, TIRE_OUTPUT)
+
+
+def eigen_model(manifest: Manifest) -> StateSpace | None:
+    """The compared model's state space for its eigenvalues (None for a nonlinear graph)."""
+    graph = manifest.model.graph
+    if graph is None:
+        return state_space(manifest.quarter_car)
+    return graph.state_space() if graph.is_linear else None

@@ -1,0 +1,97 @@
+"""The channels a recording's reader keys derive: the vertical of a tilted 3-axis sensor, the
+speed track of a speed channel, and the saturation (flat top) check; for
+:mod:`validate.campaign.recording`."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from validate.campaign.run_keys import VERTICAL
+from validate.errors import FormatError, ValidateError
+from validate.io._clipping import flat_top_meta
+from validate.orientation import gravity_direction, project, remove_gravity
+from validate.signal import Signal, Step
+from validate.speed_track import SpeedTrack, speed_track
+from validate.units import to_si
+
+__all__ = ["extras", "saturation", "speed", "vertical"]
+
+
+def saturation(channels: dict[str, np.ndarray]) -> dict[str, Any]:
+    """``{"runs", "samples", "channels": {name: flat top}}`` of the channels with a flat top
+    (:func:`validate.io._clipping.flat_top_meta`); empty when none has one."""
+    found = {name: flat_top_meta(values) for name, values in channels.items()}
+    found = {name: top for name, top in found.items() if top}
+    if not found:
+        return {}
+    return {
+        "runs": sum(int(t["runs"]) for t in found.values()),
+        "samples": sum(int(t["samples"]) for t in found.values()),
+        "channels": found,
+    }
+
+
+def extras(saturation: dict[str, Any], speed: SpeedTrack | None) -> dict[str, Any]:
+    extra: dict[str, Any] = {}
+    if saturation:
+        extra["saturation"] = saturation
+    if speed is not None:
+        extra["speed_channel"] = speed.to_dict()
+    return extra
+
+
+def speed(
+    path: Path, name: str, unit: str, original: str, times: np.ndarray, values: np.ndarray
+) -> SpeedTrack:
+    if to_si(unit).quantity != "velocity":
+        msg = (
+            f"{path}: speed_channel {name!r} is in {original or unit!r}, not a speed: set "
+            "speed_unit (m/s, km/h)"
+        )
+        raise FormatError(msg)
+    try:
+        return speed_track(times, values, name=name, original_unit=original or unit)
+    except ValidateError as exc:
+        raise FormatError(f"{path}: {exc}") from None
+
+
+def vertical(
+    path: Path,
+    axes: Sequence[Signal],
+    times: np.ndarray,
+    sampled: Callable[[np.ndarray], np.ndarray],
+    speed: SpeedTrack | None,
+) -> Signal:
+    """The channel ``vertical`` from the three axes' window samples (``axes``: samples at
+    ``times``, possibly irregular; ``sampled`` puts a series on the output grid, whose rate,
+    start and history the first axis carries)."""
+    units = sorted({a.unit for a in axes})
+    if units != ["m/s^2"]:
+        msg = f"{path}: axes must be accelerations (m/s^2 after conversion), found {units}"
+        raise FormatError(msg)
+    x, y, z = (a.data for a in axes)
+    estimate = gravity_direction(times, x, y, z)
+    vertical, g = remove_gravity(sampled(project(x, y, z, estimate)))
+    first = axes[0]
+    meta = {
+        **{k: v for k, v in first.meta.items() if k not in ("column", "track", "saturation")},
+        **extras(saturation({a.name: a.data for a in axes}), speed),
+        "axes": [a.name for a in axes],
+        "original_unit": "/".join(sorted({str(a.meta.get("original_unit")) for a in axes})),
+    }
+    step = Step(name="vertical", params={**estimate.to_dict(), "gravity_removed": g})
+    return Signal(
+        data=vertical,
+        fs=first.fs,
+        t0=first.t0,
+        name=VERTICAL,
+        unit="m/s^2",
+        quantity="acceleration",
+        source=str(path),
+        meta=meta,
+        history=(*first.history, step),
+    )

@@ -1,0 +1,115 @@
+"""What a real record needs said before it is compared, and the speed from its speed channel.
+
+:func:`record_warnings` reads what the reader keys recorded on a stored signal
+(:mod:`validate.campaign.recording`): saturation at a range the file does not declare, a
+sampling rate too low for the model's modes, resampling of irregular time stamps, a speed
+channel with invalid values. :func:`channel_speed_kmh` is the mean of the speed channel over
+the compared event.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from validate.model import QuarterCarParams, state_space
+from validate.signal import Signal
+from validate.speed_track import SpeedTrack
+
+__all__ = ["channel_speed_kmh", "content_rate", "highest_natural_frequency", "record_warnings"]
+
+
+def highest_natural_frequency(params: QuarterCarParams) -> float:
+    """The quarter car's highest undamped natural frequency (Hz): the wheel-hop mode.
+
+    .. math:: f_{max} = \\max_k |λ_k| / 2π
+
+    over the oscillating eigenvalues ``λ_k`` of its state matrix
+    (:func:`validate.model.state_space`); all eigenvalues when none oscillates.
+    """
+    lam = np.linalg.eigvals(state_space(params).A)
+    scale = max(1.0, float(np.max(np.abs(lam))))
+    oscillating = lam[np.abs(lam.imag) > 1e-9 * scale]
+    chosen = oscillating if oscillating.size else lam
+    return float(np.max(np.abs(chosen)) / (2.0 * math.pi))
+
+
+def content_rate(raw: Signal) -> tuple[float, bool]:
+    """The rate the record's content was sampled at (Hz), and whether that is the median
+    rate of irregular stamps resampled onto a faster grid (then the grid's rate adds nothing
+    above the original Nyquist frequency)."""
+    for step in raw.history:
+        if step.name == "resample_irregular":
+            original = float(step.params["original_steps"]["median_rate"])
+            if original < raw.fs:
+                return original, True
+    return raw.fs, False
+
+
+def record_warnings(raw: Signal, params: QuarterCarParams) -> list[str]:
+    """The warnings a real record needs (in the results row and the report).
+
+    - a flat top at the record's largest magnitude (``saturation`` in the metadata) where the
+      file declares no input range: the sensor saturated, its peaks are cut;
+    - a sampling rate whose Nyquist frequency ``fs/2`` is below the quarter car's highest
+      natural frequency (:func:`highest_natural_frequency`): that mode cannot be resolved and
+      the peaks cannot be compared;
+    - resampling of irregular time stamps (the original step statistics);
+    - invalid values in the speed channel (skipped).
+    """
+    warnings = []
+    top = raw.meta.get("saturation")
+    if top and not raw.meta.get("clipped_samples"):
+        where = ", ".join(
+            f"{name!r} at {float(t['level']):.4g} m/s^2 ({t['runs']} runs, {t['samples']} samples)"
+            for name, t in top["channels"].items()
+        )
+        warnings.append(
+            f"saturation: flat tops at the largest magnitude in {where}; the sensor range is "
+            "not declared in the file, and the peaks there are cut"
+        )
+    rate, resampled = content_rate(raw)
+    f_max = highest_natural_frequency(params)
+    if rate / 2.0 < f_max:
+        how = " (the median rate of its irregular time stamps)" if resampled else ""
+        warnings.append(
+            f"sampled at {rate:.3g} Hz{how}: the Nyquist frequency {rate / 2:.3g} Hz is below "
+            f"the model's highest natural frequency {f_max:.3g} Hz (the wheel-hop mode), which "
+            "this rate cannot resolve: the peaks cannot be compared"
+        )
+    for step in raw.history:
+        if step.name == "resample_irregular":
+            s = step.params["original_steps"]
+            warnings.append(
+                f"resampled from irregular time stamps to {float(step.params['fs']):g} Hz "
+                f"(steps {1e3 * s['min']:.3g} to {1e3 * s['max']:.4g} ms, median "
+                f"{1e3 * s['median']:.3g} ms, {s['repeated']} repeated)"
+            )
+    track = raw.meta.get("speed_channel")
+    if track and int(track["invalid"]):
+        warnings.append(
+            f"speed channel {track['name']!r}: {track['invalid']} of {track['samples']} values "
+            "invalid (negative or missing), skipped"
+        )
+    return warnings
+
+
+def channel_speed_kmh(
+    signal: Signal, start: float, end: float, warnings: list[str]
+) -> float | None:
+    """The mean of the record's speed channel over ``[start, end]`` (s, the record's time) in
+    km/h; None (with a warning) when it holds no valid value there, or when the record has
+    no speed channel (then silently)."""
+    doc = signal.meta.get("speed_channel")
+    if not doc:
+        return None
+    track = SpeedTrack.from_dict(doc)
+    mean = track.mean(start, end)
+    if mean is None:
+        warnings.append(
+            f"speed channel {track.name!r} has no valid value over the event ({start:.2f} to "
+            f"{end:.2f} s): its speed is not used"
+        )
+        return None
+    return 3.6 * mean

@@ -1,0 +1,367 @@
+"""Read a recording with a run's reader keys: windows, gaps, resampling, the vertical of a
+tilted sensor, a speed channel, and a saturation check.
+
+:func:`read_recording` is what ``validate ingest``, ``validate inspect`` and ``validate
+events`` read with. Without keys it gives what :func:`validate.io.read` gives. With them,
+for every format where they make sense:
+
+- ``start``/``end``: the run is that window of a long recording (s from the first sample);
+- ``max_gap``: a longer pause between time stamps inside the window is refused, naming the
+  file, the time and the gap's length;
+- ``resample``: irregular time stamps go onto a uniform grid
+  (:func:`validate.irregular.resample_irregular`, recorded with the original step statistics);
+- ``axes``: the channel ``vertical``, the three axes along the gravity direction estimated
+  from the record (:func:`validate.orientation.gravity_direction`), gravity removed;
+- ``speed_channel``: that channel is kept as a :class:`~validate.speed_track.SpeedTrack` in
+  every signal's metadata (``speed_channel``) instead of as a signal;
+- every channel is checked for a flat top at its largest magnitude (saturation that no
+  declared range reports: ``saturation`` in its metadata).
+
+Each step is recorded in the signals' history. A raw file is only ever read.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from validate.campaign import derived
+from validate.campaign.run_keys import VERTICAL, ReaderKeys
+from validate.errors import FormatError
+from validate.io import FORMATS, read, sniff
+from validate.io.csv_header import column_names
+from validate.io.csv_timed import TimedTable, read_table, uniform_rate
+from validate.irregular import find_gaps, oversampling, resample_irregular, step_statistics
+from validate.signal import Signal, Step
+from validate.speed_track import SpeedTrack
+
+__all__ = ["CSV_ONLY_KEYS", "Recording", "read_recording"]
+
+CSV_ONLY_KEYS = ("unit", "time_column", "time_format", "units", "resample")
+"""Keys for a file that has no time base or units of its own (CSV): NVGate and UFF files
+give theirs, and are sampled evenly."""
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Recording:
+    """A recording read with its reader keys.
+
+    Attributes
+    ----------
+    path : pathlib.Path
+    format : str
+    channels : tuple of str
+        Every channel a run may select, in the file's order, then ``vertical`` (``axes``).
+    signals : tuple of Signal
+        The channels built (all, or the one selected), without the speed channel.
+    speed : SpeedTrack or None
+        The speed channel, when ``speed_channel`` names one.
+    origin : float
+        The record time of the file's first sample (``start`` and ``end`` count from it).
+    keys : ReaderKeys
+        The keys it was read with.
+    """
+
+    path: Path
+    format: str
+    channels: tuple[str, ...]
+    signals: tuple[Signal, ...]
+    speed: SpeedTrack | None = None
+    origin: float = 0.0
+    keys: ReaderKeys = field(default_factory=ReaderKeys)
+
+    def position(self, name: str) -> int:
+        """The channel's position in :attr:`channels` (its place in the file)."""
+        return self.channels.index(name)
+
+    def signal(self, name: str) -> Signal:
+        """The built signal named ``name``."""
+        for signal in self.signals:
+            if signal.name == name:
+                return signal
+        msg = f"{self.path}: channel {name!r} was not built"  # pragma: no cover
+        raise FormatError(msg)
+
+
+def read_recording(
+    path: str | os.PathLike[str],
+    keys: ReaderKeys | None = None,
+    *,
+    format: str | None = None,
+    select: str | None = None,
+    reader: Callable[..., list[Signal]] = read,
+) -> Recording:
+    """Read every channel of a recording (or only ``select``) with the reader keys applied.
+
+    Parameters
+    ----------
+    path : path-like
+        The raw file; only read.
+    keys : ReaderKeys, optional
+        The run's reader keys (default: none).
+    format : str, optional
+        Skip sniffing.
+    select : str, optional
+        Build only this channel (when the file has it): an ingest stores one channel, so
+        the others are not resampled.
+    reader : callable
+        Reads an evenly sampled export (NVGate, UFF): :func:`validate.io.read`, or what the
+        caller wraps it in.
+
+    Returns
+    -------
+    Recording
+
+    Raises
+    ------
+    FormatError
+        Naming the file: a malformed file (the reader's error), a key the format does not
+        take, a channel named by ``axes`` or ``speed_channel`` that is not there, a window
+        outside the record, a gap longer than ``max_gap`` inside the window, uneven time
+        stamps without ``resample``.
+    """
+    path = Path(path)
+    if not path.is_file():
+        read(path)  # "no such file", as the readers say it
+    keys = keys or ReaderKeys()
+    fmt = format or sniff(path)
+    if fmt is None or fmt not in FORMATS:
+        read(path, format=fmt)  # raises the reader's own reason
+        msg = f"{path}: not a known export format"  # pragma: no cover
+        raise FormatError(msg)
+    if fmt == "csv":
+        return _from_table(_table(path, keys), keys, select)
+    given = [k for k in CSV_ONLY_KEYS if getattr(keys, k) not in (None, ())]
+    if given == ["unit"]:
+        read(path, format=fmt, unit=keys.unit)  # the reader's own refusal
+    if given:
+        msg = (
+            f"{path}: {', '.join(given)} {'is' if len(given) == 1 else 'are'} for CSV files; "
+            f"the {fmt} file gives its own units and is sampled evenly (a resample step in "
+            "[processing] chain changes the rate)"
+        )
+        raise FormatError(msg)
+    return _from_uniform(path, fmt, reader(path, format=fmt), keys, select)
+
+
+def _table(path: Path, keys: ReaderKeys) -> TimedTable:
+    _check_names(path, keys, column_names(path, keys.time_column))
+    units = keys.units_map
+    if keys.speed_channel is not None and keys.speed_unit is not None:
+        units.setdefault(keys.speed_channel, keys.speed_unit)
+    missing = frozenset({keys.speed_channel} if keys.speed_channel else ())
+    return read_table(
+        path,
+        unit=keys.unit,
+        units=units,
+        time_column=keys.time_column,
+        time_format=keys.time_format,
+        missing_ok=missing,
+    )
+
+
+def _check_names(path: Path, keys: ReaderKeys, names: Sequence[str]) -> None:
+    wanted = [("axes", a) for a in keys.axes or ()]
+    if keys.speed_channel is not None:
+        wanted.append(("speed_channel", keys.speed_channel))
+    for key, name in wanted:
+        if name not in names:
+            msg = f"{path}: {key} names {name!r}, which the file does not hold (it holds "
+            raise FormatError(msg + ", ".join(map(repr, names)) + ")")
+    if keys.axes and VERTICAL in names:
+        msg = f"{path}: the file has a channel {VERTICAL!r} already; axes would build another"
+        raise FormatError(msg)
+
+
+def _wanted(
+    names: Sequence[str], keys: ReaderKeys, select: str | None
+) -> tuple[tuple[str, ...], list[str]]:
+    """Every channel a run may select, and those to build (``select`` alone when given)."""
+    channels = (*names, *([VERTICAL] if keys.axes else []))
+    wanted = [n for n in channels if n != keys.speed_channel]
+    if select is not None and select in wanted:
+        wanted = [select]
+    return channels, wanted
+
+
+def _window(path: Path, rel: np.ndarray, keys: ReaderKeys) -> tuple[int, int]:
+    """Rows ``i0 .. i1 - 1`` with ``start <= rel <= end`` (``rel``: s from the first sample)."""
+    start = 0.0 if keys.start is None else keys.start
+    end = float(rel[-1]) if keys.end is None else keys.end
+    if start > rel[-1]:
+        msg = (
+            f"{path}: start = {start:g} s is after the end of the record ({float(rel[-1]):.3f} "
+            "s from the first sample)"
+        )
+        raise FormatError(msg)
+    i0 = int(np.searchsorted(rel, start, side="left"))
+    i1 = int(np.searchsorted(rel, end, side="right"))
+    if i1 - i0 < 2:
+        msg = f"{path}: the window {start:g} .. {end:g} s holds {i1 - i0} sample(s)"
+        raise FormatError(msg)
+    return i0, i1
+
+
+def _window_step(keys: ReaderKeys, rel: np.ndarray, i0: int, i1: int) -> list[Step]:
+    if keys.start is None and keys.end is None:
+        return []
+    params = {
+        "start": keys.start,
+        "end": keys.end,
+        "first_sample_s": float(rel[i0]),
+        "last_sample_s": float(rel[i1 - 1]),
+        "time_base": "s from the first sample of the file",
+    }
+    return [Step(name="window", params=params)]
+
+
+def _from_table(table: TimedTable, keys: ReaderKeys, select: str | None) -> Recording:
+    path = table.path
+    names = [c.name for c in table.columns]
+    _check_names(path, keys, names)
+    channels, wanted = _wanted(names, keys, select)
+    rel = table.time - table.time[0]
+    back = np.flatnonzero(np.diff(rel) < 0)
+    if back.size and keys.resample is not None:
+        k = int(back[0])
+        msg = (
+            f"{path}: line {table.line(k + 1)}: the time goes back from {table.stamp(k)} to "
+            f"{table.stamp(k + 1)}"
+        )
+        raise FormatError(msg)
+    i0, i1 = _window(path, rel, keys)
+    gaps = find_gaps(rel[i0:i1], keys.max_gap)
+    if gaps.size:
+        k = i0 + int(gaps[0])
+        msg = (
+            f"{path}: line {table.line(k + 1)}: a gap of {float(rel[k + 1] - rel[k]):.3f} s in "
+            f"the time stamps after {table.stamp(k)}, longer than max_gap = {keys.max_gap:g} s;"
+            " give the run a window (start, end) that avoids it, or raise max_gap"
+        )
+        raise FormatError(msg)
+    rows = slice(i0, i1)
+    times = table.time[rows]
+    steps = _window_step(keys, rel, i0, i1)
+    if keys.resample is None:
+        fs, t0 = uniform_rate(table, rows)
+
+        def sampled(values: np.ndarray) -> np.ndarray:
+            return values
+    else:
+        fs, t0 = keys.resample, float(times[0])
+        stats = step_statistics(times)
+        params = {
+            "fs": fs,
+            "method": "linear interpolant, cell means, Kaiser FIR decimation",
+            "oversampling": oversampling(stats, fs),
+            "original_steps": stats.to_dict(),
+        }
+        steps.append(Step(name="resample_irregular", params=params))
+
+        def sampled(values: np.ndarray) -> np.ndarray:
+            return resample_irregular(times, values, fs, stats=stats)
+
+    columns = {c.name: c for c in table.columns}
+    speed = None
+    if keys.speed_channel is not None:
+        c = columns[keys.speed_channel]
+        original = str(c.meta.get("original_unit", ""))
+        speed = derived.speed(path, c.name, c.unit, original, times, c.data[rows])
+
+    def window(name: str, data: np.ndarray) -> Signal:
+        c = columns[name]
+        return Signal(
+            data=data,
+            fs=fs,
+            t0=t0,
+            name=name,
+            unit=c.unit,
+            quantity=c.quantity,
+            source=str(path),
+            meta={**c.meta, **table.meta},
+            history=tuple(steps),
+        )
+
+    signals = []
+    for name in wanted:
+        if name != VERTICAL:
+            values = columns[name].data[rows]
+            signal = window(name, sampled(values))
+            extra = derived.extras(derived.saturation({name: values}), speed)
+            signals.append(replace(signal, meta={**signal.meta, **extra}))
+    if VERTICAL in wanted and keys.axes is not None:
+        axes = [window(a, columns[a].data[rows]) for a in keys.axes]  # the window samples
+        signals.append(derived.vertical(path, axes, times, sampled, speed))
+    return Recording(
+        path=path,
+        format="csv",
+        channels=channels,
+        signals=tuple(signals),
+        speed=speed,
+        origin=float(table.time[0]),
+        keys=keys,
+    )
+
+
+def _cut(path: Path, signal: Signal, keys: ReaderKeys) -> Signal:
+    """An evenly sampled signal cut to the run's window (the step recorded)."""
+    if keys.start is None and keys.end is None:
+        return signal
+    rel = np.arange(signal.npts) / signal.fs
+    i0, i1 = _window(path, rel, keys)
+    return replace(
+        signal,
+        data=signal.data[i0:i1],
+        t0=signal.t0 + i0 / signal.fs,
+        history=(*signal.history, *_window_step(keys, rel, i0, i1)),
+    )
+
+
+def _from_uniform(
+    path: Path, fmt: str, read_signals: list[Signal], keys: ReaderKeys, select: str | None
+) -> Recording:
+    names = [s.name for s in read_signals]
+    _check_names(path, keys, names)
+    channels, wanted = _wanted(names, keys, select)
+    by_name = {s.name: s for s in read_signals}
+    speed = None
+    if keys.speed_channel is not None:
+        s = _cut(path, by_name[keys.speed_channel], keys)
+        original = str(s.meta.get("original_unit") or "")
+        if keys.speed_unit is not None and original and original != keys.speed_unit:
+            msg = (
+                f"{path}: speed_unit is {keys.speed_unit!r} but the file gives "
+                f"{s.name!r} in {original!r}"
+            )
+            raise FormatError(msg)
+        speed = derived.speed(path, s.name, s.unit, original, s.time, np.asarray(s.data))
+    signals = []
+    for name in wanted:
+        if name != VERTICAL:
+            s = _cut(path, by_name[name], keys)
+            extra = derived.extras(derived.saturation({name: np.asarray(s.data)}), speed)
+            signals.append(replace(s, meta={**s.meta, **extra}))
+    if VERTICAL in wanted and keys.axes is not None:
+        axes = [_cut(path, by_name[a], keys) for a in keys.axes]
+        first = axes[0]
+        for a in axes[1:]:
+            if (a.fs, a.npts, a.t0) != (first.fs, first.npts, first.t0):
+                msg = (
+                    f"{path}: axes {a.name!r} ({a.npts} points at {a.fs:g} Hz) and "
+                    f"{first.name!r} ({first.npts} at {first.fs:g} Hz) are not sampled alike"
+                )
+                raise FormatError(msg)
+        signals.append(derived.vertical(path, axes, first.time, lambda x: x, speed))
+    return Recording(
+        path=path,
+        format=fmt,
+        channels=channels,
+        signals=tuple(signals),
+        speed=speed,
+        origin=read_signals[0].t0,
+        keys=keys,
+    )

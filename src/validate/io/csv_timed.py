@@ -1,0 +1,368 @@
+"""The time stamps and columns of a CSV file as logged: :func:`read_table` reads them (possibly
+irregular, clock times unwrapped), :func:`uniform_rate` checks that they are evenly spaced.
+:mod:`validate.io.csv_table` is the format's reader; :mod:`validate.campaign.recording` applies
+a run's reader keys (window, gaps, resampling) to the table.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from validate.errors import FormatError
+from validate.io._common import convert_to_si, load_table, round_sample_rate
+from validate.io.csv_header import column_index, header, time_index
+from validate.io.timestamps import (
+    TimeFormat,
+    describe_stamp,
+    numeric_seconds,
+    parse_clock,
+    time_format,
+    unwrap_midnight,
+)
+from validate.limits import check_duration, check_sample_rate, check_start_time
+from validate.units import normalise_unit, to_si
+
+__all__ = ["STEP_TOLERANCE", "TimedColumn", "TimedTable", "read_table", "uniform_rate"]
+
+STEP_TOLERANCE = 0.01
+"""Largest allowed deviation of a time step from the mean step, as a fraction of the step."""
+
+_RESAMPLE_HINT = "; irregular time stamps need resample = FS (Hz) in the run (--resample FS)"
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class TimedColumn:
+    """One data column of a CSV file, in SI units.
+
+    Attributes
+    ----------
+    name : str
+        As in the header, without its unit.
+    number : int
+        Column number in the file (1 is the first).
+    data : numpy.ndarray
+        Samples in SI; NaN where a cell is missing (only in the columns the caller allowed).
+    unit, quantity : str
+        SI unit and quantity (:func:`validate.units.to_si`).
+    meta : dict
+        Original unit, where it came from (``header``, ``units``, ``caller``), the conversion.
+    """
+
+    name: str
+    number: int
+    data: np.ndarray
+    unit: str
+    quantity: str
+    meta: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class TimedTable:
+    """A CSV file's time stamps and data columns, as logged (possibly irregular).
+
+    Attributes
+    ----------
+    path : pathlib.Path
+        The file.
+    time : numpy.ndarray
+        Each row's time in s, in the record's own time: as written for ``s`` and ``ms``,
+        from the first stamp for Unix and clock times (whose first stamp is ``origin``).
+    origin : float
+        The first stamp in the format's own seconds (Unix time, seconds after midnight).
+    time_format : TimeFormat
+    time_name : str
+        The time column's name.
+    columns : tuple of TimedColumn
+        Every other column.
+    meta : dict
+        ``separator``, ``decimal_comma``, ``time_format``, ``time_column``, ``midnight_wraps``,
+        ``first_stamp`` (the first time stamp as a date or clock time, when it is one).
+    first_line : int
+        The file line of row 0.
+    """
+
+    path: Path
+    time: np.ndarray
+    origin: float
+    time_format: TimeFormat
+    time_name: str
+    columns: tuple[TimedColumn, ...]
+    meta: dict[str, Any] = field(default_factory=dict)
+    first_line: int = 2
+
+    def line(self, row: int) -> int:
+        """The file line of data row ``row`` (blank lines not counted)."""
+        return self.first_line + row
+
+    def stamp(self, row: int) -> str:
+        """Row ``row``'s time for messages: s from the first sample, and the clock or date."""
+        relative = float(self.time[row] - self.time[0])
+        text = f"{relative:.3f} s from the first sample"
+        if self.time_format.kind in ("unix", "pattern"):
+            text += f" ({describe_stamp(self.origin, self.time_format, relative)})"
+        return text
+
+
+def _time_format(path: Path, given: str | None, header_unit: str, column: int) -> TimeFormat:
+    if given is None:
+        conversion = to_si(header_unit or "s")
+        if conversion.quantity != "time":
+            msg = (
+                f"{path}: line 1: column {column} must be the time in s or ms, found unit "
+                f"{header_unit!r} (or set time_format)"
+            )
+            raise FormatError(msg)
+        return time_format("ms" if conversion.scale == 1e-3 else "s")
+    try:
+        fmt = time_format(given)
+    except FormatError as exc:
+        raise FormatError(f"{path}: {exc}") from None
+    if header_unit and fmt.kind in ("s", "ms") and to_si(header_unit).si == "s":
+        written = "ms" if to_si(header_unit).scale == 1e-3 else "s"
+        if written != fmt.kind:
+            msg = (
+                f"{path}: line 1: the time column's header says {header_unit!r} but "
+                f"time_format is {given!r}"
+            )
+            raise FormatError(msg)
+    return fmt
+
+
+def read_table(
+    path: str | os.PathLike[str],
+    *,
+    unit: str | None = None,
+    units: Mapping[str, str] | None = None,
+    time_column: str | None = None,
+    time_format: str | None = None,
+    missing_ok: frozenset[str] = frozenset(),
+) -> TimedTable:
+    """Read a CSV file's time stamps and data columns as logged.
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    unit : str, optional
+        Unit of the channels whose header cell names none and ``units`` does not list.
+    units : mapping of str to str, optional
+        Unit per column name (``{"gFx": "g", "speed": "m/s"}``); a column whose header gives
+        another unit is an error.
+    time_column : str, optional
+        Name of the time column (default: the first column).
+    time_format : str, optional
+        ``"s"``, ``"ms"``, ``"unix"`` or a strptime pattern (:func:`validate.io.timestamps.
+        time_format`); default: the header's unit (s or ms), else seconds.
+    missing_ok : frozenset of str
+        Columns where a cell may be missing (NaN there): a speed that was not available.
+
+    Returns
+    -------
+    TimedTable
+        Time in s (clock times unwrapped past midnight), columns in SI. The time is not
+        checked for order or evenness here.
+
+    Raises
+    ------
+    FormatError
+        Naming the file and the line: a malformed header, an unknown column in
+        ``time_column`` or ``units``, a channel without a unit, a data line with the wrong
+        number of values or a non-number, a time stamp that does not match ``time_format``,
+        fewer than two rows.
+    """
+    path = Path(path)
+    sep, cells, names, header_units = header(path)
+    it = time_index(path, time_column, cells, names)
+    fmt = _time_format(path, time_format, header_units[it], it + 1)
+    given = dict(units or {})
+    for name in given:
+        index = column_index(path, "units", name, cells, names)
+        if index == it:
+            msg = f"{path}: line 1: units names the time column {name!r}; set time_format"
+            raise FormatError(msg)
+    missing = frozenset(
+        column_index(path, "a column with missing values", n, cells, names) for n in missing_ok
+    )
+    decimal_comma = sep != "," and _first_data_has_comma(path, sep, it if not fmt.numeric else -1)
+    values, text = load_table(
+        path,
+        skip=1,
+        ncols=len(cells),
+        sep=sep,
+        decimal_comma=decimal_comma,
+        missing_ok=missing,
+        text_column=None if fmt.numeric else it,
+    )
+    if values.shape[0] < 2:
+        msg = f"{path}: needs at least two data rows, found {values.shape[0]}"
+        raise FormatError(msg)
+    time, origin, meta = _time(path, fmt, values[:, it], text, it)
+    meta["time_column"] = names[it]
+    columns = [
+        _column(path, j, names[j], header_units[j], given, unit, values[:, j])
+        for j in range(len(cells))
+        if j != it
+    ]
+    meta.update(separator=sep, decimal_comma=decimal_comma)
+    return TimedTable(
+        path=path,
+        time=time,
+        origin=origin,
+        time_format=fmt,
+        time_name=names[it],
+        columns=tuple(columns),
+        meta=meta,
+    )
+
+
+def _time(
+    path: Path, fmt: TimeFormat, numbers: np.ndarray, text: Any, index: int
+) -> tuple[np.ndarray, float, dict[str, Any]]:
+    """Each row's time in the record's own seconds, the first stamp, and what to record."""
+    meta: dict[str, Any] = {"time_format": fmt.text}
+    if fmt.numeric:
+        where = f"{path}: column {index + 1} (time)"
+        scale = 1e-3 if fmt.kind == "ms" else 1.0
+        seconds = convert_to_si(numbers, scale, 0.0, where)
+        if fmt.kind == "unix":
+            try:
+                numeric_seconds(seconds, fmt)
+            except FormatError as exc:
+                raise FormatError(f"{where}: {exc}") from None
+        if fmt.kind != "unix":
+            return seconds, 0.0, meta
+        origin = float(seconds[0])
+        meta["first_stamp"] = describe_stamp(origin, fmt, 0.0)
+        return seconds - origin, origin, meta
+    parsed = parse_clock(text, fmt)
+    if parsed.bad is not None:
+        shown = text[parsed.bad].as_py()
+        msg = (
+            f"{path}: line {parsed.bad + 2}: time {str(shown)[:40]!r} does not match "
+            f"time_format {fmt.text!r}"
+        )
+        raise FormatError(msg)
+    seconds, wraps = (parsed.seconds, 0) if fmt.has_date else unwrap_midnight(parsed.seconds)
+    origin = float(seconds[0])
+    meta.update(first_stamp=str(text[0].as_py()), midnight_wraps=wraps)
+    return seconds - origin, origin, meta
+
+
+def _column(
+    path: Path,
+    j: int,
+    name: str,
+    header_unit: str,
+    given: dict[str, str],
+    unit: str | None,
+    values: np.ndarray,
+) -> TimedColumn:
+    listed = given.get(name)
+    if header_unit and listed is not None and normalise_unit(listed) != normalise_unit(header_unit):
+        msg = (
+            f"{path}: line 1: column {j + 1} ({name!r}) says {header_unit!r} in the header "
+            f"but units gives {listed!r}"
+        )
+        raise FormatError(msg)
+    channel_unit = header_unit or (listed if listed is not None else (unit or ""))
+    source = "header" if header_unit else ("units" if listed is not None else "caller")
+    if not channel_unit and listed is None:  # units = { count = "" }: no unit, knowingly
+        msg = (
+            f"{path}: line 1: column {j + 1} ({name!r}) has no unit; write it as "
+            f"'{name} [m/s^2]' or give the unit to the reader (unit, or units = {{ {name} "
+            '= "g" }})'
+        )
+        raise FormatError(msg)
+    conversion = to_si(channel_unit)
+    where = f"{path}: column {j + 1} ({name[:40]!r})"
+    data = values
+    if conversion.scale != 1.0:
+        finite = np.isfinite(values)
+        if finite.all():
+            data = convert_to_si(values, conversion.scale, 0.0, where)
+        else:
+            data[finite] = convert_to_si(values[finite], conversion.scale, 0.0, where)
+    return TimedColumn(
+        name=name,
+        number=j + 1,
+        data=data,
+        unit=conversion.si,
+        quantity=conversion.quantity,
+        meta={
+            "format": "csv",
+            "column": j + 1,
+            "original_unit": channel_unit,
+            "unit_source": source,
+            "conversion": {"scale": conversion.scale, "offset": 0.0},
+        },
+    )
+
+
+def _first_data_has_comma(path: Path, sep: str, text_column: int, lines: int = 200) -> bool:
+    """True when a comma appears in the numbers of the first data lines (the separator is not
+    a comma; a clock-time column, ``text_column``, is not looked at)."""
+    with open(path, encoding="latin-1") as fh:
+        fh.readline()
+        for _, line in zip(range(lines), fh, strict=False):
+            if "," not in line:
+                continue
+            cells = line.split(sep)
+            if any("," in c for j, c in enumerate(cells) if j != text_column):
+                return True
+    return False
+
+
+def uniform_rate(table: TimedTable, rows: slice = slice(None)) -> tuple[float, float]:
+    """The sampling rate and start time of evenly spaced time stamps (``rows`` of them).
+
+    Raises
+    ------
+    FormatError
+        For time not increasing, no finite rate, or a step that deviates by more than
+        :data:`STEP_TOLERANCE` from the mean step (naming the line and suggesting resample).
+    """
+    path = table.path
+    time = table.time[rows]
+    first = rows.start or 0
+    if time.size < 2:
+        msg = f"{path}: needs at least two data rows, found {time.size}"
+        raise FormatError(msg)
+    with np.errstate(over="ignore", invalid="ignore"):
+        steps = np.diff(time)
+        mean = (time[-1] - time[0]) / (time.size - 1)
+        fs = 1.0 / mean if mean > 0 else math.inf
+    if np.any(steps <= 0):
+        k = int(np.flatnonzero(steps <= 0)[0])
+        msg = (
+            f"{path}: line {table.line(first + k + 1)}: time does not increase "
+            f"({time[k]:g} then {time[k + 1]:g} s)"
+        )
+        raise FormatError(msg)
+    if not (np.all(np.isfinite(steps)) and math.isfinite(mean) and math.isfinite(fs)):
+        msg = (
+            f"{path}: the time column runs from {time[0]:g} to {time[-1]:g} s: "
+            "no finite sampling frequency"
+        )
+        raise FormatError(msg)
+    deviation = np.abs(steps - mean)
+    worst = int(np.argmax(deviation))
+    if deviation[worst] > STEP_TOLERANCE * mean:
+        msg = (
+            f"{path}: line {table.line(first + worst + 1)}: uneven time step "
+            f"{steps[worst]:.6g} s, the mean step is {mean:.6g} s (tolerance "
+            f"{STEP_TOLERANCE:.0%}){_RESAMPLE_HINT}"
+        )
+        raise FormatError(msg)
+    fs = round_sample_rate(fs)
+    check_sample_rate(fs, "the sampling rate of the time column", str(path), error=FormatError)
+    check_start_time(float(time[0]), "the first time", str(path), error=FormatError)
+    span = float(time[-1] - time[0])
+    check_duration(span, "the time column", str(path), error=FormatError)
+    return fs, float(time[0])

@@ -1,0 +1,261 @@
+"""Irregular time stamps: step statistics, gaps, and resampling onto a uniform grid.
+
+Loggers on phones and data-logger boxes do not sample evenly: an Android logger at ~200 Hz
+has steps from 1 to 158 ms, an iPhone logger at 5 Hz writes 0.1, 0.2 and 0.3 s steps, and
+recordings pause. :func:`step_statistics` describes the steps, :func:`find_gaps` finds the
+pauses, :func:`resample_irregular` puts the samples on a uniform grid with an anti-aliasing
+filter suited to the local sampling rate. Pure functions on arrays; the reader keys of a run
+(:mod:`validate.campaign.recording`) apply them and record them in the signal's history.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any, cast
+
+import numpy as np
+from numpy.typing import NDArray
+
+from validate.errors import ProcessingError
+from validate.limits import check_samples
+from validate.processing import check_array, check_fs, resample
+
+__all__ = [
+    "DENSE_QUANTILE",
+    "GAP_OVER_MEDIAN",
+    "MAX_OVERSAMPLING",
+    "StepStatistics",
+    "find_gaps",
+    "grid_size",
+    "oversampling",
+    "resample_irregular",
+    "step_statistics",
+]
+
+FloatArray = NDArray[np.float64]
+
+GAP_OVER_MEDIAN = 1.5
+"""A step is a pause only when it is also this many times the median step."""
+
+MAX_OVERSAMPLING = 4
+"""Largest factor of the fine grid over the target rate (:func:`oversampling`)."""
+
+DENSE_QUANTILE = 0.05
+"""Steps shorter than this quantile of them (a burst, a few percent of the record) do not
+raise the fine grid's factor: their cells average them (:func:`oversampling`)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class StepStatistics:
+    """The time steps of a record (s).
+
+    Attributes
+    ----------
+    count : int
+        Number of steps (samples - 1).
+    min, q01, q05, median, mean, max : float
+        Smallest, 1st and 5th percentile, median, mean and largest step (the percentiles and
+        the median of the steps longer than zero).
+    repeated : int
+        Steps of zero length (a stamp written twice).
+    longest_at : float
+        Where the longest step starts, s from the first stamp.
+    median_rate : float
+        ``1 / median`` (Hz): the record's typical sampling rate.
+    """
+
+    count: int
+    min: float
+    q01: float
+    q05: float
+    median: float
+    mean: float
+    max: float
+    repeated: int
+    longest_at: float
+    median_rate: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as a JSON-ready dict (for the processing history)."""
+        return {k: (float(v) if isinstance(v, float) else v) for k, v in asdict(self).items()}
+
+
+def _times(t: Any, what: str = "time stamps") -> np.ndarray:
+    arr = check_array(t, what, min_size=2)
+    if np.any(np.diff(arr) < 0):
+        k = int(np.flatnonzero(np.diff(arr) < 0)[0])
+        msg = f"{what}: stamp {k + 1} ({arr[k + 1]:g} s) is before stamp {k} ({arr[k]:g} s)"
+        raise ProcessingError(msg)
+    if arr[-1] <= arr[0]:
+        msg = f"{what}: the stamps span no time ({arr[0]:g} to {arr[-1]:g} s)"
+        raise ProcessingError(msg)
+    return arr
+
+
+def step_statistics(t: Any) -> StepStatistics:
+    """Describe the steps of non-decreasing time stamps ``t`` (s).
+
+    Raises
+    ------
+    ProcessingError
+        Fewer than two stamps, a stamp before the previous one, or no time spanned.
+    """
+    arr = _times(t)
+    steps = np.diff(arr)
+    longest = int(np.argmax(steps))
+    positive = steps[steps > 0]
+    q01, q05, median = (float(q) for q in np.quantile(positive, [0.01, DENSE_QUANTILE, 0.5]))
+    return StepStatistics(
+        count=int(steps.size),
+        min=float(steps.min()),
+        q01=q01,
+        q05=q05,
+        median=median,
+        mean=float((arr[-1] - arr[0]) / steps.size),
+        max=float(steps[longest]),
+        repeated=int(steps.size - positive.size),
+        longest_at=float(arr[longest] - arr[0]),
+        median_rate=1.0 / median,
+    )
+
+
+def find_gaps(t: Any, max_gap: float) -> np.ndarray:
+    """Indices ``i`` where the step ``t[i+1] - t[i]`` is a pause: longer than ``max_gap``
+    (s) and than :data:`GAP_OVER_MEDIAN` times the median step (an evenly sampled record,
+    however slow, has no pause)."""
+    steps = np.diff(np.asarray(t, dtype=np.float64))
+    long = np.flatnonzero(steps > max_gap)
+    if long.size == 0:
+        return long
+    return long[steps[long] > GAP_OVER_MEDIAN * float(np.median(steps))]
+
+
+def grid_size(t: Any, fs: float) -> int:
+    """Samples of the uniform grid ``t[0] + k / fs`` that lie within ``[t[0], t[-1]]``."""
+    arr = np.asarray(t, dtype=np.float64)
+    return math.floor((arr[-1] - arr[0]) * fs * (1 + 1e-12)) + 1
+
+
+def oversampling(stats: StepStatistics, fs: float) -> int:
+    """The fine grid's factor ``M`` over the target rate ``fs``.
+
+    ``M = ceil(1 / (fs q))`` clipped to 1 .. :data:`MAX_OVERSAMPLING`, ``q`` the
+    :data:`DENSE_QUANTILE` quantile of the positive steps (``stats.q05``): 1 where (nearly)
+    every step is at least the target step (the record is nowhere denser than the grid),
+    more where a sizeable part of it is denser.
+    """
+    return int(min(MAX_OVERSAMPLING, max(1, math.ceil(1.0 / (fs * stats.q05) - 1e-9))))
+
+
+def _integrals(t: FloatArray, x: FloatArray, h: float, cells: int) -> FloatArray:
+    """The integral from ``t[0]`` of the piecewise-linear interpolant of ``(t, x)`` at the
+    edges ``(j - 1/2) h``, ``j = 0 .. cells`` (the end segments extended as straight lines):
+    one pass over edges and segments together (``t`` non-decreasing, from 0)."""
+    n = t.size
+    out = np.empty(cells + 1)
+    cumulative = 0.0  # the integral from t[0] to t[i]
+    i = 0
+    for j in range(cells + 1):
+        e = (j - 0.5) * h
+        while i < n - 2 and t[i + 1] <= e:
+            cumulative += 0.5 * (x[i] + x[i + 1]) * (t[i + 1] - t[i])
+            i += 1
+        step = t[i + 1] - t[i]
+        slope = (x[i + 1] - x[i]) / step if step > 0 else 0.0
+        u = e - t[i]
+        out[j] = cumulative + u * (x[i] + 0.5 * slope * u)
+    return out
+
+
+@functools.cache
+def _compiled_integrals() -> Callable[[FloatArray, FloatArray, float, int], FloatArray]:
+    """:func:`_integrals` compiled by numba (imported and compiled on first use, cached beside
+    this module: an ingest of evenly sampled files never loads numba)."""
+    import numba
+
+    return cast(
+        Callable[[FloatArray, FloatArray, float, int], FloatArray],
+        numba.njit(cache=True, nogil=True)(_integrals),
+    )
+
+
+def _cell_means(t: np.ndarray, x: np.ndarray, h: float, cells: int) -> np.ndarray:
+    """Mean of the piecewise-linear interpolant of ``(t, x)`` over the cells
+    ``[(j - 1/2) h, (j + 1/2) h)``, ``j = 0 .. cells - 1``, exactly: the cumulative
+    trapezoid integral is a quadratic in each segment (compiled by numba: one pass, no
+    temporaries). ``t`` starts at 0."""
+    return np.diff(_compiled_integrals()(t, x, float(h), int(cells))) / h
+
+
+def resample_irregular(
+    t: Any, x: Any, fs: float, *, stats: StepStatistics | None = None
+) -> np.ndarray:
+    """Resample samples at irregular times onto the uniform grid ``t[0] + k / fs``.
+
+    Parameters
+    ----------
+    t : array_like
+        Time stamps in s, non-decreasing (a repeated stamp counts once, with the mean of
+        its samples).
+    x : array_like
+        Samples at those times.
+    fs : float
+        The grid's rate (Hz).
+    stats : StepStatistics, optional
+        :func:`step_statistics` of ``t``, when the caller has it already.
+
+    Returns
+    -------
+    numpy.ndarray
+        :func:`grid_size` samples, ``y[k]`` at ``t[0] + k / fs``.
+
+    Raises
+    ------
+    ProcessingError
+        Non-finite input, sizes that differ, a stamp before the previous one, or a grid
+        larger than :data:`validate.limits.MAX_SAMPLES`.
+
+    Notes
+    -----
+    Let ``x(t)`` be the piecewise-linear interpolant of the samples and ``M`` the
+    :func:`oversampling` factor. With ``M = 1`` (no stretch of the record is denser than
+    the grid) the result is ``x(t_k)``: nothing above the local Nyquist frequency exists to
+    alias. Otherwise ``x(t)`` is first averaged over cells of ``h = 1 / (M fs)`` centred on
+    the fine grid ``t_0 + j h``,
+
+    .. math:: \\bar x_j = \\frac1h \\int_{t_j - h/2}^{t_j + h/2} x(t)\\,dt,
+
+    evaluated exactly from the cumulative trapezoid integral (a quadratic within each
+    segment). Where samples are denser than the cells this averages them (a boxcar of width
+    ``h``: the anti-aliasing of the dense stretch, -0.2 dB at ``fs/2`` for ``M = 4``, a
+    zero at ``M fs``); where they are sparser it is the interpolation itself. The fine signal
+    is then low-passed at ``fs/2`` and decimated by ``M`` with the linear-phase Kaiser FIR of
+    :func:`validate.processing.resample` (no delay). A straight line ``a + b t`` is
+    reproduced exactly on any grid, since every stage is exact on it.
+    """
+    times = _times(t)
+    values = check_array(x, "samples", min_size=2)
+    if values.size != times.size:
+        msg = f"resample: {values.size} samples for {times.size} time stamps"
+        raise ProcessingError(msg)
+    fs = check_fs(fs, "resample fs")
+    stats = stats or step_statistics(times)
+    if stats.repeated:  # a stamp written twice counts once, with the mean of its values
+        times, index = np.unique(times, return_inverse=True)
+        values = np.bincount(index, weights=values) / np.bincount(index)
+    n = grid_size(times, fs)
+    factor = oversampling(stats, fs)
+    check_samples(n * factor, f"resample to {fs:g} Hz: the grid", error=ProcessingError)
+    origin = times[0]
+    rel = times - origin
+    offset = float(values.mean())
+    centred = values - offset
+    if factor == 1 or n < 2:
+        return np.interp(np.arange(n) / fs, rel, centred) + offset
+    fine = (n - 1) * factor + 1
+    means = _cell_means(rel, centred, 1.0 / (factor * fs), fine)
+    out = resample(means, factor * fs, fs)[:n]
+    return out + offset

@@ -1,0 +1,204 @@
+"""A tilted 3-axis sensor: the gravity direction estimated from the record, and the vertical.
+
+A phone or a logger box is rarely mounted square with the car: gravity is split between its
+axes, so no single axis is vertical. :func:`gravity_direction` estimates the direction of
+gravity in the sensor's axes from the record itself, robustly to a car that brakes,
+accelerates and turns; :func:`project` gives the acceleration along it and
+:func:`remove_gravity` the vertical dynamic acceleration. Pure functions on arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from validate.errors import ProcessingError
+from validate.processing import check_array
+
+__all__ = [
+    "BLOCK_S",
+    "GravityEstimate",
+    "gravity_direction",
+    "project",
+    "remove_gravity",
+]
+
+BLOCK_S = 1.0
+"""Length of the blocks whose mean specific force votes for the gravity direction (s)."""
+
+_ITERATIONS = 200
+
+
+@dataclass(frozen=True, kw_only=True)
+class GravityEstimate:
+    """The direction of gravity in the sensor's axes.
+
+    Attributes
+    ----------
+    direction : tuple of float
+        Unit vector ``u`` (x, y, z components) pointing up: an accelerometer at rest reads
+        ``+g u``.
+    tilt_deg : tuple of float
+        Angle of each sensor axis from the vertical (degrees).
+    blocks : int
+        Blocks that voted.
+    spread_deg : float
+        Median angle between a block's direction and ``u`` (degrees): small for steady
+        driving, larger where the car braked and turned often.
+    block_s : float
+        Block length (s).
+    """
+
+    direction: tuple[float, float, float]
+    tilt_deg: tuple[float, float, float]
+    blocks: int
+    spread_deg: float
+    block_s: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready, for the processing history."""
+        return {
+            "estimator": "spherical geometric median of block-mean specific-force directions",
+            "direction": list(self.direction),
+            "tilt_deg": list(self.tilt_deg),
+            "blocks": self.blocks,
+            "spread_deg": self.spread_deg,
+            "block_s": self.block_s,
+        }
+
+
+def _axes(ax: Any, ay: Any, az: Any) -> list[np.ndarray]:
+    arrays = [
+        check_array(a, f"axis {k}", min_size=1) for k, a in zip("xyz", (ax, ay, az), strict=True)
+    ]
+    if len({a.size for a in arrays}) != 1:
+        sizes = ", ".join(str(a.size) for a in arrays)
+        msg = f"gravity direction: the three axes have different lengths ({sizes})"
+        raise ProcessingError(msg)
+    return arrays
+
+
+def _weiszfeld(points: np.ndarray) -> np.ndarray:
+    """The unit vector minimising the sum of chord distances to the unit vectors ``points``
+    (Weiszfeld's iteration, renormalised onto the sphere each step)."""
+    u = np.median(points, axis=0)
+    if not np.any(u):
+        u = points.mean(axis=0)
+    u = u / np.linalg.norm(u)
+    for _ in range(_ITERATIONS):
+        distance = np.maximum(np.linalg.norm(points - u, axis=1), 1e-12)
+        weighted = (points / distance[:, None]).sum(axis=0)
+        new = weighted / np.linalg.norm(weighted)
+        if np.linalg.norm(new - u) < 1e-13:
+            return new
+        u = new
+    return u
+
+
+def gravity_direction(
+    t: Any, ax: Any, ay: Any, az: Any, *, block_s: float = BLOCK_S
+) -> GravityEstimate:
+    """Estimate the direction of gravity in a 3-axis record.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times in s (irregular stamps are fine).
+    ax, ay, az : array_like
+        The three axes' accelerations, same unit.
+    block_s : float
+        Block length in s.
+
+    Returns
+    -------
+    GravityEstimate
+
+    Raises
+    ------
+    ProcessingError
+        Arrays of different lengths or non-finite values, or no block with a non-zero
+        mean (a record without gravity: not an accelerometer that is DC coupled).
+
+    Notes
+    -----
+    An accelerometer measures the specific force ``f = a - g_vec``; in a car on a level road
+    its mean over a second or so is gravity's reaction ``g u`` plus whatever the car does
+    horizontally: braking and accelerating (along the car) and turning (across it). Those
+    tilt a block's mean direction away from ``u`` -- by ``atan(3/9.81) = 17°`` at 0.3 g of
+    braking -- but in different directions, and only in some blocks. The estimate is
+
+    .. math:: \\hat u = \\arg\\min_{|u| = 1} \\sum_b \\| u - \\bar f_b / |\\bar f_b| \\|,
+
+    the spherical geometric median of the block-mean directions ``f̄_b`` (blocks of
+    ``block_s``; those with fewer than half the median number of samples are left out).
+    The geometric median has a breakdown point of 50 %: as long as the car drives steadily
+    in most blocks, braking and turning blocks move ``û`` little, whereas the plain mean of
+    the record would be tilted by the average manoeuvre. The mount is assumed fixed for the
+    record (a phone that slides in its holder needs one record per position), and the road
+    level on average (a long climb tilts ``û`` by its grade).
+    """
+    xyz = _axes(ax, ay, az)
+    times = check_array(t, "time stamps", min_size=1)
+    if times.size != xyz[0].size:
+        msg = f"gravity direction: {times.size} time stamps for {xyz[0].size} samples"
+        raise ProcessingError(msg)
+    if np.any(np.diff(times) < 0):
+        msg = "gravity direction: the time stamps must not decrease"
+        raise ProcessingError(msg)
+    # the blocks are contiguous runs of the (sorted) samples: sums by reduceat
+    edges = times[0] + block_s * np.arange(math.floor((times[-1] - times[0]) / block_s) + 1)
+    starts = np.unique(np.searchsorted(times, edges, side="left"))
+    starts = starts[starts < times.size]
+    counts = np.diff(np.append(starts, times.size))
+    sums = np.stack([np.add.reduceat(axis, starts) for axis in xyz], axis=1)
+    keep = counts >= max(1.0, 0.5 * float(np.median(counts[counts > 0])))
+    means = sums[keep] / counts[keep, None]
+    norms = np.linalg.norm(means, axis=1)
+    means, norms = means[norms > 0], norms[norms > 0]
+    if norms.size == 0:
+        msg = "gravity direction: the axes average to zero; no gravity in the record"
+        raise ProcessingError(msg)
+    directions = means / norms[:, None]
+    u = _weiszfeld(directions)
+    angles = np.degrees(np.arccos(np.clip(directions @ u, -1.0, 1.0)))
+    tilt = np.degrees(np.arccos(np.clip(u, -1.0, 1.0)))
+    return GravityEstimate(
+        direction=(float(u[0]), float(u[1]), float(u[2])),
+        tilt_deg=(float(tilt[0]), float(tilt[1]), float(tilt[2])),
+        blocks=int(norms.size),
+        spread_deg=float(np.median(angles)),
+        block_s=float(block_s),
+    )
+
+
+def project(ax: Any, ay: Any, az: Any, estimate: GravityEstimate) -> np.ndarray:
+    """The acceleration along the estimated up direction: ``a · û`` (gravity included)."""
+    x, y, z = _axes(ax, ay, az)
+    ux, uy, uz = estimate.direction
+    out = x * ux
+    out += y * uy
+    out += z * uz
+    return out
+
+
+def remove_gravity(projected: Any) -> tuple[np.ndarray, float]:
+    """The vertical dynamic acceleration and the gravity magnitude removed.
+
+    Returns
+    -------
+    vertical : numpy.ndarray
+        ``a · û - ĝ``.
+    g : float
+        ``ĝ``, the mean of ``a · û`` over the record (uniformly sampled): the vertical
+        dynamic acceleration of a drive that starts and ends at the same height averages to
+        zero, and the sensor's own gain and offset errors go with it.
+    """
+    values = check_array(projected, "vertical acceleration")
+    g = float(values.mean())
+    if not math.isfinite(g):  # pragma: no cover - check_array refuses non-finite samples
+        msg = "vertical acceleration: the mean is not finite"
+        raise ProcessingError(msg)
+    return values - g, g

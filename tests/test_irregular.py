@@ -1,0 +1,105 @@
+"""Irregular time stamps: the resampler against exact answers (straight lines, slow sines, a
+tone that must not alias), step statistics and gaps against numpy on the same stamps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from validate.errors import ProcessingError
+from validate.irregular import (
+    find_gaps,
+    grid_size,
+    oversampling,
+    resample_irregular,
+    step_statistics,
+)
+
+
+@st.composite
+def _stamps(draw, min_size=2, max_size=400):
+    """Non-decreasing stamps: steps from 0 (a repeated stamp) to 50 ms, any offset."""
+    steps = draw(
+        st.lists(
+            st.one_of(st.just(0.0), st.floats(1e-4, 0.05)), min_size=min_size, max_size=max_size
+        )
+    )
+    start = draw(st.floats(-1e4, 1e4))
+    t = start + np.concatenate([[0.0], np.cumsum(steps)])
+    if t[-1] <= t[0]:
+        t[-1] = t[0] + 0.01
+    return t
+
+
+@settings(max_examples=80, deadline=None)
+@given(_stamps(), st.floats(1.0, 2000.0), st.floats(-10, 10), st.floats(-10, 10))
+def test_a_straight_line_is_reproduced_on_any_grid(t, fs, a, b):
+    y = resample_irregular(t, a + b * (t - t[0]), fs)
+    grid = np.arange(grid_size(t, fs)) / fs
+    assert y.size == grid.size == int(np.floor((t[-1] - t[0]) * fs * (1 + 1e-12))) + 1
+    np.testing.assert_allclose(y, a + b * grid, atol=1e-8 * (1 + abs(a) + abs(b) * grid[-1]))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([50.0, 100.0, 200.0]))
+def test_a_slow_sine_on_jittered_stamps(seed, fs):
+    """Stamps at ~200 Hz (4-6 ms, bursts of 1 ms): a 2 Hz sine comes back within 1 % of its
+    amplitude away from the ends. (A pause loses what happened in it: a 158 ms pause is a
+    straight chord across a third of this sine's period.)"""
+    rng = np.random.default_rng(seed)
+    steps = rng.uniform(0.004, 0.006, 3000)
+    steps[rng.random(steps.size) < 0.02] = 0.001
+    t = np.concatenate([[0.0], np.cumsum(steps)])
+    y = resample_irregular(t, np.sin(2 * np.pi * 2.0 * t), fs)
+    grid = np.arange(y.size) / fs
+    inner = slice(int(fs), -int(fs))
+    np.testing.assert_allclose(y[inner], np.sin(2 * np.pi * 2.0 * grid[inner]), atol=0.01)
+
+
+def test_a_tone_above_the_new_nyquist_does_not_alias():
+    """A 260 Hz tone logged at ~1 kHz and resampled to 100 Hz would fold to 40 Hz if the
+    samples were simply interpolated; the anti-aliasing removes it."""
+    rng = np.random.default_rng(4)
+    t = np.concatenate([[0.0], np.cumsum(rng.uniform(0.0008, 0.0012, 20_000))])
+    x = np.sin(2 * np.pi * 5.0 * t) + np.sin(2 * np.pi * 260.0 * t)
+    grid = np.arange(grid_size(t, 100.0)) / 100.0
+    wanted = np.sin(2 * np.pi * 5.0 * grid)
+    inner = slice(100, -100)
+
+    def rms(v):
+        return float(np.sqrt(np.mean(v[inner] ** 2)))
+
+    assert rms(np.interp(grid, t, x) - wanted) > 0.3  # what plain interpolation does
+    assert rms(resample_irregular(t, x, 100.0) - wanted) < 0.02
+    assert oversampling(step_statistics(t), 100.0) == 4  # dense stamps: the finest grid
+
+
+def test_step_statistics_and_gaps():
+    t = np.array([0.0, 0.005, 0.005, 0.011, 0.015, 5.015, 5.02, 5.025])
+    stats = step_statistics(t)
+    steps = np.diff(t)
+    assert (stats.count, stats.repeated) == (7, 1)
+    assert (stats.min, stats.max) == (0.0, pytest.approx(5.0))
+    assert stats.median == pytest.approx(np.median(steps[steps > 0]))
+    assert stats.longest_at == pytest.approx(0.015)
+    assert stats.median_rate == pytest.approx(1 / stats.median)
+    np.testing.assert_array_equal(find_gaps(t, 1.0), [4])
+    assert find_gaps(t, 6.0).size == 0
+    slow = np.arange(10) * 2.0  # 0.5 Hz, evenly: no pause however long the step
+    assert find_gaps(slow, 1.0).size == 0
+
+
+@pytest.mark.parametrize(
+    ("t", "x", "why"),
+    [
+        ([0.0, 0.2, 0.1], [1, 2, 3], r"stamp 2 \(0.1 s\) is before stamp 1"),
+        ([0.0, 0.0], [1, 2], "span no time"),
+        ([0.0, 0.1, 0.2], [1, 2], "2 samples for 3 time stamps"),
+        ([0.0, 0.1], [1, np.nan], "samples: sample 1 is nan"),
+    ],
+)
+def test_bad_input(t, x, why):
+    with pytest.raises(ProcessingError, match=why):
+        resample_irregular(t, x, 10.0)

@@ -1,0 +1,126 @@
+"""A campaign whose model is a bond graph ([model] bond_graph, issue 14 item 5): the built-in
+quarter-car graph compares exactly like the built-in quarter car, a seat model is validated on
+a seat channel end to end (report, V&V input uncertainty over the graph's parameters), and bad
+[model] sections are refused with one line."""
+
+from __future__ import annotations
+
+import shutil
+from importlib.resources import files
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from _campaigns import FS, LOW_BUMP_HEIGHT, model_record, write_campaign
+from validate.bondgraph import load_bond_graph
+from validate.campaign import ingest, load_manifest
+from validate.campaign.calibrate import calibrate
+from validate.campaign.compare import compare
+from validate.errors import CampaignError, ManifestError
+from validate.model import HalfSineBump, simulate
+from validate.report import render
+
+SEAT = files("validate") / "examples" / "models" / "quarter_car_seat.toml"
+SPEEDS = (30, 40)
+
+
+def _runs(record) -> list[dict]:
+    rng = np.random.default_rng(14)
+    return [{"id": f"v{v}", "nominal": v, "data": record(v, rng)} for v in SPEEDS]
+
+
+def _quarter_car_record(speed, rng):
+    return model_record(speed, bump_time=1.0, duration=3.5, rng=rng, height=LOW_BUMP_HEIGHT)
+
+
+def _seat_record(speed, rng):
+    graph = load_bond_graph(Path(str(SEAT)))
+    bump = HalfSineBump(height=LOW_BUMP_HEIGHT, length=0.4)
+    a = simulate(graph, bump, speed, fs=FS, duration=2.5)["seat_acceleration"].to_numpy()
+    out = np.zeros(round(3.5 * FS))
+    start = round(1.0 * FS)
+    out[start : start + a.size] = a
+    return out + 0.02 * rng.standard_normal(out.size)
+
+
+def test_the_builtin_quarter_car_graph_compares_like_the_quarter_car(tmp_path):
+    plain = write_campaign(tmp_path / "plain", _runs(_quarter_car_record), height=LOW_BUMP_HEIGHT)
+    graph = write_campaign(
+        tmp_path / "graph",
+        _runs(_quarter_car_record),
+        height=LOW_BUMP_HEIGHT,
+        extra='\n[model]\nbond_graph = "builtin:quarter-car"\n',
+    )
+    ingest(plain)
+    ingest(graph)
+    a, b = compare(plain), compare(graph)
+    assert b.model == "bond graph quarter-car" and a.model == "quarter car"
+    for ra, rb in zip(a.runs, b.runs, strict=True):
+        assert rb.compared.peak.simulated_peak == pytest.approx(
+            ra.compared.peak.simulated_peak, rel=1e-9
+        )
+        for key in ("iso18571", "sprague_geers_c", "nrmse", "correlation"):
+            assert rb.compared.metrics[key] == pytest.approx(ra.compared.metrics[key], rel=1e-6)
+    html = render(b)
+    assert 'data-model="bond-graph"' in html and "d(p_I3) = SE2" in html
+    assert "bond graph quarter-car (m/s²)" in html  # the trend table names the model
+
+
+def test_a_seat_model_is_validated_on_the_seat_channel(tmp_path):
+    root = tmp_path / "seat"
+    (root / "models").mkdir(parents=True)
+    shutil.copy(str(SEAT), root / "models" / "seat.toml")
+    extra = (
+        '\n[model]\nbond_graph = "models/seat.toml"\noutput = "seat_acceleration"\n'
+        '\n[uncertainty]\nR17 = "20%"\nK16 = "10%"\n'
+    )
+    write_campaign(root, _runs(_seat_record), height=LOW_BUMP_HEIGHT, extra=extra)
+    text = (root / "campaign.toml").read_text(encoding="utf-8")
+    (root / "campaign.toml").write_text(
+        text.replace('file = "raw/', 'location = "seat"\nfile = "raw/'), encoding="utf-8"
+    )
+    ingest(root)
+    result = compare(root)
+    for run in result.runs:
+        assert run.compared is not None
+        assert abs(run.compared.metrics["peak_error_rel"]) < 0.02  # the model made the data
+        assert run.compared.simulated.meta["model"] == "quarter-car-seat"
+    budget = {b.name for g in result.groups for b in g.input_uncertainty.budget}
+    assert budget == {"R17", "K16"}
+    html = render(result)
+    assert "bond graph quarter-car-seat" in html and "d(p_I14) = K16*q_C16" in html
+    with pytest.raises(CampaignError, match="calibration fits the built-in quarter car"):
+        calibrate(root)
+
+
+@pytest.mark.parametrize(
+    ("model", "match"),
+    [
+        ('bond_graph = "builtin:quarter-car"\noutput = "seat_acceleration"', "output 'seat_"),
+        ('bond_graph = "builtin:quarter-car"\ntire = "unilateral"', "models its own contact"),
+        ('bond_graph = "builtin:quarter-car"\n[model.parameters]\nK99 = 1.0', "unknown"),
+        ('bond_graph = "../elsewhere.toml"', "leaves the campaign folder"),
+        ('bond_graph = "builtin:tricycle"', "tricycle"),
+        ('output = "sprung_acceleration"', "needs bond_graph"),
+    ],
+)
+def test_bad_model_sections_are_refused(tmp_path, model, match):
+    root = write_campaign(
+        tmp_path / "c", _runs(_quarter_car_record)[:1], extra=f"\n[model]\n{model}\n"
+    )
+    with pytest.raises(ManifestError, match=match) as err:
+        load_manifest(root)
+    assert "[model]" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_model_check_lines_describe_the_graph():
+    from validate.bondgraph.summary import summary_lines
+
+    lines = summary_lines(load_bond_graph(Path(str(SEAT))))
+    text = "\n".join(lines)
+    assert "states (6): p_I3, q_C6, p_I9, q_C11, p_I14, q_C16" in text
+    assert "SF10 (0 m behind the front axle)" in text
+    assert "d(p_I14) = K16*q_C16 + R17*(p_I3/M3 - p_I14/M14) + SE13" in text
+    # at rest the cushion carries the seat's weight, the tire the body's and the seat's
+    assert "effort of C16 = 882.598" in text and "effort of C11 = 4591.96" in text

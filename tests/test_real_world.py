@@ -1,0 +1,357 @@
+"""Real-world recordings: a phone's messy CSV log, gaps, windows of a long drive, reader keys
+on every format. Synthetic files written here (tests/_loggers.py) reproduce each defect;
+what validate stores is compared with the truth they were made from or with an independent
+computation written in the test."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import signal as sps
+
+from _files import nvgate_text, uff58_dict, write_text, write_uff
+from _loggers import (
+    G,
+    android_times,
+    read_phone_csv_by_hand,
+    road_vertical,
+    rotation,
+    write_phone_csv,
+)
+from conftest import MANIFEST_HEAD
+from validate.campaign import Store, ingest
+from validate.campaign.record_checks import record_warnings
+from validate.campaign.recording import read_recording
+from validate.campaign.run_keys import ReaderKeys
+from validate.cli import main
+from validate.errors import FormatError, ManifestError
+from validate.model import QuarterCarParams
+
+PHONE_RUN = """
+[[runs]]
+id = "phone"
+speed_kmh = 30
+file = "raw/phone.csv"
+channel = "vertical"
+time_format = "%H:%M:%S:%f"
+units = { gFx = "g", gFy = "g", gFz = "g" }
+axes = ["gFx", "gFy", "gFz"]
+resample = 200.0
+"""
+
+
+def _campaign(root: Path, runs: str) -> Path:
+    (root / "raw").mkdir(parents=True, exist_ok=True)
+    (root / "campaign.toml").write_text(MANIFEST_HEAD + runs, encoding="utf-8")
+    return root
+
+
+def _stored(campaign: Path, run_id: str):
+    with Store(campaign).connect() as con:
+        record = Store(campaign).versions(con, run_id)[-1]
+    return record, record.selected.load()
+
+
+def _band(x: np.ndarray, fs: float) -> np.ndarray:
+    sos = sps.butter(4, [0.5, 20.0], btype="bandpass", fs=fs, output="sos")
+    return sps.sosfiltfilt(sos, x)
+
+
+def _flat_top_axes(sensor: np.ndarray, level: float = 2.0, run: int = 3) -> set[str]:
+    """Axes holding ``run`` or more consecutive samples at +-level (the test's own count)."""
+    found = set()
+    for name, column in zip(("gFx", "gFy", "gFz"), sensor.T, strict=True):
+        at = np.abs(column) >= level
+        edges = np.diff(np.concatenate([[0], at.astype(int), [0]]))
+        if (np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1) >= run).any():
+            found.add(name)
+    return found
+
+
+def test_a_phone_log_ingests_as_the_vertical_acceleration(tmp_path):
+    """`;`, decimal commas, clock times past midnight, irregular ~200 Hz, a tilted sensor
+    that brakes and turns, +-2 g clipping: the stored vertical equals an independent
+    projection within 0.5-20 Hz, with mean 0."""
+    campaign = _campaign(tmp_path / "c", PHONE_RUN)
+    truth = write_phone_csv(campaign / "raw" / "phone.csv")
+    raw_bytes = (campaign / "raw" / "phone.csv").read_bytes()
+    ingest(campaign)
+    record, stored = _stored(campaign, "phone")
+    assert (record.channel, stored.fs, stored.unit) == ("vertical", 200.0, "m/s^2")
+    assert (campaign / "raw" / "phone.csv").read_bytes() == raw_bytes
+
+    # the test's own projection: its own parser, gravity from the first 5 s (steady driving)
+    t, values = read_phone_csv_by_hand(campaign / "raw" / "phone.csv")
+    up = values[t < 5.0].mean(axis=0)
+    up /= np.linalg.norm(up)
+    reference = np.interp(stored.time, t, values @ up)
+    reference -= reference.mean()
+    correlation = np.corrcoef(_band(stored.data, 200.0), _band(reference, 200.0))[0, 1]
+    assert correlation >= 0.99
+    assert abs(stored.data.mean()) < 0.05
+    assert stored.duration == pytest.approx(t[-1], abs=0.01)  # midnight passed, 40 s long
+
+    # the estimated direction is the true one (the plain mean, tilted by the manoeuvres, is not)
+    direction = np.array(stored.history[-1].params["direction"])
+    true_up = truth["R"] @ [0.0, 0.0, 1.0]
+    assert np.degrees(np.arccos(direction @ true_up)) < 0.5
+    plain = values.mean(axis=0) / np.linalg.norm(values.mean(axis=0))
+    assert np.degrees(np.arccos(plain @ true_up)) > 1.5
+
+    # resampling recorded with the original step statistics
+    (resampled,) = [s for s in stored.history if s.name == "resample_irregular"]
+    steps = resampled.params["original_steps"]
+    assert steps["min"] == pytest.approx(np.diff(t).min(), abs=1e-6)
+    assert steps["max"] == pytest.approx(np.diff(t).max(), abs=1e-6)
+    assert steps["median"] == pytest.approx(np.median(np.diff(t)), abs=1e-6)
+
+    # clipping at +-2 g: the axes the test finds flat, and the warnings the run will carry
+    assert set(stored.meta["saturation"]["channels"]) == _flat_top_axes(truth["sensor"])
+    warnings = record_warnings(stored, QuarterCarParams.seed_table_5_1())
+    assert any(w.startswith("saturation: flat tops") for w in warnings)
+    assert any(w.startswith("resampled from irregular time stamps to 200 Hz") for w in warnings)
+    assert not any("Nyquist" in w for w in warnings)  # 200 Hz resolves the 10 Hz wheel hop
+
+
+def test_uneven_stamps_without_resample_name_the_line_and_suggest_it(tmp_path):
+    path = tmp_path / "phone.csv"
+    write_phone_csv(path, seconds=3.0)
+    keys = ReaderKeys(time_format="%H:%M:%S:%f", unit="g")
+    with pytest.raises(FormatError, match=r"phone\.csv: line \d+: uneven time step.*resample"):
+        read_recording(path, keys)
+
+
+def _gap_csv(path: Path, gap_at: float = 12.0, gap: float = 5.0) -> np.ndarray:
+    """A logger (ms time stamps, a `timestamp` column) that paused for ``gap`` s."""
+    rng = np.random.default_rng(3)
+    t = android_times(rng, 30.0)
+    t = np.where(t > gap_at, t + gap, t)
+    acc = road_vertical(t, (4.0, 20.0), hop=8.0) / G
+    text = "timestamp,acc\n" + "".join(
+        f"{1492638964500 + round(1000 * ti)},{a:.5f}\n" for ti, a in zip(t, acc, strict=True)
+    )
+    path.write_text(text)
+    return t
+
+
+GAP_RUN = """
+[[runs]]
+id = "gap"
+speed_kmh = 30
+file = "raw/gap.csv"
+time_format = "ms"
+unit = "g"
+resample = 200.0
+"""
+
+
+def test_a_gap_is_refused_naming_it_and_a_window_that_avoids_it_ingests(tmp_path, capsys):
+    campaign = _campaign(tmp_path / "c", GAP_RUN)
+    t = _gap_csv(campaign / "raw" / "gap.csv")
+    k = int(np.flatnonzero(np.diff(t) > 5.0)[0])
+    assert main(["ingest", "--quiet", str(campaign)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert f"gap.csv: line {k + 3}: a gap of {t[k + 1] - t[k]:.3f} s in the time stamps" in err
+    assert f"after {t[k]:.3f} s from the first sample" in err
+    assert not (campaign / ".validate" / "catalog.sqlite").exists()  # nothing stored
+    (campaign / "campaign.toml").write_text(
+        MANIFEST_HEAD + GAP_RUN + "start = 17.5\nend = 34.0\n", encoding="utf-8"
+    )
+    assert main(["ingest", "--quiet", str(campaign)]) == 0
+    record, stored = _stored(campaign, "gap")
+    assert record.reader_options is not None and '"start":17.5' in record.reader_options
+    first = t[t >= 17.5][0]
+    origin = 1492638964.5  # milliseconds since 1970 stay the record's own time, in s
+    assert stored.t0 == pytest.approx(origin + first, abs=1e-3)
+    assert stored.t0 + stored.duration == pytest.approx(origin + 34.0, abs=0.01)
+    assert [s.name for s in stored.history] == ["window", "resample_irregular"]
+    # the first part alone ingests too: the gap lies after its end
+    (campaign / "campaign.toml").write_text(
+        MANIFEST_HEAD + GAP_RUN + "end = 11.0\n", encoding="utf-8"
+    )
+    assert main(["ingest", "--quiet", str(campaign)]) == 0
+    assert _stored(campaign, "gap")[0].version == 2
+
+
+def test_a_timestamp_column_that_is_not_first_and_units_per_column(tmp_path):
+    t = np.arange(0, 2.0, 0.01)
+    path = tmp_path / "log.csv"
+    path.write_text(
+        "sample;timestamp;acc_g;acc_ms2\n"
+        + "".join(
+            f"{k};{1492638964.5 + ti:.3f};{np.sin(ti):.6f};{2 * np.cos(ti):.6f}\n".replace(".", ",")
+            for k, ti in enumerate(t)
+        )
+    )
+    keys = ReaderKeys(
+        time_column="timestamp",
+        time_format="unix",
+        units=(("acc_g", "g"), ("acc_ms2", "m/s^2"), ("sample", "")),
+    )
+    recording = read_recording(path, keys, format="csv")
+    acc_g, acc_ms2 = recording.signal("acc_g"), recording.signal("acc_ms2")
+    assert acc_g.fs == 100.0 and acc_g.t0 == 0.0
+    np.testing.assert_allclose(acc_g.data, np.sin(t) * G, atol=1e-5)
+    np.testing.assert_allclose(acc_ms2.data, 2 * np.cos(t), atol=1e-6)
+    assert acc_g.meta["first_stamp"] == "2017-04-19 21:56:04.500"
+    with pytest.raises(FormatError, match="first column 'sample' is not a time but 'timestamp'"):
+        read_recording(path, ReaderKeys(time_format="unix", unit="g"))  # found by the sniffer
+    with pytest.raises(FormatError, match=r"no column 'gFx' \(units\).*'sample'"):
+        read_recording(path, ReaderKeys(time_column="timestamp", units=(("gFx", "g"),)))
+    with pytest.raises(FormatError, match=r"line 2: time '1492638964,500' does not match"):
+        read_recording(path, ReaderKeys(time_column="timestamp", time_format="%H:%M:%S"))
+
+
+def _tilted_tracks(seconds: float = 30.0, fs: float = 512.0) -> dict[str, np.ndarray]:
+    t = np.arange(int(seconds * fs)) / fs
+    vertical = road_vertical(t, (5.0, 20.0), hop=8.0)
+    R = rotation(-20.0, 25.0)
+    xyz = R @ np.stack([np.zeros_like(t), np.zeros_like(t), G + vertical])
+    speed = 40.0 + 10.0 * t / seconds  # km/h, rising
+    return {"t": t, "vertical": vertical, "xyz": xyz, "speed": speed}
+
+
+def test_an_nvgate_file_with_three_axes_and_a_speed_track(tmp_path):
+    truth = _tilted_tracks()
+    x, y, z = truth["xyz"] / G
+    path = write_text(
+        tmp_path / "drive.txt",
+        nvgate_text(
+            [x, y, z, truth["speed"]],
+            fs=512.0,
+            units=["g", "g", "g", "km/h"],
+            coef_a=[1 / G, 1 / G, 1 / G, 3.6],
+            names=["ax", "ay", "az", "speed"],
+        ),
+    )
+    keys = ReaderKeys(axes=("ax", "ay", "az"), speed_channel="speed", start=2.0, end=25.0)
+    recording = read_recording(path, keys)
+    assert recording.channels == ("ax", "ay", "az", "speed", "vertical")
+    vertical = recording.signal("vertical")
+    assert vertical.t0 == pytest.approx(2.0) and vertical.duration == pytest.approx(23.0, abs=0.01)
+    inside = (truth["t"] >= 2.0) & (truth["t"] <= 25.0)
+    expected = truth["vertical"][inside] - truth["vertical"][inside].mean()
+    np.testing.assert_allclose(vertical.data, expected, atol=2e-5)
+    speed = recording.speed
+    assert speed is not None and speed.original_unit == "km/h" and speed.invalid == 0
+    mean = 3.6 * speed.mean(10.0, 12.0)
+    assert mean == pytest.approx(
+        truth["speed"][(truth["t"] >= 10) & (truth["t"] < 12)].mean(), abs=0.1
+    )
+    with pytest.raises(FormatError, match=r"drive\.txt: time_format is for CSV files"):
+        read_recording(path, ReaderKeys(time_format="unix"))
+    with pytest.raises(FormatError, match=r"drive\.txt: resample is for CSV files"):
+        read_recording(path, ReaderKeys(resample=100.0))
+    with pytest.raises(FormatError, match=r"axes names 'aq', which the file does not hold"):
+        read_recording(path, ReaderKeys(axes=("ax", "ay", "aq")))
+
+
+def test_a_uff_file_with_three_channels_gives_the_vertical(tmp_path):
+    truth = _tilted_tracks(seconds=12.0, fs=1024.0)
+    sets = [
+        uff58_dict(axis, fs=1024.0, name=name)
+        for name, axis in zip(("acc x", "acc y", "acc z"), truth["xyz"], strict=True)
+    ]
+    path = write_uff(tmp_path / "three.uff", sets)
+    recording = read_recording(path, ReaderKeys(axes=("acc x", "acc y", "acc z")))
+    vertical = recording.signal("vertical")
+    np.testing.assert_allclose(
+        vertical.data, truth["vertical"] - truth["vertical"].mean(), atol=1e-3
+    )
+    assert vertical.history[-1].name == "vertical"
+
+
+def _drive_csv(path: Path) -> list[tuple[float, float]]:
+    """A 100 s drive at 200 Hz over three bumps at three speeds, a GPS speed column with
+    missing fixes (-1); returns (bump time, speed km/h)."""
+    rng = np.random.default_rng(8)
+    t = np.arange(0.0, 100.0, 0.005)
+    passes = [(20.0, 20.0), (50.0, 35.0), (80.0, 50.0)]
+    acc = road_vertical(t, tuple(b for b, _ in passes), hop=6.0) * 0.05 + rng.normal(
+        0, 0.02, t.size
+    )
+    for tb, _ in passes:
+        s = np.clip(t - tb, 0.0, None)
+        acc += (t >= tb) * 6.0 * np.exp(-2.0 * s) * np.sin(2 * np.pi * 1.4 * s)
+    speed = np.interp(t, [0, 35, 65, 100], [20 / 3.6, 35 / 3.6, 50 / 3.6, 50 / 3.6])
+    speed = np.where(t < 35, 20 / 3.6, speed)
+    speed = np.where((t >= 35) & (t < 65), 35 / 3.6, speed)
+    speed = np.where(t >= 65, 50 / 3.6, speed)
+    speed = np.round(speed, 1)
+    speed[rng.random(t.size) < 0.1] = -1.0
+    path.write_text(
+        "t [s],acc [m/s^2],gps_speed [m/s]\n"
+        + "".join(f"{a:.3f},{b:.5f},{c:.1f}\n" for a, b, c in zip(t, acc, speed, strict=True))
+    )
+    return passes
+
+
+def test_validate_events_lists_the_passes_of_a_long_drive(tmp_path, capsys):
+    path = tmp_path / "drive.csv"
+    passes = _drive_csv(path)
+    assert main(["events", str(path), "--speed-channel", "gps_speed", "--json"]) == 0
+    import json
+
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["channel"] == "acc" and len(doc["events"]) == 3
+    for event, (bump, kmh) in zip(doc["events"], passes, strict=True):
+        assert event["onset"] == pytest.approx(bump, abs=0.1)
+        assert event["end"] > event["onset"] + 0.5
+        assert event["dominant_frequency"] == pytest.approx(1.4, abs=0.3)
+        assert event["speed_kmh"] == pytest.approx(kmh, abs=0.2)
+    assert main(["events", str(path), "--speed-channel", "gps_speed"]) == 0
+    out = capsys.readouterr().out
+    assert "3 event(s)" in out and "times in s from the first sample" in out
+    assert main(["inspect", str(path), "--speed-channel", "gps_speed", "--start", "40"]) == 0
+    out = capsys.readouterr().out
+    assert "speed channel 'gps_speed' (m/s)" in out and "window: start=40.0" in out
+
+
+def test_inspect_takes_the_reader_keys_as_flags(tmp_path, capsys):
+    path = tmp_path / "phone.csv"
+    write_phone_csv(path, seconds=6.0)
+    flags = ["--time-format", "%H:%M:%S:%f", "--unit", "g", "--axes", "gFx,gFy,gFz"]
+    assert main(["inspect", str(path), *flags, "--resample", "100", "--json"]) == 0
+    import json
+
+    doc = json.loads(capsys.readouterr().out)
+    names = [c["name"] for c in doc["channels"]]
+    assert names == ["gFx", "gFy", "gFz", "vertical"]
+    assert doc["channels"][3]["fs"] == 100.0
+    assert [s["name"] for s in doc["channels"][3]["history"]] == ["resample_irregular", "vertical"]
+    assert main(["inspect", str(path), *flags]) == 2  # no --resample: uneven steps
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "uneven time step" in err and "--resample FS" in err
+    assert main(["inspect", str(path), "--time-format", "%H:%b"]) == 2
+    assert "directive %b is not supported" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("keys", "problem"),
+    [
+        ('axes = ["x", "y", "z"]', "axes build the channel 'vertical': set channel = 'vertical'"),
+        ('channel = "vertical"\naxes = ["x", "x", "z"]', "axes must name three different"),
+        ("resample = -5.0", "resample must be > 0"),
+        ("resample = 1e9", "resample must be within"),
+        ("max_gap = 0", "max_gap must be > 0"),
+        ("start = 5.0\nend = 2.0", "end (2 s) must be after start (5 s)"),
+        ('speed_unit = "m/s"', "speed_unit needs speed_channel"),
+        ('speed_channel = "v"\nspeed_unit = "g"', "speed_unit 'g' is not a speed"),
+        ('time_format = "%H:%Q"', "directive %Q is not supported"),
+        ('units = "g"', "units must be a table"),
+        ("resampel = 200.0", "unknown key 'resampel'"),
+    ],
+)
+def test_bad_reader_keys_in_the_manifest(tmp_path, keys, problem):
+    from validate.campaign import load_manifest
+
+    run = '\n[[runs]]\nid = "r"\nspeed_kmh = 30\nfile = "raw/r.csv"\n' + keys + "\n"
+    campaign = _campaign(tmp_path / "c", run)
+    with pytest.raises(ManifestError) as info:
+        load_manifest(campaign)
+    message = str(info.value)
+    assert message.startswith(str(campaign / "campaign.toml")) and "[[runs]] #1" in message
+    assert problem in message
