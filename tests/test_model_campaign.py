@@ -124,3 +124,31 @@ def test_model_check_lines_describe_the_graph():
     assert "d(p_I14) = K16*q_C16 + R17*(p_I3/M3 - p_I14/M14) + SE13" in text
     # at rest the cushion carries the seat's weight, the tire the body's and the seat's
     assert "effort of C16 = 882.598" in text and "effort of C11 = 4591.96" in text
+
+
+def test_model_commands(tmp_path, capsys):
+    import xml.etree.ElementTree as ET
+
+    from validate.cli import main
+
+    assert main(["model", "check", str(SEAT)]) == 0
+    assert "states (6)" in capsys.readouterr().out
+    bad = tmp_path / "bad.toml"  # two flow sources on one 1-junction: a causal conflict
+    bad.write_text(
+        '[bond_graph]\nname = "bad"\n[elements]\nA = { type = "Sf", flow = 1.0 }\n'
+        'B = { type = "Sf", flow = 2.0 }\nj = { type = "1" }\n'
+        '[bonds]\nlist = [["A", "j"], ["B", "j"]]\n'
+        '[outputs]\nf = "flow:A"\n'
+    )
+    assert main(["model", "check", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "bad.toml" in err and "j" in err
+    svg = tmp_path / "seat.svg"
+    assert main(["model", "draw", str(SEAT), "--out", str(svg)]) == 0
+    root = ET.fromstring(svg.read_text(encoding="utf-8"))
+    assert root.tag.endswith("svg") and root.find("{http://www.w3.org/2000/svg}title") is not None
+    out = tmp_path / "seat.csv"
+    code = main(["simulate", "--model", str(SEAT), "--speed", "30", "--out", str(out)])
+    assert code == 0
+    header = out.read_text(encoding="utf-8").splitlines()[0].split(",")
+    assert header[:3] == ["speed_kmh", "time", "seat_acceleration"]

@@ -334,6 +334,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     sensor, track = None, "both"
     params: QuarterCarParams | FullCarParams
+    if args.model not in ("quarter", "full"):
+        return _simulate_graph(args)
     if args.params:
         from validate.campaign import load_manifest
 
@@ -411,6 +413,86 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             payload = buffer.getvalue()
         write_file(target, payload)
         print(f"time histories of {len(args.speed)} speed(s) written to {args.out}")
+    return EXIT_OK
+
+
+def _load_graph(source: str) -> Any:
+    """A bond graph from a file or ``builtin:NAME`` (ModelError naming the file otherwise)."""
+    from validate.bondgraph import BUILTIN_PREFIX, load_bond_graph
+
+    return load_bond_graph(source if source.startswith(BUILTIN_PREFIX) else Path(source))
+
+
+def _simulate_graph(args: argparse.Namespace) -> int:
+    """``validate simulate --model FILE.toml``: the graph's declared outputs at each speed."""
+    import numpy as np
+    import pandas as pd
+
+    from validate.errors import CampaignError
+    from validate.model import HalfSineBump, simulate
+
+    graph = _load_graph(args.model)
+    if args.params:
+        from validate.campaign import load_manifest
+
+        road = load_manifest(args.params).road_model
+    else:
+        road = HalfSineBump(height=0.05, length=0.4)
+        print("no --params given: the seed thesis' 50 mm x 0.4 m half-sine bump")
+    frames = {
+        speed: simulate(graph, road, speed, fs=args.fs, duration=args.duration)
+        for speed in args.speed
+    }
+    rows = []
+    for speed, frame in frames.items():
+        cells = [f"{speed:g}"]
+        for name in graph.outputs:
+            values = frame[name].to_numpy()
+            cells.append(f"{float(np.max(np.abs(values))):.5g}")
+        rows.append(cells)
+    print(
+        f"bond graph {graph.name!r}, {frames[args.speed[0]].attrs.get('solver', '')}: peak |output|"
+    )
+    _table(rows, ["speed [km/h]", *graph.outputs], sys.stdout)
+    if args.out:
+        from validate.campaign.outputs import check_output_file, write_file
+
+        if args.out.suffix.lower() != ".csv":
+            msg = f"{args.out}: --out must end in .csv for a bond graph"
+            raise CampaignError(msg)
+        history = pd.concat(
+            [f.reset_index().assign(speed_kmh=v) for v, f in frames.items()], ignore_index=True
+        )
+        history = history[["speed_kmh", "time", *graph.outputs]]
+        target = check_output_file(args.out, campaigns=[])
+        write_file(target, history.to_csv(index=False).encode("utf-8"))
+        print(f"time histories of {len(frames)} speed(s) written to {args.out}")
+    return EXIT_OK
+
+
+def _cmd_model_check(args: argparse.Namespace) -> int:
+    from validate.bondgraph.summary import summary_lines
+
+    for line in summary_lines(_load_graph(args.file)):
+        print(line)
+    return EXIT_OK
+
+
+def _cmd_model_draw(args: argparse.Namespace) -> int:
+    from validate.campaign.outputs import check_output_file, write_file
+    from validate.errors import CampaignError
+    from validate.report.bondgraph_figure import bond_graph_figure
+
+    if args.out.suffix.lower() != ".svg":
+        msg = f"{args.out}: --out must end in .svg"
+        raise CampaignError(msg)
+    graph = _load_graph(args.file)
+    svg = str(bond_graph_figure(graph, "bond-graph"))
+    if "xmlns=" not in svg[:200]:  # inline SVG in the report; a file needs the namespace
+        svg = svg.replace("<svg ", '<svg xmlns="http://www.w3.org/2000/svg" ', 1)
+    target = check_output_file(args.out, campaigns=[])
+    write_file(target, svg.encode("utf-8"))
+    print(f"bond graph {graph.name!r} drawn to {args.out}")
     return EXIT_OK
 
 
@@ -684,7 +766,12 @@ def _parser() -> argparse.ArgumentParser:
         metavar="KMH",
         help="speed in km/h (repeat for several)",
     )
-    p.add_argument("--model", choices=["quarter", "full"], default="quarter")
+    p.add_argument(
+        "--model",
+        default="quarter",
+        metavar="MODEL",
+        help="quarter (default), full, or a bond-graph file (FILE.toml or builtin:NAME)",
+    )
     p.add_argument(
         "--params",
         type=Path,
@@ -695,6 +782,20 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=3.0, help="seconds from the bump")
     p.add_argument("--out", type=Path, help="time histories to .csv or .parquet")
     p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser("model", parents=[common], help="check or draw a bond-graph model file")
+    model_sub = p.add_subparsers(dest="model_command", required=True, metavar="ACTION")
+    q = model_sub.add_parser(
+        "check",
+        parents=[common],
+        help="states, inputs, outputs, causality and equations of a bond graph (exit 2 if refused)",
+    )
+    q.add_argument("file", metavar="FILE", help="a bond-graph .toml file, or builtin:NAME")
+    q.set_defaults(func=_cmd_model_check)
+    q = model_sub.add_parser("draw", parents=[common], help="draw a bond graph as SVG")
+    q.add_argument("file", metavar="FILE", help="a bond-graph .toml file, or builtin:NAME")
+    q.add_argument("--out", type=Path, required=True, metavar="X.svg", help="the SVG to write")
+    q.set_defaults(func=_cmd_model_draw)
 
     p = sub.add_parser(
         "report",
