@@ -68,6 +68,7 @@ def test_a_5_hz_unix_record_with_gps_speed_through_the_report(tmp_path, capsys):
     expected = 3.6 * speed[near].mean()
     assert row["speed_measured_kmh"] == pytest.approx(expected, abs=0.15)
     assert row["speed_used_kmh"] == row["speed_measured_kmh"]
+    assert row["speed_measured_u_kmh"] > 0  # the channel's spread over the event
     assert abs(row["speed_used_kmh"] - 3.6 * DRIVEN) < 0.3  # not 30 km/h nominal
     warnings = row["warnings"]
     assert "Nyquist frequency 2.5 Hz is below the model's highest natural frequency" in warnings

@@ -22,7 +22,10 @@ def test_the_mean_over_an_interval_skips_invalid_values(seed, step, invalid_shar
     track = SpeedTrack.from_dict(speed_track(t, v, name="gps", original_unit="m/s").to_dict())
     assert track.invalid == int(np.count_nonzero(~(v >= 0)))
     # brute force: the samples in the bins whose centres lie in the interval
-    index = np.minimum(((t - t[0]) // track.bin_s).astype(int), len(track.means) - 1)
+    # bin k holds t0 + k bin_s <= t < t0 + (k + 1) bin_s, with the edges as floating-point
+    # numbers (a sample on an edge in exact arithmetic may fall either side of (t - t0)//bin_s)
+    edges = t[0] + track.bin_s * np.arange(len(track.means))
+    index = np.searchsorted(edges, t, side="right") - 1
     centres = track.start + (np.arange(len(track.means)) + 0.5) * track.bin_s
     a, b = t[100], t[300]
     inside = np.isin(index, np.flatnonzero((centres >= a) & (centres <= b))) & (v >= 0)
@@ -37,3 +40,21 @@ def test_the_mean_over_an_interval_skips_invalid_values(seed, step, invalid_shar
 def test_no_valid_value_gives_none():
     track = speed_track(np.arange(10.0), np.full(10, -1.0), name="gps", original_unit="m/s")
     assert track.mean(0.0, 9.0) is None and track.invalid == 10
+
+
+def test_the_spread_is_the_weighted_spread_of_the_bin_means():
+    """Against numpy: the count-weighted standard deviation of the valid bin means over the
+    interval, with the B/(B - 1) correction; None with fewer than two bins."""
+    rng = np.random.default_rng(5)
+    t = np.arange(0.0, 20.0, 0.2)
+    v = 10.0 + 0.3 * t + rng.normal(0.0, 0.2, t.size)  # speeding up over the event
+    v[::7] = -1.0
+    track = speed_track(t, v, name="gps", original_unit="m/s")
+    a, b = 4.0, 12.0
+    centres = track.start + (np.arange(len(track.means)) + 0.5) * track.bin_s
+    sel = (centres >= a) & (centres <= b) & (np.asarray(track.counts) > 0)
+    means = np.asarray(track.means, dtype=float)[sel]
+    weights = np.asarray(track.counts, dtype=float)[sel]
+    expected = np.sqrt(np.cov(means, aweights=weights, ddof=0) * sel.sum() / (sel.sum() - 1))
+    assert track.spread(a, b) == pytest.approx(float(expected), rel=1e-12)
+    assert track.spread(a, a + 0.5 * track.bin_s) is None

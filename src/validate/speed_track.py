@@ -78,6 +78,28 @@ class SpeedTrack:
         means = np.nan_to_num(np.asarray(self.means, dtype=np.float64)[inside])
         return float((means * counts).sum() / counts.sum())
 
+    def spread(self, start: float, end: float) -> float | None:
+        r"""The spread (m/s) of the speed over ``[start, end]``: the count-weighted standard
+        deviation of the bin means there, a standard uncertainty of the mean speed that holds
+        when the car speeds up or slows down during the event; None with fewer than two bins
+        holding valid samples.
+
+        .. math:: s = \sqrt{\frac{\sum_b n_b (\bar v_b - \bar v)^2}{\sum_b n_b}
+                  \cdot \frac{B}{B - 1}}
+        """
+        centres = self.start + (np.arange(len(self.means)) + 0.5) * self.bin_s
+        inside = (centres >= start) & (centres <= end)
+        counts = np.asarray(self.counts, dtype=np.float64)[inside]
+        means = np.asarray(self.means, dtype=np.float64)[inside]
+        valid = (counts > 0) & np.isfinite(means)
+        b = int(valid.sum())
+        if b < 2:
+            return None
+        counts, means = counts[valid], means[valid]
+        mean = float((means * counts).sum() / counts.sum())
+        variance = float((counts * (means - mean) ** 2).sum() / counts.sum()) * b / (b - 1)
+        return math.sqrt(variance)
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready (NaN bins as None), for a signal's metadata."""
         return {

@@ -18,7 +18,11 @@ import numpy as np
 from validate.axle import AxleDelay
 from validate.campaign.compared_model import eigen_model, lift_off, model_name, model_tire
 from validate.campaign.manifest import Manifest, RunSpec
-from validate.campaign.record_checks import channel_speed_kmh, record_warnings
+from validate.campaign.record_checks import (
+    channel_speed_kmh,
+    channel_speed_u_kmh,
+    record_warnings,
+)
 from validate.campaign.results import (
     AlignedWindows,
     ComparedRun,
@@ -222,6 +226,8 @@ def speed_and_align(
     )
     if channel is not None:
         speed_measured, method = channel, "speed channel"
+        assert event is not None  # a channel speed needs the event
+        speed_u = channel_speed_u_kmh(aligner.conditioned, event.onset, event.end)
     elif manifest.full_car is not None:
         fitted = full_car_speed(
             run.speed_kmh,

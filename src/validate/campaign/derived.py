@@ -36,6 +36,7 @@ def saturation(channels: dict[str, np.ndarray]) -> dict[str, Any]:
 
 
 def extras(saturation: dict[str, Any], speed: SpeedTrack | None) -> dict[str, Any]:
+    """The metadata a read signal gains: ``saturation`` and ``speed_channel`` (when found)."""
     extra: dict[str, Any] = {}
     if saturation:
         extra["saturation"] = saturation
@@ -47,6 +48,13 @@ def extras(saturation: dict[str, Any], speed: SpeedTrack | None) -> dict[str, An
 def speed(
     path: Path, name: str, unit: str, original: str, times: np.ndarray, values: np.ndarray
 ) -> SpeedTrack:
+    """The speed channel ``name`` (``values`` in ``unit`` at ``times``) as a track.
+
+    Raises
+    ------
+    FormatError
+        When its unit is not a speed, or its times are unusable.
+    """
     if to_si(unit).quantity != "velocity":
         msg = (
             f"{path}: speed_channel {name!r} is in {original or unit!r}, not a speed: set "

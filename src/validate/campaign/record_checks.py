@@ -113,3 +113,14 @@ def channel_speed_kmh(
         )
         return None
     return 3.6 * mean
+
+
+def channel_speed_u_kmh(signal: Signal, start: float, end: float) -> float | None:
+    """The standard uncertainty (km/h) of :func:`channel_speed_kmh`: the channel's spread over
+    the event (:meth:`~validate.speed_track.SpeedTrack.spread`); None without a channel or with
+    fewer than two of its bins there."""
+    doc = signal.meta.get("speed_channel")
+    if not doc:
+        return None
+    spread = SpeedTrack.from_dict(doc).spread(start, end)
+    return None if spread is None else 3.6 * spread

@@ -181,14 +181,15 @@ class SpeedEstimate:
 
     nominal_kmh: float
     measured_kmh: float | None
-    """From the full-car fit or the axle hits; None when neither could estimate it."""
+    """From the speed channel, the full-car fit or the axle hits; None when none could."""
     used_kmh: float
     """The speed the compared simulation ran at (``speed_source``)."""
     method: str
-    """``"full-car fit"``, ``"axle hits"`` or ``"none"``."""
+    """``"speed channel"``, ``"full-car fit"``, ``"axle hits"`` or ``"none"``."""
     measured_u_kmh: float | None = None
-    """Standard uncertainty of ``measured_kmh``, from the curvature of the axle-hit fit or of
-    the full-car fit (a lower bound: noise only); None where it could not be estimated."""
+    """Standard uncertainty of ``measured_kmh``: the speed channel's spread over the event, or
+    the curvature of the axle-hit fit or of the full-car fit (a lower bound: noise only); None
+    where it could not be estimated."""
     axle_delay: AxleDelay | None = None
     """The rear-axle hit's delay, when it was seen."""
 
