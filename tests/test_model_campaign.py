@@ -6,6 +6,7 @@ a seat channel end to end (report, V&V input uncertainty over the graph's parame
 from __future__ import annotations
 
 import shutil
+import tomllib
 from importlib.resources import files
 from pathlib import Path
 
@@ -15,9 +16,9 @@ import pytest
 from _campaigns import FS, LOW_BUMP_HEIGHT, model_record, write_campaign
 from validate.bondgraph import load_bond_graph
 from validate.campaign import ingest, load_manifest
-from validate.campaign.calibrate import calibrate
+from validate.campaign.calibrate import calibrate, write_calibrated_toml
 from validate.campaign.compare import compare
-from validate.errors import CampaignError, ManifestError
+from validate.errors import ManifestError, ValidateError
 from validate.model import HalfSineBump, simulate
 from validate.report import render
 
@@ -90,8 +91,34 @@ def test_a_seat_model_is_validated_on_the_seat_channel(tmp_path):
     assert budget == {"R17", "K16"}
     html = render(result)
     assert "bond graph quarter-car-seat" in html and "d(p_I14) = K16*q_C16" in html
-    with pytest.raises(CampaignError, match="calibration fits the built-in quarter car"):
-        calibrate(root)
+    with pytest.raises(ValidateError, match="name the graph's parameters to fit"):
+        calibrate(root)  # the quarter car's default parameters mean nothing to a graph
+
+
+def test_calibrate_fits_a_bond_graphs_parameters(tmp_path):
+    """The seat records were made with R17 = 900 N s/m; started at 600 the fit returns it, and
+    calibrated.toml holds [model.parameters] ready to paste (with the [calibration] table)."""
+    root = tmp_path / "seat"
+    (root / "models").mkdir(parents=True)
+    shutil.copy(str(SEAT), root / "models" / "seat.toml")
+    extra = (
+        '\n[model]\nbond_graph = "models/seat.toml"\noutput = "seat_acceleration"\n'
+        "\n[model.parameters]\nR17 = 600.0\n"
+    )
+    write_campaign(root, _runs(_seat_record), height=LOW_BUMP_HEIGHT, extra=extra)
+    ingest(root)
+    result = calibrate(root, params=["R17"])
+    fitted = result.parameter("R17")
+    assert fitted.value == pytest.approx(900.0, rel=0.01)  # the records' own value
+    assert fitted.identified and fitted.ci95[1] - fitted.ci95[0] < 0.05 * fitted.value
+    assert result.metrics_after.peak_error_mean_abs < result.metrics_before.peak_error_mean_abs
+    path = write_calibrated_toml(result, root)
+    doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    assert doc["model"]["parameters"]["R17"] == pytest.approx(fitted.value, rel=1e-6)
+    assert doc["model"]["parameters"]["K16"] == 45000.0 and "vehicle" not in doc
+    assert doc["calibration"]["parameters"] == ["R17"]
+    with pytest.raises(ValidateError, match="valid parameters: M3, M9"):
+        calibrate(root, params=["suspension_damping"])
 
 
 @pytest.mark.parametrize(

@@ -852,7 +852,8 @@ def _parser() -> argparse.ArgumentParser:
         metavar="NAME,NAME,...",
         help="parameters to fit, any of sprung_mass, unsprung_mass, "
         "suspension_stiffness, suspension_damping, tire_stiffness "
-        "(default suspension_stiffness,suspension_damping)",
+        "(default suspension_stiffness,suspension_damping); with [model] bond_graph, the "
+        "graph's parameter names (required)",
     )
     p.add_argument("--json", action="store_true", help="one JSON document for scripts")
     p.add_argument(

@@ -87,6 +87,7 @@ from validate.campaign.calibrate_problem import (
     Progress,
     Run,
     covariance,
+    parameter_value,
     prepare_run,
 )
 from validate.campaign.calibrate_result import (
@@ -136,14 +137,14 @@ AT_BOUND = 1e-3
 """A fitted log-parameter closer than this fraction of its log range to a bound is 'at' it."""
 
 
-def _check_names(params: Sequence[str]) -> tuple[str, ...]:
+def _check_names(params: Sequence[str], allowed: Sequence[str] = PARAMETERS) -> tuple[str, ...]:
     names = (params,) if isinstance(params, str) else tuple(params)
     if not names:
-        msg = f"no parameter to fit; choose from {', '.join(PARAMETERS)}"
+        msg = f"no parameter to fit; choose from {', '.join(allowed)}"
         raise ValidateError(msg)
     for name in names:
-        if name not in PARAMETERS:
-            msg = f"unknown parameter {name!r}; valid parameters: {', '.join(PARAMETERS)}"
+        if name not in allowed:
+            msg = f"unknown parameter {name!r}; valid parameters: {', '.join(allowed)}"
             raise ValidateError(msg)
     if len(set(names)) != len(names):
         msg = f"parameter listed twice in {', '.join(names)}"
@@ -226,7 +227,7 @@ def _metrics(comparisons: Sequence[RunComparison]) -> CalibrationMetrics:
 
 def _fitted(
     names: tuple[str, ...],
-    fitted_params: QuarterCarParams,
+    fitted_params: Any,
     x: np.ndarray,
     bounds: tuple[np.ndarray, np.ndarray],
     limits: list[tuple[float, float]],
@@ -255,14 +256,15 @@ def _fitted(
 
     fitted: list[FittedParameter] = []
     for i, name in enumerate(names):
-        value = float(getattr(fitted_params, name))
+        value = parameter_value(fitted_params, name)
+        unit = VEHICLE_PARAMETERS[name].unit if name in VEHICLE_PARAMETERS else ""
         ci = (value * math.exp(-Z95 * sigma[i]), value * math.exp(Z95 * sigma[i]))
         at_bound = bool(min(x[i] - lower[i], upper[i] - x[i]) < AT_BOUND * (upper[i] - lower[i]))
         ok = name not in undetermined
         if at_bound:
             ok = False
             warnings.append(
-                f"{name} ended at its bound {value:.5g} {VEHICLE_PARAMETERS[name].unit} of "
+                f"{name} ended at its bound {value:.5g} {unit} of "
                 f"[{limits[i][0]:.5g}, {limits[i][1]:.5g}]: the data want a value outside; "
                 "its interval is not reliable"
             )
@@ -275,7 +277,7 @@ def _fitted(
         fitted.append(
             FittedParameter(
                 name=name,
-                unit=VEHICLE_PARAMETERS[name].unit,
+                unit=unit,
                 start=start[name],
                 value=value,
                 bounds=limits[i],
@@ -381,18 +383,18 @@ def calibrate(
     the start parameters (nominal, or from the axle hits with ``speed_source =
     "measured"``), held fixed during the fit.
     """
-    names = _check_names(params)
     if isinstance(max_nfev, bool) or not isinstance(max_nfev, int) or max_nfev < 1:
         msg = f"max_nfev must be a positive integer, got {max_nfev!r}"
         raise ValidateError(msg)
     manifest = load_manifest(campaign_dir)
-    if manifest.model.graph is not None:
+    graph = manifest.model.graph
+    if graph is not None and tuple(params) == DEFAULT_PARAMS:
         msg = (
-            f"{manifest.path}: [model] bond_graph: calibration fits the built-in quarter car's "
-            "[vehicle] parameters; fitting a bond graph's parameters is not available yet "
-            "(vary them in [model.parameters] or declare their uncertainty in [uncertainty])"
+            f"{manifest.path}: [model] bond_graph {graph.name!r}: name the graph's parameters "
+            f"to fit (--params NAME,...), any of {', '.join(graph.parameters)}"
         )
-        raise CampaignError(msg)
+        raise ValidateError(msg)
+    names = _check_names(params, PARAMETERS if graph is None else tuple(graph.parameters))
     if manifest.tire != "linear":
         msg = (
             f"{manifest.path}: calibration fits the linear quarter car, but [model] tire = "
@@ -400,7 +402,7 @@ def calibrate(
             "on the road"
         )
         raise CampaignError(msg)
-    start = manifest.quarter_car.to_dict()
+    start = manifest.quarter_car.to_dict() if graph is None else dict(graph.parameters)
     limits = _check_bounds(names, start, bounds)
     warnings: list[str] = []
     skipped: list[str] = []
@@ -473,8 +475,16 @@ def calibrate(
         warnings,
     )
 
-    vehicle = {**_vehicle_as_written(manifest), **{p.name: p.value for p in fitted}}
-    after = replace(manifest, quarter_car=fitted_params, vehicle=vehicle)
+    fitted_values = {p.name: p.value for p in fitted}
+    model_parameters = None
+    if graph is None:
+        vehicle = {**_vehicle_as_written(manifest), **fitted_values}
+        after = replace(manifest, quarter_car=fitted_params, vehicle=vehicle)
+    else:
+        vehicle = _vehicle_as_written(manifest)
+        model_parameters = {**graph.parameters, **fitted_values}
+        after = replace(manifest, model=replace(manifest.model, graph=fitted_params))
+        jobs = 1  # a worker reloads the manifest from its file: the fitted graph is not there
     fitted_ids = {r.id for r in runs}
     by_id = {
         c.run_id: c
@@ -488,6 +498,7 @@ def calibrate(
         parameters=tuple(fitted),
         correlation=corr,
         vehicle=vehicle,
+        model_parameters=model_parameters,
         cost_before=0.5 * float(residual0 @ residual0),
         cost_after=0.5 * float(residual @ residual),
         metrics_before=_metrics([r.comparison for r in runs]),

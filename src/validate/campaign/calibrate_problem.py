@@ -29,6 +29,7 @@ __all__ = [
     "Progress",
     "Run",
     "covariance",
+    "parameter_value",
     "prepare_run",
 ]
 
@@ -109,6 +110,14 @@ def prepare_run(manifest: Manifest, comparison: RunComparison, warnings: list[st
     )
 
 
+def parameter_value(model: Any, name: str) -> float:
+    """Parameter ``name`` of the quarter car (a field) or of a bond graph (its
+    ``[parameters]``)."""
+    if isinstance(model, QuarterCarParams):
+        return float(getattr(model, name))
+    return float(model.parameters[name])
+
+
 class Model:
     """The conditioned simulated windows of every run, for parameters p(θ)."""
 
@@ -116,8 +125,8 @@ class Model:
         self.manifest = manifest
         self.runs = runs
         self.names = names
-        self.start = manifest.quarter_car
-        self.log_start = np.log([getattr(self.start, n) for n in names])
+        self.start: Any = manifest.compared_model  # the quarter car, or [model] bond_graph
+        self.log_start = np.log([parameter_value(self.start, n) for n in names])
         proc = manifest.processing
         self.chain = proc["chain"]
         self.duration = simulation_duration(proc)
@@ -126,9 +135,13 @@ class Model:
             self.groups.setdefault(run.fs_sim, []).append(i)
         self.evaluations = 0
 
-    def params(self, theta: np.ndarray) -> QuarterCarParams:
+    def params(self, theta: np.ndarray) -> Any:
+        """The model with the fitted parameters at ``exp(log p_start + θ)``."""
         values = np.exp(self.log_start + np.asarray(theta))
-        return replace(self.start, **dict(zip(self.names, values.tolist(), strict=True)))
+        changed = dict(zip(self.names, values.tolist(), strict=True))
+        if isinstance(self.start, QuarterCarParams):
+            return replace(self.start, **changed)
+        return self.start.with_parameters(changed)
 
     def windows(self, theta: np.ndarray) -> list[np.ndarray]:
         """One simulation per distinct (record rate, speed), vectorised over speeds
@@ -140,7 +153,12 @@ class Model:
         for fs, members in self.groups.items():
             speeds = sorted({self.runs[i].speed_kmh for i in members})
             rows = simulate_sweep(
-                params, self.manifest.road_model, speeds, fs=fs, duration=self.duration
+                params,
+                self.manifest.road_model,
+                speeds,
+                fs=fs,
+                duration=self.duration,
+                output=self.manifest.model.output,
             )
             for i in members:
                 run = self.runs[i]
@@ -148,7 +166,7 @@ class Model:
                     rows[speeds.index(run.speed_kmh)],
                     fs,
                     pre=run.pre,
-                    model=type(params).__name__,
+                    model=getattr(params, "name", type(params).__name__),
                     speed_kmh=run.speed_kmh,
                     duration=self.duration,
                     sensor=self.manifest.sensor,

@@ -24,6 +24,7 @@ from validate.model import QuarterCarParams
 __all__ = [
     "CALIBRATED_NAME",
     "CALIBRATION_TABLE",
+    "MODEL_PARAMETERS_TABLE",
     "CalibrationMetrics",
     "CalibrationResult",
     "FittedParameter",
@@ -33,6 +34,9 @@ __all__ = [
 ]
 
 CALIBRATED_NAME = "calibrated.toml"
+MODEL_PARAMETERS_TABLE = "model.parameters"
+"""The table of ``calibrated.toml`` holding a bond graph's fitted parameters (as in
+``campaign.toml``: paste it over ``[model.parameters]``)."""
 CALIBRATION_TABLE = "calibration"
 """The table of ``calibrated.toml`` with the fit's log-parameter uncertainty (``parameters``,
 ``std_log``, ``correlation``), for ``[uncertainty] from = "calibrated"``."""
@@ -205,6 +209,9 @@ class CalibrationResult:
     runs: tuple[RunFit, ...]
     skipped: tuple[str, ...]
     warnings: tuple[str, ...]
+    model_parameters: dict[str, float] | None = None
+    """With ``[model] bond_graph``: all the graph's parameters, the fitted ones replaced (then
+    ``vehicle`` is ``[vehicle]`` as written, not fitted)."""
 
     def parameter(self, name: str) -> FittedParameter:
         """The fitted parameter called ``name``."""
@@ -270,6 +277,9 @@ class CalibrationResult:
             ],
             "skipped": list(self.skipped),
             "vehicle": dict(self.vehicle),
+            "model_parameters": None
+            if self.model_parameters is None
+            else dict(self.model_parameters),
         }
 
 
@@ -371,7 +381,7 @@ def write_calibrated_toml(
         raise CampaignError(msg)
     now = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
     lines = [
-        f"# {CALIBRATED_NAME}: quarter-car parameters fitted by `validate calibrate` on {now}",
+        f"# {CALIBRATED_NAME}: model parameters fitted by `validate calibrate` on {now}",
         f"# campaign {result.campaign!r}, {len(result.runs)} runs "
         f"({', '.join(r.run_id for r in result.runs)}), {result.residuals} samples",
         "# least squares on the aligned, conditioned time histories; 95 % intervals from the",
@@ -382,9 +392,17 @@ def write_calibrated_toml(
     lines.append(f"# cost (1/2 sum r^2) {result.cost_before:.6g} -> {result.cost_after:.6g}")
     lines.append("# converged" if result.converged else f"# DID NOT CONVERGE: {result.message}")
     lines += [f"# warning: {w}" for w in result.warnings]
-    lines += _calibration_table(result)  # before [vehicle], which is pasted to the end
-    lines += ["", "[vehicle]"]
+    lines += _calibration_table(result)  # before the fitted table, which is pasted to the end
     fitted = {p.name for p in result.parameters}
+    if result.model_parameters is not None:  # a bond graph's: paste over [model.parameters]
+        lines += ["", f"[{MODEL_PARAMETERS_TABLE}]"]
+        for key, value in result.model_parameters.items():
+            note = "fitted" if key in fitted else "as before"
+            lines.append(f"{key} = {_toml_float(value)}  # {note}")
+        path = check_output_file(folder / CALIBRATED_NAME, campaigns=[folder])
+        write_file(path, "\n".join(lines) + "\n")
+        return path
+    lines += ["", "[vehicle]"]
     declared = {p.name: p for p in QuarterCarParams.parameters()}
     for key, parameter in declared.items():
         note = "fitted" if key in fitted else "as in campaign.toml"

@@ -34,7 +34,7 @@ from validate.campaign.results import RunComparison
 from validate.campaign.simulated import condition, simulated_record, simulation_duration
 from validate.campaign.uncertainty_spec import SPEED_KEY, DeclaredUncertainty, uncertainty_keys
 from validate.errors import CampaignError, ValidateError
-from validate.model import QuarterCarParams, simulate, simulate_sweep
+from validate.model import simulate, simulate_sweep
 from validate.propagation import Distribution, Model, OutputUncertainty, UncertainInput, propagate
 
 __all__ = [
@@ -149,7 +149,13 @@ def _calibration(manifest: Manifest) -> tuple[list[UncertainInput], np.ndarray]:
         msg = f"{path}: cannot read the calibration ({exc})"
         raise CampaignError(msg) from None
     table = doc.get(CALIBRATION_TABLE)
-    vehicle = doc.get("vehicle", {})
+    graph = manifest.model.graph
+    # the fitted values: [vehicle], or a bond graph's [model.parameters]
+    where = "[vehicle]" if graph is None else "[model.parameters]"
+    fitted_table = (
+        doc.get("vehicle", {}) if graph is None else doc.get("model", {}).get("parameters", {})
+    )
+    current = manifest.vehicle if graph is None else graph.parameters
     if not isinstance(table, dict) or not {"parameters", "std_log", "correlation"} <= set(table):
         msg = (
             f"{path}: no [{CALIBRATION_TABLE}] table with parameters, std_log and correlation "
@@ -157,18 +163,18 @@ def _calibration(manifest: Manifest) -> tuple[list[UncertainInput], np.ndarray]:
         )
         raise CampaignError(msg)
     names = [str(n) for n in table["parameters"]]
-    declared = {p.name: p for p in QuarterCarParams.parameters()}
+    declared = uncertainty_keys(manifest.road.type, graph)
     inputs = []
     for name, sigma in zip(names, table["std_log"], strict=True):
-        if name not in declared:
-            msg = f"{path}: [{CALIBRATION_TABLE}] names {name!r}, not a quarter-car parameter"
+        if name not in current:
+            msg = f"{path}: [{CALIBRATION_TABLE}] names {name!r}, not a parameter of the model"
             raise CampaignError(msg)
-        value = manifest.vehicle[name]
-        fitted = float(vehicle.get(name, math.nan))
+        value = float(current[name])
+        fitted = float(fitted_table.get(name, math.nan))
         if not math.isclose(value, fitted, rel_tol=1e-6):
             msg = (
-                f"{manifest.path}: [uncertainty] from = 'calibrated': [vehicle] {name} = "
-                f"{value:g}, but {CALIBRATED_NAME} fitted {fitted:g}; paste its [vehicle] into "
+                f"{manifest.path}: [uncertainty] from = 'calibrated': {where} {name} = "
+                f"{value:g}, but {CALIBRATED_NAME} fitted {fitted:g}; paste its {where} into "
                 "campaign.toml first (the covariance belongs to the fitted values)"
             )
             raise CampaignError(msg)
