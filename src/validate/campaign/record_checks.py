@@ -13,22 +13,24 @@ import math
 
 import numpy as np
 
-from validate.model import QuarterCarParams, state_space
+from validate.model import QuarterCarParams, StateSpace, state_space
 from validate.signal import Signal
 from validate.speed_track import SpeedTrack
 
 __all__ = ["channel_speed_kmh", "content_rate", "highest_natural_frequency", "record_warnings"]
 
 
-def highest_natural_frequency(params: QuarterCarParams) -> float:
-    """The quarter car's highest undamped natural frequency (Hz): the wheel-hop mode.
+def highest_natural_frequency(model: QuarterCarParams | StateSpace) -> float:
+    """The model's highest undamped natural frequency (Hz): the wheel-hop mode. ``model`` is
+    the quarter car or the compared model's state space (a linear bond graph's).
 
     .. math:: f_{max} = \\max_k |λ_k| / 2π
 
     over the oscillating eigenvalues ``λ_k`` of its state matrix
     (:func:`validate.model.state_space`); all eigenvalues when none oscillates.
     """
-    lam = np.linalg.eigvals(state_space(params).A)
+    a = model.A if isinstance(model, StateSpace) else state_space(model).A
+    lam = np.linalg.eigvals(a)
     scale = max(1.0, float(np.max(np.abs(lam))))
     oscillating = lam[np.abs(lam.imag) > 1e-9 * scale]
     chosen = oscillating if oscillating.size else lam
@@ -47,12 +49,12 @@ def content_rate(raw: Signal) -> tuple[float, bool]:
     return raw.fs, False
 
 
-def record_warnings(raw: Signal, params: QuarterCarParams) -> list[str]:
+def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace) -> list[str]:
     """The warnings a real record needs (in the results row and the report).
 
     - a flat top at the record's largest magnitude (``saturation`` in the metadata) where the
       file declares no input range: the sensor saturated, its peaks are cut;
-    - a sampling rate whose Nyquist frequency ``fs/2`` is below the quarter car's highest
+    - a sampling rate whose Nyquist frequency ``fs/2`` is below the compared model's highest
       natural frequency (:func:`highest_natural_frequency`): that mode cannot be resolved and
       the peaks cannot be compared;
     - resampling of irregular time stamps (the original step statistics);
