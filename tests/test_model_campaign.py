@@ -78,7 +78,9 @@ def test_a_seat_model_is_validated_on_the_seat_channel(tmp_path):
     )
     write_campaign(root, _runs(_seat_record), height=LOW_BUMP_HEIGHT, extra=extra)
     text = (root / "campaign.toml").read_text(encoding="utf-8")
-    (root / "campaign.toml").write_text(
+    head, tail = text.split("[vehicle]", 1)
+    text = head + "[vehicle]\nwheelbase = 2.85\n" + tail[tail.index("\n[road]") :]
+    (root / "campaign.toml").write_text(  # with a bond graph [vehicle] may hold only this
         text.replace('file = "raw/', 'location = "seat"\nfile = "raw/'), encoding="utf-8"
     )
     ingest(root)
@@ -91,6 +93,7 @@ def test_a_seat_model_is_validated_on_the_seat_channel(tmp_path):
     assert budget == {"R17", "K16"}
     html = render(result)
     assert "bond graph quarter-car-seat" in html and "d(p_I14) = K16*q_C16" in html
+    assert "Quarter car (two masses" not in html  # no [vehicle]: no quarter car to show
     with pytest.raises(ValidateError, match="name the graph's parameters to fit"):
         calibrate(root)  # the quarter car's default parameters mean nothing to a graph
 

@@ -348,7 +348,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             params = manifest.full_car.params
             sensor, track = manifest.full_car.sensor, manifest.full_car.bump_track
         else:
-            params = manifest.quarter_car
+            from validate.campaign.compared_model import quarter_car
+
+            params = quarter_car(manifest)
         print(f"parameters from {manifest.path}")
         if manifest.tire != "linear":
             print(

@@ -100,6 +100,7 @@ from validate.campaign.calibrate_result import (
     write_calibrated_toml,
 )
 from validate.campaign.compare import RunTask, compare_runs, ingested_runs
+from validate.campaign.compared_model import quarter_car
 from validate.campaign.manifest import Manifest, load_manifest
 from validate.campaign.results import RunComparison
 from validate.errors import CampaignError, ValidateError
@@ -402,7 +403,7 @@ def calibrate(
             "on the road"
         )
         raise CampaignError(msg)
-    start = manifest.quarter_car.to_dict() if graph is None else dict(graph.parameters)
+    start = quarter_car(manifest).to_dict() if graph is None else dict(graph.parameters)
     limits = _check_bounds(names, start, bounds)
     warnings: list[str] = []
     skipped: list[str] = []

@@ -157,6 +157,8 @@ def load_calibrated(manifest: Manifest) -> tuple[Path, dict[str, float]] | None:
 def _with_vehicle(manifest: Manifest, vehicle: dict[str, float]) -> Manifest:
     """``manifest`` with the quarter car of ``vehicle`` (its five parameters; other keys such
     as ``wheelbase`` are ignored)."""
+    if manifest.quarter_car is None:  # a [model] bond_graph campaign without [vehicle]
+        return manifest
     params = {k: float(vehicle[k]) for k in manifest.vehicle}
     return replace(manifest, vehicle=params, quarter_car=QuarterCarParams(**params))
 

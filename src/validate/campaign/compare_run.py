@@ -65,7 +65,8 @@ def _record_warnings(raw: Signal, manifest: Manifest) -> list[str]:
         )
     if raw.unit != "m/s^2":
         warnings.append(f"channel unit is {raw.unit!r}, not m/s^2")
-    # the compared model's wheel hop (a nonlinear graph has no eigenvalues: the quarter car's)
+    # the compared model's wheel hop (a nonlinear graph has no eigenvalues: the quarter car's,
+    # and without one the rate is not checked)
     warnings.extend(record_warnings(raw, eigen_model(manifest) or manifest.quarter_car))
     return warnings
 

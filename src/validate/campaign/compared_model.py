@@ -14,12 +14,34 @@ from __future__ import annotations
 from typing import Any
 
 from validate.campaign.manifest import Manifest
-from validate.model import LiftOff, StateSpace, state_space, tire_lift_off, tire_lift_off_at
+from validate.errors import CampaignError
+from validate.model import (
+    LiftOff,
+    QuarterCarParams,
+    StateSpace,
+    state_space,
+    tire_lift_off,
+    tire_lift_off_at,
+)
 
-__all__ = ["TIRE_OUTPUT", "eigen_model", "lift_off", "model_name", "model_tire"]
+__all__ = ["TIRE_OUTPUT", "eigen_model", "lift_off", "model_name", "model_tire", "quarter_car"]
 
 TIRE_OUTPUT = "tire_force"
 """The output of a bond graph its tire contact is checked on (the effort of one C element)."""
+
+
+def quarter_car(manifest: Manifest) -> QuarterCarParams:
+    """The campaign's ``[vehicle]`` quarter car.
+
+    Raises
+    ------
+    CampaignError
+        When a ``[model] bond_graph`` campaign has none (``[vehicle]`` left out).
+    """
+    if manifest.quarter_car is None:
+        msg = f"{manifest.path}: no quarter car here: [vehicle] is left out ([model] bond_graph)"
+        raise CampaignError(msg)
+    return manifest.quarter_car
 
 
 def _tire_element(graph: Any) -> Any | None:
@@ -58,7 +80,7 @@ def lift_off(manifest: Manifest, frame: Any, warnings: list[str] | None = None) 
     """
     graph = manifest.model.graph
     if graph is None:
-        return tire_lift_off(frame, manifest.quarter_car)
+        return tire_lift_off(frame, quarter_car(manifest))
     tire = _tire_element(graph)
     if tire is None or TIRE_OUTPUT not in frame:
         if warnings is not None:
@@ -75,5 +97,5 @@ def eigen_model(manifest: Manifest) -> StateSpace | None:
     """The compared model's state space for its eigenvalues (None for a nonlinear graph)."""
     graph = manifest.model.graph
     if graph is None:
-        return state_space(manifest.quarter_car)
+        return state_space(quarter_car(manifest))
     return graph.state_space() if graph.is_linear else None

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from validate.campaign.calibrate_result import CALIBRATED_NAME, CALIBRATION_TABLE
+from validate.campaign.compared_model import quarter_car
 from validate.campaign.manifest import Manifest
 from validate.campaign.results import RunComparison
 from validate.campaign.simulated import condition, simulated_record, simulation_duration
@@ -364,7 +365,7 @@ def peak_model(
             try:
                 values = {k: float(row[columns[k]]) for k in vehicle_keys}
                 params: Any = (
-                    replace(manifest.quarter_car, **values)
+                    replace(quarter_car(manifest), **values)
                     if graph is None
                     else graph.with_parameters(values)
                 )

@@ -147,7 +147,9 @@ class Manifest:
     vehicle: dict[str, float]
     road: RoadSpec
     runs: tuple[RunSpec, ...]
-    quarter_car: QuarterCarParams
+    quarter_car: QuarterCarParams | None
+    """The quarter car of ``[vehicle]``; None when a ``[model] bond_graph`` campaign has no
+    quarter car (``[vehicle]`` left out, or only its ``wheelbase``)."""
     road_model: Road
     processing: dict[str, Any]
     acceptance: dict[str, float]
@@ -219,7 +221,12 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
     except RecursionError:
         msg = f"{path}: not valid TOML: arrays or tables nested too deeply"
         raise ManifestError(msg) from None
-    check_keys(path, "top level", doc, _SECTIONS, ("campaign", "vehicle", "road", "runs"))
+    check_keys(path, "top level", doc, _SECTIONS, ("campaign", "road", "runs"))
+    graph_given = isinstance(doc.get("model"), dict) and "bond_graph" in doc["model"]
+    if "vehicle" not in doc and not graph_given:
+        raise fail(
+            path, "top level", "missing required key 'vehicle' (or a [model] bond_graph to compare)"
+        )
     campaign = doc["campaign"]
     if not isinstance(campaign, dict):
         raise fail(path, "[campaign]", "must be a table")
@@ -236,14 +243,16 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
         raise fail(path, "[campaign]", f"name {name!r} must match [a-z0-9_-]+")
     title = string(path, "[campaign]", "title", campaign.get("title", name))
 
-    vehicle_table = table(path, "[vehicle]", doc["vehicle"])
+    vehicle_table = table(path, "[vehicle]", doc.get("vehicle", {}))
     declared = QuarterCarParams.parameters()
+    # with a bond graph, [vehicle] may be left out or hold only the wheelbase
+    only_wheelbase = graph_given and set(vehicle_table) <= {_WHEELBASE.name}
     check_keys(
         path,
         "[vehicle]",
         vehicle_table,
         {*(p.name for p in declared), _WHEELBASE.name},
-        [p.name for p in declared if p.required],
+        [] if only_wheelbase else [p.name for p in declared if p.required],
     )
     vehicle = {
         p.name: parameter_value(path, "[vehicle]", p, vehicle_table[p.name])
@@ -255,7 +264,7 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
         if _WHEELBASE.name in vehicle_table
         else None
     )
-    quarter_car = build(path, "[vehicle]", QuarterCarParams, vehicle)
+    quarter_car = None if only_wheelbase else build(path, "[vehicle]", QuarterCarParams, vehicle)
     road, road_model = parse_road(path, root, doc["road"])
 
     runs_list = doc["runs"]

@@ -49,14 +49,15 @@ def content_rate(raw: Signal) -> tuple[float, bool]:
     return raw.fs, False
 
 
-def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace) -> list[str]:
+def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace | None) -> list[str]:
     """The warnings a real record needs (in the results row and the report).
 
     - a flat top at the record's largest magnitude (``saturation`` in the metadata) where the
       file declares no input range: the sensor saturated, its peaks are cut;
     - a sampling rate whose Nyquist frequency ``fs/2`` is below the compared model's highest
       natural frequency (:func:`highest_natural_frequency`): that mode cannot be resolved and
-      the peaks cannot be compared;
+      the peaks cannot be compared (not checked when ``params`` is None: a nonlinear graph
+      without a quarter car);
     - resampling of irregular time stamps (the original step statistics);
     - invalid values in the speed channel (skipped).
     """
@@ -72,8 +73,8 @@ def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace) -> list[
             "not declared in the file, and the peaks there are cut"
         )
     rate, resampled = content_rate(raw)
-    f_max = highest_natural_frequency(params)
-    if rate / 2.0 < f_max:
+    f_max = math.inf if params is None else highest_natural_frequency(params)
+    if params is not None and rate / 2.0 < f_max:
         how = " (the median rate of its irregular time stamps)" if resampled else ""
         warnings.append(
             f"sampled at {rate:.3g} Hz{how}: the Nyquist frequency {rate / 2:.3g} Hz is below "
