@@ -182,3 +182,33 @@ def test_model_commands(tmp_path, capsys):
     assert code == 0
     header = out.read_text(encoding="utf-8").splitlines()[0].split(",")
     assert header[:3] == ["speed_kmh", "time", "seat_acceleration"]
+
+
+def test_worker_processes_compare_with_the_graph_they_are_given(tmp_path):
+    """Was: a worker reloaded the graph from its file, so `validate calibrate --jobs 2` on a
+    bond-graph campaign would have compared the fitted model with the start one. The workers
+    now receive the graph's parameters: jobs = 2 equals jobs = 1 for a changed graph, and the
+    change shows (it is not the file's graph that was compared)."""
+    from dataclasses import replace
+
+    from validate.campaign.compare import compare_runs, ingested_runs
+
+    root = write_campaign(
+        tmp_path / "g",
+        _runs(_quarter_car_record),
+        height=LOW_BUMP_HEIGHT,
+        extra='\n[model]\nbond_graph = "builtin:quarter-car"\n',
+    )
+    ingest(root)
+    manifest = load_manifest(root)
+    changed = replace(
+        manifest,
+        model=replace(manifest.model, graph=manifest.model.graph.with_parameters({"R7": 900.0})),
+    )
+    tasks, _ = ingested_runs(changed)
+    serial = compare_runs(changed, tasks, jobs=1)
+    parallel = compare_runs(changed, tasks, jobs=2)
+    file_graph = compare_runs(manifest, tasks[:1], jobs=1)
+    assert [r.row for r in parallel] == [r.row for r in serial]
+    peak = serial[0].compared.peak.simulated_peak
+    assert peak != pytest.approx(file_graph[0].compared.peak.simulated_peak, rel=1e-3)

@@ -88,6 +88,25 @@ def test_page_errors_filter(tmp_path: Path) -> None:
     assert page_errors(f"{noise}{console}\n{other}\n", report) == [console, other]
 
 
+def headless(chromium: str, profile: Path) -> list[str]:
+    """Chromium headless and offline (no network, no first-run work), with a throw-away
+    profile and the page's console messages on stderr (:func:`page_errors` reads them)."""
+    return [
+        chromium,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={profile}",
+        "--enable-logging=stderr",
+        "--v=0",
+    ]
+
+
 @pytest.fixture(scope="module")
 def chromium() -> str:
     path = _chromium()
@@ -104,18 +123,7 @@ def test_report_in_headless_chromium(chromium: str, tmp_path: Path) -> None:
     report.write_text(render(make_comparison()), encoding="utf-8")
     shot = tmp_path / "report.png"
     cmd = [
-        chromium,
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        f"--user-data-dir={tmp_path / 'profile'}",
-        "--enable-logging=stderr",
-        "--v=0",
+        *headless(chromium, tmp_path / "profile"),
         f"--screenshot={shot}",
         f"--window-size={WIDTH},{HEIGHT}",
         report.as_uri(),

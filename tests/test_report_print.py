@@ -31,7 +31,7 @@ import pandas as pd
 import pytest
 
 from _report_fixture import RunSpec, make_comparison
-from test_report_browser import _chromium, page_errors
+from test_report_browser import _chromium, headless, page_errors
 from validate.campaign.results import RESULT_COLUMNS, CampaignComparison, RunComparison
 from validate.report import render
 from validate.report.views import summary_columns, verdict_box
@@ -99,18 +99,7 @@ def demo_like() -> CampaignComparison:
 
 def _print_cmd(chromium: str, page: Path, pdf: Path, profile: Path) -> list[str]:
     return [
-        chromium,
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        f"--user-data-dir={profile}",
-        "--enable-logging=stderr",
-        "--v=0",
+        *headless(chromium, profile),
         "--no-pdf-header-footer",  # the page's own @page header, not the browser's
         f"--print-to-pdf={pdf}",
         page.as_uri(),

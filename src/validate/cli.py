@@ -720,6 +720,11 @@ def _cmd_uncertainty(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _jobs_argument(p: argparse.ArgumentParser, *, help: str, default: int = 1) -> None:
+    """``--jobs/-j N``: how many runs are compared at once in worker processes."""
+    p.add_argument("--jobs", "-j", type=_positive_int, default=default, metavar="N", help=help)
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="validate", description="Check a suspension model against road measurements."
@@ -808,14 +813,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--out", type=Path, metavar="DIR", help="report folder (default reports/<campaign name>/)"
     )
-    p.add_argument(
-        "--jobs",
-        "-j",
-        type=_positive_int,
-        default=1,
-        metavar="N",
-        help="compare N runs at once in worker processes (same results)",
-    )
+    _jobs_argument(p, help="compare N runs at once in worker processes (same results)")
     p.add_argument(
         "--allow-fail",
         action="store_true",
@@ -835,14 +833,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="new folder for the campaign copy and its report (default ./validate-demo, -2, ...)",
     )
-    p.add_argument(
-        "--jobs",
-        "-j",
-        type=_positive_int,
-        default=2,
-        metavar="N",
-        help="compare N runs at once (default 2)",
-    )
+    _jobs_argument(p, default=2, help="compare N runs at once (default 2)")
     p.set_defaults(func=_cmd_demo)
 
     p = sub.add_parser(
@@ -870,14 +861,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar="N",
         help="most residual evaluations of the solver (default 100)",
     )
-    p.add_argument(
-        "--jobs",
-        "-j",
-        type=_positive_int,
-        default=1,
-        metavar="N",
-        help="compare runs before/after the fit N at a time (same results)",
-    )
+    _jobs_argument(p, help="compare runs before/after the fit N at a time (same results)")
     p.set_defaults(func=_cmd_calibrate)
 
     p = sub.add_parser(
@@ -887,14 +871,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("campaign", metavar="CAMPAIGN_DIR", type=Path)
     p.add_argument("--json", action="store_true", help="one JSON document for scripts")
-    p.add_argument(
-        "--jobs",
-        "-j",
-        type=_positive_int,
-        default=1,
-        metavar="N",
-        help="compare N runs at once in worker processes (same results)",
-    )
+    _jobs_argument(p, help="compare N runs at once in worker processes (same results)")
     p.set_defaults(func=_cmd_uncertainty)
     return parser
 

@@ -485,7 +485,6 @@ def calibrate(
         vehicle = _vehicle_as_written(manifest)
         model_parameters = {**graph.parameters, **fitted_values}
         after = replace(manifest, model=replace(manifest.model, graph=fitted_params))
-        jobs = 1  # a worker reloads the manifest from its file: the fitted graph is not there
     fitted_ids = {r.id for r in runs}
     by_id = {
         c.run_id: c

@@ -17,7 +17,12 @@ from scipy.interpolate import make_interp_spline
 from validate.alignment import Alignment
 from validate.campaign.manifest import Manifest
 from validate.campaign.results import RunComparison
-from validate.campaign.simulated import condition, simulated_record, simulation_duration
+from validate.campaign.simulated import (
+    condition,
+    model_id,
+    simulated_record,
+    simulation_duration,
+)
 from validate.campaign.speed import rear_axle_delay
 from validate.model import QuarterCarParams, simulate_sweep
 
@@ -166,7 +171,7 @@ class Model:
                     rows[speeds.index(run.speed_kmh)],
                     fs,
                     pre=run.pre,
-                    model=getattr(params, "name", type(params).__name__),
+                    model=model_id(params),
                     speed_kmh=run.speed_kmh,
                     duration=self.duration,
                     sensor=self.manifest.sensor,

@@ -102,12 +102,13 @@ def compare(
     runs = compare_runs(manifest, tasks, jobs=jobs, progress=progress)
     calibrated = _calibrated(manifest, tasks, jobs=jobs)
     table = _table(runs)
-    inputs = input_uncertainty(manifest, runs, _speed_groups(runs))
+    by_speed = _speed_groups(runs)
+    inputs = input_uncertainty(manifest, runs, by_speed)
     return CampaignComparison(
         name=manifest.name,
         title=manifest.title,
         runs=tuple(runs),
-        groups=_groups(manifest, runs, inputs),
+        groups=_groups(manifest, runs, by_speed, inputs),
         table=table,
         references=_references(manifest, runs),
         vehicle=dict(manifest.vehicle),
@@ -216,14 +217,20 @@ def ingested_runs(manifest: Manifest) -> tuple[list[RunTask], list[str]]:
 def _compare_one(
     manifest_path: str,
     vehicle: dict[str, float],
+    graph_parameters: dict[str, float] | None,
     run_id: str,
     stored: SignalRecord,
     info: RawFileInfo,
 ) -> RunComparison:
     """One run, from files only (what a worker process receives), with ``vehicle`` as the
-    quarter car (the manifest's own, or the calibrated one); the stored signal is checked
-    against its catalog digest (:class:`~validate.errors.StoreError` when it differs)."""
+    quarter car and ``graph_parameters`` as the bond graph's (the manifest's own, or fitted
+    ones); the stored signal is checked against its catalog digest
+    (:class:`~validate.errors.StoreError` when it differs)."""
     manifest = _with_vehicle(load_manifest(manifest_path), vehicle)
+    graph = manifest.model.graph
+    if graph is not None and graph_parameters is not None:
+        model = replace(manifest.model, graph=graph.with_parameters(graph_parameters))
+        manifest = replace(manifest, model=model)
     return compare_run(manifest, manifest.run(run_id), load_signal(stored), info)
 
 
@@ -255,7 +262,8 @@ def compare_runs(
     """Compare runs with ``manifest``'s model, ``jobs`` at a time, in task order.
 
     With ``jobs > 1`` each run goes to a spawned worker process that reloads the manifest
-    and uses ``manifest.vehicle`` as its quarter car, so the results equal ``jobs=1``.
+    and uses ``manifest.vehicle`` as its quarter car and the parameters of
+    ``manifest.model.graph`` as its bond graph's, so the results equal ``jobs=1``.
     """
     if jobs < 1:
         msg = f"jobs must be >= 1, found {jobs}"
@@ -274,9 +282,17 @@ def compare_runs(
         _single_threaded_children(),
         ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=context) as pool,
     ):
+        graph = manifest.model.graph
+        graph_parameters = None if graph is None else dict(graph.parameters)
         futures = {
             pool.submit(
-                _compare_one, str(manifest.path), manifest.vehicle, run_id, stored, info
+                _compare_one,
+                str(manifest.path),
+                manifest.vehicle,
+                graph_parameters,
+                run_id,
+                stored,
+                info,
             ): run_id
             for run_id, stored, info in tasks
         }
@@ -310,11 +326,15 @@ def _speed_groups(runs: list[RunComparison]) -> dict[float, list[str]]:
 
 
 def _groups(
-    manifest: Manifest, runs: list[RunComparison], inputs: InputUncertainty | None = None
+    manifest: Manifest,
+    runs: list[RunComparison],
+    by_speed: dict[float, list[str]],
+    inputs: InputUncertainty | None = None,
 ) -> tuple[SpeedGroup, ...]:
+    """Each speed of ``by_speed`` (:func:`_speed_groups`) with its V&V 20 check."""
     by_id = {r.run_id: r for r in runs}
     groups = []
-    for speed, ids in _speed_groups(runs).items():
+    for speed, ids in by_speed.items():
         members = [by_id[i] for i in ids]
         propagated = inputs.groups[speed] if inputs is not None else None
         windows = [_windows(r) for r in members]

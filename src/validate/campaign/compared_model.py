@@ -11,6 +11,7 @@ do). Without it the contact is not checked, and the run says so.
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 from validate.campaign.manifest import Manifest
@@ -89,8 +90,14 @@ def lift_off(manifest: Manifest, frame: Any, warnings: list[str] | None = None) 
                 f'{TIRE_OUTPUT} = "effort:C..." of its tire'
             )
         return LiftOff(intervals=(), peak_force=0.0, time_of_peak=0.0, static_load=0.0)
-    static = abs(float(graph.equilibrium().efforts[tire.name]))
-    return tire_lift_off_at(frame, static, TIRE_OUTPUT)
+    return tire_lift_off_at(frame, _static_load(graph, tire.name), TIRE_OUTPUT)
+
+
+@functools.lru_cache(maxsize=16)
+def _static_load(graph: Any, tire: str) -> float:
+    """|effort| of the tire C at the graph's equilibrium (solved once per graph: a run checks
+    its contact up to three times)."""
+    return abs(float(graph.equilibrium().efforts[tire]))
 
 
 def eigen_model(manifest: Manifest) -> StateSpace | None:

@@ -32,7 +32,12 @@ from validate.campaign.calibrate_result import CALIBRATED_NAME, CALIBRATION_TABL
 from validate.campaign.compared_model import quarter_car
 from validate.campaign.manifest import Manifest
 from validate.campaign.results import RunComparison
-from validate.campaign.simulated import condition, simulated_record, simulation_duration
+from validate.campaign.simulated import (
+    condition,
+    model_id,
+    simulated_record,
+    simulation_duration,
+)
 from validate.campaign.uncertainty_spec import SPEED_KEY, DeclaredUncertainty, uncertainty_keys
 from validate.errors import CampaignError, ValidateError
 from validate.model import simulate, simulate_sweep
@@ -352,7 +357,7 @@ def peak_model(
             acceleration,
             case.fs,
             pre=pre,
-            model="QuarterCarParams" if graph is None else graph.name,
+            model=model_id(manifest.compared_model),
             speed_kmh=speed,
             duration=duration,
             sensor=manifest.sensor,

@@ -73,8 +73,8 @@ def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace | None) -
             "not declared in the file, and the peaks there are cut"
         )
     rate, resampled = content_rate(raw)
-    f_max = math.inf if params is None else highest_natural_frequency(params)
-    if params is not None and rate / 2.0 < f_max:
+    f_max = None if params is None else highest_natural_frequency(params)
+    if f_max is not None and rate / 2.0 < f_max:
         how = " (the median rate of its irregular time stamps)" if resampled else ""
         warnings.append(
             f"sampled at {rate:.3g} Hz{how}: the Nyquist frequency {rate / 2:.3g} Hz is below "

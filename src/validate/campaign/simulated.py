@@ -30,6 +30,7 @@ __all__ = [
     "SIMULATION_MARGIN_S",
     "analysis_rate",
     "condition",
+    "model_id",
     "simulated_record",
     "simulated_signal",
     "simulation_duration",
@@ -48,6 +49,13 @@ def simulation_duration(processing: Mapping[str, Any]) -> float:
     """Seconds simulated after the bump for a campaign's ``[processing]``:
     ``window_post + max_lag_s + SIMULATION_MARGIN_S``."""
     return float(processing["window_post"] + processing["max_lag_s"] + SIMULATION_MARGIN_S)
+
+
+def model_id(model: Any) -> str:
+    """The name a simulated record gives its model (``meta["model"]``, the ``simulate`` step):
+    a bond graph's own name, else the parameter class (``QuarterCarParams``,
+    ``FullCarParams``)."""
+    return str(getattr(model, "name", type(model).__name__))
 
 
 def simulated_record(
@@ -144,7 +152,7 @@ def simulated_signal(
         frame[output].to_numpy(),
         fs,
         pre=pre,
-        model=getattr(params, "name", type(params).__name__),
+        model=model_id(params),
         speed_kmh=speed_kmh,
         duration=duration,
         sensor=manifest.sensor,

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from validate.campaign.input_uncertainty import InputUncertainty
 from validate.campaign.results import CampaignComparison, group_record, inputs_record
 from validate.errors import CampaignError
 
@@ -16,7 +17,7 @@ NOTHING_DECLARED = (
 )
 
 
-def _assessed(comparison: CampaignComparison) -> Any:
+def _assessed(comparison: CampaignComparison) -> InputUncertainty:
     inputs = comparison.input_uncertainty
     if inputs is None:
         msg = f"campaign {comparison.name!r}: {NOTHING_DECLARED}"

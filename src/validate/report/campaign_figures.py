@@ -18,19 +18,13 @@ from markupsafe import Markup
 from validate.campaign.results import CampaignComparison, Reference, SpeedGroup
 from validate.propagation import INPUT_COVERAGE_FACTOR
 from validate.report import figure_text
-from validate.report.figures import COLORS, new_figure, report_style, thin, to_svg
+from validate.report.figures import COLORS, model_legend, new_figure, report_style, thin, to_svg
 from validate.report.format import is_missing
 
 __all__ = ["REFERENCE_MARKERS", "group_figure", "reference_keys", "trend_figure"]
 
 REFERENCE_MARKERS = ("D", "P", "X", "*", "h", "p", "<", ">")
 """Marker per reference source, in order of first appearance (cycled)."""
-
-
-def _model(comparison: CampaignComparison) -> str:
-    """The compared model in a legend: ``quarter car`` or ``bond graph`` (its name is file
-    text, which figures do not carry)."""
-    return "quarter car" if comparison.graph is None else "bond graph"
 
 
 def reference_keys(references: Sequence[Reference]) -> dict[tuple[str, str], int]:
@@ -61,7 +55,7 @@ def trend_figure(comparison: CampaignComparison, key: str) -> Markup:
                 color=COLORS["quarter"],
                 lw=1.4,
                 ls="--",
-                label=f"{_model(comparison)}, simulated",
+                label=f"{model_legend(comparison.graph is not None)}, simulated",
             )
         if "full_car" in trend and trend["full_car"].notna().any():
             ax.plot(
@@ -85,7 +79,7 @@ def trend_figure(comparison: CampaignComparison, key: str) -> Markup:
                 mew=1.3,
                 ms=7,
                 ls="none",
-                label=f"{_model(comparison)} at the run speeds",
+                label=f"{model_legend(comparison.graph is not None)} at the run speeds",
             )
         band = sorted(
             (g.driven_speed_kmh, g.simulated_peak, g.input_uncertainty.u_input)
@@ -111,7 +105,7 @@ def trend_figure(comparison: CampaignComparison, key: str) -> Markup:
                 color=COLORS["quarter"],
                 alpha=0.15,
                 lw=0,
-                label=f"{_model(comparison)} ± {k:.2f}·u_input (95 %)",
+                label=f"{model_legend(comparison.graph is not None)} ± {k:.2f}·u_input (95 %)",
             )
         full = [
             (g.driven_speed_kmh, g.full_car_peak)

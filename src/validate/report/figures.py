@@ -164,6 +164,12 @@ def thin(x: np.ndarray, *ys: np.ndarray, max_points: int = _MAX_POINTS) -> np.nd
     return np.unique(np.concatenate(keep))
 
 
+def model_legend(graph: bool) -> str:
+    """The compared model in legends and captions: ``bond graph`` or ``quarter car`` (a graph's
+    own name is file text, which figures do not carry: the method section names it)."""
+    return "bond graph" if graph else "quarter car"
+
+
 def to_svg(fig: Figure, key: str, *, title: str = "", description: str = "") -> Markup:
     """Encode ``fig`` as inline SVG markup for an HTML document.
 

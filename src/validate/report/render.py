@@ -32,6 +32,7 @@ from validate.propagation import (
 )
 from validate.report import campaign_figures, run_figures, views
 from validate.report.bondgraph_figure import bond_graph_figure
+from validate.report.figures import model_legend
 from validate.report.format import (
     SIGNIFICANT_DIGITS,
     anchor_ids,
@@ -182,7 +183,7 @@ def render_group(
         measured,
         sim,
         f"fig-group-{index}",
-        model="quarter car" if comparison.graph is None else "bond graph",
+        model=model_legend(comparison.graph is not None),
     )
     inputs = comparison.input_uncertainty
     return _template(

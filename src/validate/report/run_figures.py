@@ -17,8 +17,9 @@ from matplotlib.axes import Axes
 
 from validate.campaign.results import RunComparison
 from validate.events import EventPeaks
+from validate.model import QuarterCarParams
 from validate.report import figure_text
-from validate.report.figures import COLORS, new_figure, report_style, thin, to_svg
+from validate.report.figures import COLORS, model_legend, new_figure, report_style, thin, to_svg
 from validate.spectra import fourier_magnitude
 
 __all__ = ["iso_figure", "overlay_figure", "raw_figure", "spectrum_figure"]
@@ -29,15 +30,11 @@ BAND_POINTS = 400
 
 
 def model_label(simulated: Any) -> str:
-    """What a simulated Signal comes from, for legends and captions: ``quarter car`` or
-    ``bond graph`` (the simulation records its model in ``meta["model"]``; the graph's own
-    name is file text, which the figures do not carry: the method section names it)."""
+    """:func:`~validate.report.figures.model_legend` of the model a simulated Signal records
+    in ``meta["model"]`` (:func:`validate.campaign.simulated.model_id`)."""
     meta = getattr(simulated, "meta", None) or {}
-    return (
-        "quarter car"
-        if meta.get("model", "QuarterCarParams") == "QuarterCarParams"
-        else "bond graph"
-    )
+    quarter_car = QuarterCarParams.__name__  # model_id of the quarter car
+    return model_legend(meta.get("model", quarter_car) != quarter_car)
 
 
 def raw_figure(run: RunComparison, key: str) -> Markup:
