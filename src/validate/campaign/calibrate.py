@@ -87,7 +87,6 @@ from validate.campaign.calibrate_problem import (
     Progress,
     Run,
     covariance,
-    parameter_value,
     prepare_run,
 )
 from validate.campaign.calibrate_result import (
@@ -100,7 +99,7 @@ from validate.campaign.calibrate_result import (
     write_calibrated_toml,
 )
 from validate.campaign.compare import RunTask, compare_runs, ingested_runs
-from validate.campaign.compared_model import quarter_car
+from validate.campaign.compared_model import parameter_value, quarter_car
 from validate.campaign.manifest import Manifest, load_manifest
 from validate.campaign.results import RunComparison
 from validate.errors import CampaignError, ValidateError

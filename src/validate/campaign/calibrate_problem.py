@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -15,6 +15,7 @@ from scipy import signal as sps
 from scipy.interpolate import make_interp_spline
 
 from validate.alignment import Alignment
+from validate.campaign.compared_model import parameter_value, with_values
 from validate.campaign.manifest import Manifest
 from validate.campaign.results import RunComparison
 from validate.campaign.simulated import (
@@ -24,7 +25,7 @@ from validate.campaign.simulated import (
     simulation_duration,
 )
 from validate.campaign.speed import rear_axle_delay
-from validate.model import QuarterCarParams, simulate_sweep
+from validate.model import simulate_sweep
 
 __all__ = [
     "FD_STEP",
@@ -34,7 +35,6 @@ __all__ = [
     "Progress",
     "Run",
     "covariance",
-    "parameter_value",
     "prepare_run",
 ]
 
@@ -115,14 +115,6 @@ def prepare_run(manifest: Manifest, comparison: RunComparison, warnings: list[st
     )
 
 
-def parameter_value(model: Any, name: str) -> float:
-    """Parameter ``name`` of the quarter car (a field) or of a bond graph (its
-    ``[parameters]``)."""
-    if isinstance(model, QuarterCarParams):
-        return float(getattr(model, name))
-    return float(model.parameters[name])
-
-
 class Model:
     """The conditioned simulated windows of every run, for parameters p(θ)."""
 
@@ -143,10 +135,7 @@ class Model:
     def params(self, theta: np.ndarray) -> Any:
         """The model with the fitted parameters at ``exp(log p_start + θ)``."""
         values = np.exp(self.log_start + np.asarray(theta))
-        changed = dict(zip(self.names, values.tolist(), strict=True))
-        if isinstance(self.start, QuarterCarParams):
-            return replace(self.start, **changed)
-        return self.start.with_parameters(changed)
+        return with_values(self.start, dict(zip(self.names, values.tolist(), strict=True)))
 
     def windows(self, theta: np.ndarray) -> list[np.ndarray]:
         """One simulation per distinct (record rate, speed), vectorised over speeds

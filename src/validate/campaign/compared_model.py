@@ -12,6 +12,8 @@ do). Without it the contact is not checked, and the run says so.
 from __future__ import annotations
 
 import functools
+from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 from validate.campaign.manifest import Manifest
@@ -25,7 +27,17 @@ from validate.model import (
     tire_lift_off_at,
 )
 
-__all__ = ["TIRE_OUTPUT", "eigen_model", "lift_off", "model_name", "model_tire", "quarter_car"]
+__all__ = [
+    "TIRE_OUTPUT",
+    "eigen_model",
+    "lift_off",
+    "model_name",
+    "model_parameters",
+    "model_tire",
+    "parameter_value",
+    "quarter_car",
+    "with_values",
+]
 
 TIRE_OUTPUT = "tire_force"
 """The output of a bond graph its tire contact is checked on (the effort of one C element)."""
@@ -43,6 +55,33 @@ def quarter_car(manifest: Manifest) -> QuarterCarParams:
         msg = f"{manifest.path}: no quarter car here: [vehicle] is left out ([model] bond_graph)"
         raise CampaignError(msg)
     return manifest.quarter_car
+
+
+def model_parameters(manifest: Manifest) -> Mapping[str, float]:
+    """The compared model's parameters by name: ``[vehicle]``'s, or the bond graph's
+    ``[parameters]`` (with ``[model.parameters]`` applied)."""
+    graph = manifest.model.graph
+    return manifest.vehicle if graph is None else graph.parameters
+
+
+def parameter_value(model: Any, name: str) -> float:
+    """Parameter ``name`` of the quarter car (a field) or of a bond graph (its parameters)."""
+    if isinstance(model, QuarterCarParams):
+        return float(getattr(model, name))
+    return float(model.parameters[name])
+
+
+def with_values(model: Any, values: Mapping[str, float]) -> Any:
+    """The quarter car or bond graph ``model`` with the parameters ``values`` changed.
+
+    Raises
+    ------
+    ModelError
+        A value the model refuses (a negative mass, say).
+    """
+    if isinstance(model, QuarterCarParams):
+        return replace(model, **values)
+    return model.with_parameters(values)
 
 
 def _tire_element(graph: Any) -> Any | None:

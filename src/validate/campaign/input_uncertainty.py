@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from validate.campaign.calibrate_result import CALIBRATED_NAME, CALIBRATION_TABLE
-from validate.campaign.compared_model import quarter_car
+from validate.campaign.compared_model import model_parameters, with_values
 from validate.campaign.manifest import Manifest
 from validate.campaign.results import RunComparison
 from validate.campaign.simulated import (
@@ -161,7 +161,7 @@ def _calibration(manifest: Manifest) -> tuple[list[UncertainInput], np.ndarray]:
     fitted_table = (
         doc.get("vehicle", {}) if graph is None else doc.get("model", {}).get("parameters", {})
     )
-    current = manifest.vehicle if graph is None else graph.parameters
+    current = model_parameters(manifest)
     if not isinstance(table, dict) or not {"parameters", "std_log", "correlation"} <= set(table):
         msg = (
             f"{path}: no [{CALIBRATION_TABLE}] table with parameters, std_log and correlation "
@@ -269,8 +269,7 @@ def uncertain_inputs(
                 )
                 raise CampaignError(msg)
             p = keys[declared.name]
-            graph = manifest.model.graph
-            model_values = manifest.vehicle if graph is None else graph.parameters
+            model_values = model_parameters(manifest)
             value = float(
                 model_values[p.name]
                 if p.name in model_values
@@ -342,9 +341,7 @@ def peak_model(
     columns = {p.name: i for i, p in enumerate(inputs)}
     graph = manifest.model.graph
     output = manifest.model.output
-    vehicle_keys = [
-        k for k in (manifest.vehicle if graph is None else graph.parameters) if k in columns
-    ]
+    vehicle_keys = [k for k in model_parameters(manifest) if k in columns]
     road_keys = [p.name for p in type(manifest.road_model).parameters() if p.name in columns]
     nominal_gain = manifest.sensor.sensitivity if manifest.sensor is not None else 1.0
     sweeps: dict[float, list[int]] = {}
@@ -369,11 +366,7 @@ def peak_model(
         for i, row in enumerate(x):
             try:
                 values = {k: float(row[columns[k]]) for k in vehicle_keys}
-                params: Any = (
-                    replace(quarter_car(manifest), **values)
-                    if graph is None
-                    else graph.with_parameters(values)
-                )
+                params = with_values(manifest.compared_model, values)
                 road: Any = manifest.road_model  # every registered road is a dataclass
                 if road_keys:
                     road = replace(road, **{k: float(row[columns[k]]) for k in road_keys})
