@@ -337,6 +337,77 @@ def test_raw_file_changing_while_read_is_detected(campaign, monkeypatch):
     assert not (campaign / ".validate").exists()
 
 
+PHONE_RUN = """
+[[runs]]
+id = "phone"
+speed_kmh = 30
+file = "raw/phone.csv"
+channel = "vertical"
+time_format = "%H:%M:%S:%f"
+units = { gFx = "g", gFy = "g", gFz = "g" }
+axes = ["gFx", "gFy", "gFz"]
+resample = 200.0
+"""
+
+
+def _phone_campaign(root: Path, monkeypatch) -> Path:
+    """A campaign of one phone log that the fast path reads whole (its threshold lowered)."""
+    from _loggers import write_phone_csv
+
+    (root / "raw").mkdir(parents=True)
+    (root / "campaign.toml").write_text(MANIFEST_HEAD + PHONE_RUN, encoding="utf-8")
+    write_phone_csv(root / "raw" / "phone.csv", seconds=10.0, bumps=(4.0,))
+    monkeypatch.setattr(importlib.import_module("validate.io._common"), "FAST_ABOVE_BYTES", 0)
+    return root
+
+
+def test_a_file_read_whole_is_hashed_once_from_disk_and_once_as_parsed(tmp_path, monkeypatch):
+    campaign = _phone_campaign(tmp_path / "c", monkeypatch)
+    hashed_from_disk = []
+    real_sha = ingest_module.file_sha256
+    monkeypatch.setattr(
+        ingest_module, "file_sha256", lambda p: hashed_from_disk.append(p) or real_sha(p)
+    )
+    ingest(campaign)
+    assert len(hashed_from_disk) == 1  # the bytes parsed were hashed as they were parsed
+    raw = campaign / "raw" / "phone.csv"
+    (sha,) = _catalog(campaign, "SELECT sha256 FROM versions")[0]
+    assert sha == hashlib.sha256(raw.read_bytes()).hexdigest()
+
+
+@pytest.mark.parametrize("whole", [True, False], ids=["read whole", "read otherwise"])
+def test_a_file_rewritten_after_its_hash_and_before_its_parse_is_refused(
+    tmp_path, monkeypatch, whole
+):
+    """Same size and the same mtime: only the hash of the bytes parsed can tell."""
+    from validate.errors import IngestError
+
+    campaign = _phone_campaign(tmp_path / "c", monkeypatch)
+    if not whole:
+        monkeypatch.setattr(
+            importlib.import_module("validate.io._common"), "FAST_ABOVE_BYTES", 1 << 62
+        )
+    raw = campaign / "raw" / "phone.csv"
+    real_sha = ingest_module.file_sha256
+
+    def hash_then_rewrite(path):
+        digest = real_sha(path)
+        if Path(path) == raw.resolve() and not getattr(hash_then_rewrite, "done", False):
+            hash_then_rewrite.done = True
+            stat = raw.stat()
+            data = bytearray(raw.read_bytes())
+            at = data.rindex(b";") + 1  # a digit of the last value
+            data[at] = ord("3") if data[at] != ord("3") else ord("4")
+            raw.write_bytes(bytes(data))
+            os.utime(raw, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+        return digest
+
+    monkeypatch.setattr(ingest_module, "file_sha256", hash_then_rewrite)
+    with pytest.raises(IngestError, match=r"phone\.csv: the file changed while it was read"):
+        ingest(campaign)
+    assert not (campaign / ".validate").exists()
+
+
 def test_two_concurrent_ingests_one_refuses(tmp_path):
     root = _big_campaign(tmp_path / "big")
     slow = (  # the real ingest in its own process, each read slowed so that the two overlap

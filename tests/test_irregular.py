@@ -3,6 +3,8 @@ tone that must not alias), step statistics and gaps against numpy on the same st
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -103,3 +105,74 @@ def test_step_statistics_and_gaps():
 def test_bad_input(t, x, why):
     with pytest.raises(ProcessingError, match=why):
         resample_irregular(t, x, 10.0)
+
+
+def _exact_cell_means(t, x, h, cells):
+    """The mean of the piecewise-linear interpolant over each cell, by the trapezoid rule on
+    the merged breakpoints (the stamps and the cell edges): exact for a piecewise-linear
+    function. The end segments are extended as straight lines, as the resampler does."""
+    edges = (np.arange(cells + 1) - 0.5) * h
+    left = (x[1] - x[0]) / (t[1] - t[0])
+    right = (x[-1] - x[-2]) / (t[-1] - t[-2])
+    lo, hi = min(edges[0], t[0]) - 1.0, max(edges[-1], t[-1]) + 1.0
+    knots_t = np.concatenate([[lo], t, [hi]])
+    knots_x = np.concatenate([[x[0] + left * (lo - t[0])], x, [x[-1] + right * (hi - t[-1])]])
+    out = np.empty(cells)
+    for j in range(cells):
+        a, b = edges[j], edges[j + 1]
+        inner = knots_t[(knots_t > a) & (knots_t < b)]
+        u = np.concatenate([[a], inner, [b]])
+        v = np.interp(u, knots_t, knots_x)
+        out[j] = np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(u)) / h
+    return out
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(3, 300), st.sampled_from([1, 2, 3, 7]))
+def test_cell_means_are_exact_and_independent_of_the_threads(seed, n, pieces):
+    from validate import irregular
+
+    rng = np.random.default_rng(seed)
+    t = np.concatenate([[0.0], np.cumsum(rng.uniform(1e-3, 0.02, n - 1))])
+    x = rng.normal(size=n)
+    h = float(rng.uniform(0.002, 0.03))
+    cells = int(t[-1] / h) + 1
+    wanted = _exact_cell_means(t, x, h, cells)
+    means, _ = irregular._kernels()
+    bounds = np.linspace(0, cells, pieces + 1).astype(int)
+    got = np.empty(cells)
+    for a, b in itertools.pairwise(bounds):  # the ranges the threads take
+        means(t, x, 0.0, 0.0, h, int(a), got[a:b])
+    np.testing.assert_allclose(got, wanted, rtol=0, atol=1e-12 * (1 + np.abs(x).max()))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(2, 3000), st.integers(2, 4))
+def test_decimate_is_scipys_resample_poly(seed, n, factor):
+    from scipy.signal import firwin, resample_poly
+
+    from validate.irregular import decimate, decimation_taps
+
+    np.testing.assert_allclose(
+        decimation_taps(factor),
+        firwin(20 * factor + 1, 1 / factor, window=("kaiser", 5.0)),
+        rtol=0,
+        atol=1e-15,
+    )
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=n) + np.linspace(0.0, rng.uniform(-5, 5), n) ** 2
+    wanted = resample_poly(x, 1, factor, padtype="line")
+    got = decimate(x, factor)
+    assert got.shape == wanted.shape
+    np.testing.assert_allclose(got, wanted, rtol=0, atol=1e-12 * (1 + np.abs(x).max()))
+
+
+def test_decimate_in_threads_equals_one_range(monkeypatch):
+    from validate import irregular
+
+    x = np.random.default_rng(3).normal(size=200_001)
+    monkeypatch.setattr(irregular, "_THREAD_MIN", 10**9)  # one range
+    whole = irregular.decimate(x, 3)
+    monkeypatch.setattr(irregular, "_THREAD_MIN", 1000)
+    monkeypatch.setattr(irregular, "cpu_workers", lambda: 4)
+    assert np.array_equal(irregular.decimate(x, 3), whole)  # the same sums per output

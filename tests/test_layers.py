@@ -40,7 +40,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("system",),  # StateSpace and the DynamicModel protocol, below every model
     ("io",),
     ("signal",),
-    ("errors", "units", "limits", "_version"),
+    ("errors", "units", "limits", "threads", "_version"),
 )
 """Top to bottom, as DESIGN.md lists them: a module may import its own layer's and lower ones."""
 

@@ -11,6 +11,7 @@ filter suited to the local sampling rate. Pure functions on arrays; the reader k
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -21,13 +22,17 @@ from numpy.typing import NDArray
 
 from validate.errors import ProcessingError
 from validate.limits import check_samples
-from validate.processing import check_array, check_fs, resample
+from validate.processing import check_array, check_fs
+from validate.threads import in_threads
+from validate.threads import workers as cpu_workers
 
 __all__ = [
     "DENSE_QUANTILE",
     "GAP_OVER_MEDIAN",
     "MAX_OVERSAMPLING",
     "StepStatistics",
+    "decimate",
+    "decimation_taps",
     "find_gaps",
     "grid_size",
     "oversampling",
@@ -156,19 +161,34 @@ def oversampling(stats: StepStatistics, fs: float) -> int:
 
 
 def _means(
-    t: FloatArray, x: FloatArray, origin: float, offset: float, h: float, cells: int
-) -> FloatArray:
+    t: FloatArray,
+    x: FloatArray,
+    origin: float,
+    offset: float,
+    h: float,
+    j0: int,
+    out: FloatArray,
+) -> None:
     """Mean of the piecewise-linear interpolant of ``(t - origin, x - offset)`` over the cells
-    ``[(j - 1/2) h, (j + 1/2) h)``, ``j = 0 .. cells - 1``: the differences of its integral
-    from ``origin`` at the cell edges (the end segments extended as straight lines), in one
-    pass over edges and segments together (``t`` non-decreasing, from ``origin``)."""
+    ``[(j - 1/2) h, (j + 1/2) h)``, ``j = j0 .. j0 + out.size - 1``, into ``out``: the
+    differences of its integral at the cell edges (the end segments extended as straight
+    lines), in one pass over edges and segments together (``t`` non-decreasing, from
+    ``origin``). The integral is taken from the segment holding the first edge, so that
+    disjoint ranges of cells can be computed apart (in threads)."""
     n = t.size
-    out = np.empty(cells)
-    cumulative = 0.0  # the integral from t[0] to t[i]
+    first = (j0 - 0.5) * h
+    lo, hi = 0, n - 2  # the segment of the first edge: the last i <= n - 2 with t[i] <= edge
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if t[mid] - origin <= first:
+            lo = mid
+        else:
+            hi = mid - 1
+    i = lo
+    cumulative = 0.0  # the integral from t[i] (the first edge's segment) to t[i]
     previous = 0.0  # at the previous edge
-    i = 0
-    for j in range(cells + 1):
-        e = (j - 0.5) * h
+    for j in range(out.size + 1):
+        e = (j0 + j - 0.5) * h
         while i < n - 2 and t[i + 1] - origin <= e:
             step = (t[i + 1] - origin) - (t[i] - origin)
             cumulative += 0.5 * ((x[i] - offset) + (x[i + 1] - offset)) * step
@@ -181,19 +201,70 @@ def _means(
         if j > 0:
             out[j - 1] = (integral - previous) / h
         previous = integral
-    return out
+
+
+_BLOCK = 256
+"""Outputs of :func:`_decimate` accumulated together (the taps' inner loop runs over them)."""
+
+
+def _decimate(x: FloatArray, taps: FloatArray, factor: int, q0: int, out: FloatArray) -> None:
+    """``out[q - q0] = sum_k taps[k] x[q factor + half - k]``, ``q = q0 .. q0 + out.size - 1``
+    (``half = (taps.size - 1) / 2``), ``x`` extended beyond its ends along the straight line
+    through its first and last samples (``scipy.signal.upfirdn``'s ``mode="line"``)."""
+    n = x.size
+    k_count = taps.size
+    half = (k_count - 1) // 2
+    slope = (x[n - 1] - x[0]) / (n - 1)
+    acc = np.zeros(_BLOCK)
+    for b0 in range(q0, q0 + out.size, _BLOCK):
+        b1 = min(b0 + _BLOCK, q0 + out.size)
+        m = b1 - b0
+        acc[:m] = 0.0
+        inside = b0 * factor - half >= 0 and (b1 - 1) * factor + half <= n - 1
+        for k in range(k_count):
+            tap = taps[k]
+            if inside:
+                base = b0 * factor + half - k
+                for r in range(m):
+                    acc[r] += tap * x[base + r * factor]
+            else:
+                for r in range(m):
+                    i = (b0 + r) * factor + half - k
+                    if i < 0:
+                        v = x[0] + i * slope
+                    elif i >= n:
+                        v = x[n - 1] + (i - n + 1) * slope
+                    else:
+                        v = x[i]
+                    acc[r] += tap * v
+        out[b0 - q0 : b1 - q0] = acc[:m]
+
+
+_Means = Callable[[FloatArray, FloatArray, float, float, float, int, FloatArray], None]
+_Decimate = Callable[[FloatArray, FloatArray, int, int, FloatArray], None]
 
 
 @functools.cache
-def _compiled_means() -> Callable[[FloatArray, FloatArray, float, float, float, int], FloatArray]:
-    """:func:`_means` compiled by numba (imported and compiled on first use, cached beside
-    this module: an ingest of evenly sampled files never loads numba)."""
+def _kernels() -> tuple[_Means, _Decimate]:
+    """:func:`_means` and :func:`_decimate` compiled by numba (imported and compiled on first
+    use, cached beside this module: an ingest of evenly sampled files never loads numba)."""
     import numba
 
-    return cast(
-        Callable[[FloatArray, FloatArray, float, float, float, int], FloatArray],
-        numba.njit(cache=True, nogil=True)(_means),
-    )
+    def jit(function: Callable[..., None]) -> Any:
+        return numba.njit(cache=True, nogil=True)(function)
+
+    return cast(_Means, jit(_means)), cast(_Decimate, jit(_decimate))
+
+
+_THREAD_MIN = 1 << 18
+"""Fewest cells or outputs worth a thread of their own."""
+
+
+def _ranges(size: int) -> list[tuple[int, int]]:
+    """``0 .. size`` cut into one range per thread (at least :data:`_THREAD_MIN` each)."""
+    count = max(1, min(cpu_workers(), size // _THREAD_MIN))
+    bounds = [size * k // count for k in range(count + 1)]
+    return list(itertools.pairwise(bounds))
 
 
 def _cell_means(
@@ -202,8 +273,50 @@ def _cell_means(
     """Mean of the piecewise-linear interpolant of ``(t - origin, x - offset)`` over the cells
     ``[(j - 1/2) h, (j + 1/2) h)``, ``j = 0 .. cells - 1``, exactly: the cumulative
     trapezoid integral is a quadratic in each segment (compiled by numba: one pass, no
-    temporaries)."""
-    return _compiled_means()(t, x, float(origin), float(offset), float(h), int(cells))
+    temporaries; ranges of cells in threads)."""
+    means, _ = _kernels()
+    out = np.empty(int(cells))
+
+    def task(k: int) -> None:
+        a, b = parts[k]
+        means(t, x, float(origin), float(offset), float(h), a, out[a:b])
+
+    parts = _ranges(out.size)
+    in_threads(task, len(parts))
+    return out
+
+
+def decimation_taps(factor: int) -> FloatArray:
+    """The low-pass FIR of ``scipy.signal.resample_poly(x, 1, factor)``: ``2 L + 1`` taps,
+    ``L = 10 factor``, a Kaiser window (beta 5) on the ideal low-pass at ``1 / factor`` of
+    the Nyquist frequency, scaled to unit gain at 0 Hz,
+
+    .. math:: h_k \\propto \\frac{1}{M}\\operatorname{sinc}\\frac{k - L}{M}\\,w_k,
+       \\qquad \\sum_k h_k = 1.
+    """
+    half = 10 * factor
+    k = np.arange(2 * half + 1) - half
+    taps = np.sinc(k / factor) / factor * np.kaiser(2 * half + 1, 5.0)
+    return np.asarray(taps / taps.sum(), dtype=np.float64)
+
+
+def decimate(x: Any, factor: int) -> np.ndarray:
+    """Low-pass and keep every ``factor``-th sample: ``scipy.signal.resample_poly(x, 1, factor,
+    padtype="line")`` (the taps of :func:`decimation_taps`, centred: no delay; the ends
+    extended along the line through the first and last samples), compiled by numba and run
+    in threads. ``ceil(len(x) / factor)`` samples."""
+    arr = check_array(x, "samples", min_size=2)
+    _, kernel = _kernels()
+    out = np.empty(-(-arr.size // factor))
+    taps = decimation_taps(int(factor))
+
+    def task(k: int) -> None:
+        a, b = parts[k]
+        kernel(arr, taps, int(factor), a, out[a:b])
+
+    parts = _ranges(out.size)
+    in_threads(task, len(parts))
+    return out
 
 
 def resample_irregular(
@@ -249,8 +362,9 @@ def resample_irregular(
     ``h``: the anti-aliasing of the dense stretch, -0.2 dB at ``fs/2`` for ``M = 4``, a
     zero at ``M fs``); where they are sparser it is the interpolation itself. The fine signal
     is then low-passed at ``fs/2`` and decimated by ``M`` with the linear-phase Kaiser FIR of
-    :func:`validate.processing.resample` (no delay). A straight line ``a + b t`` is
-    reproduced exactly on any grid, since every stage is exact on it.
+    :func:`validate.processing.resample` (:func:`decimate`: the same taps, no delay, and no
+    import of ``scipy.signal``). A straight line ``a + b t`` is reproduced exactly on any
+    grid, since every stage is exact on it.
     """
     times = _times(t)
     values = check_array(x, "samples", min_size=2)
@@ -271,6 +385,6 @@ def resample_irregular(
         return np.interp(np.arange(n) / fs, times - origin, values - offset) + offset
     fine = (n - 1) * factor + 1
     means = _cell_means(times, values, 1.0 / (factor * fs), fine, origin=origin, offset=offset)
-    out = resample(means, factor * fs, fs)[:n]
+    out = decimate(means, factor)[:n]
     out += offset
     return out

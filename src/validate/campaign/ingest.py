@@ -38,6 +38,7 @@ from validate.campaign.store import (
 )
 from validate.errors import CampaignError, IngestError, StoreError, ValidateError
 from validate.io import FORMATS, read, sniff
+from validate.io.read_digests import collecting
 from validate.signal import Signal
 
 __all__ = [
@@ -355,11 +356,17 @@ def _prepare(
         msg = f"{run.path}: not a known export format (run {run.id!r}); set format = ..."
         read(run.path)  # raises the reader's own, more precise reason
         raise IngestError(msg)
-    recording = read_recording(run.path, run.reader, format=fmt, select=run.channel, reader=read)
+    with collecting() as digests:
+        recording = read_recording(
+            run.path, run.reader, format=fmt, select=run.channel, reader=read
+        )
+        parsed = digests.parsed(run.path)
     after = run.path.stat()
-    # the hash again: a rewrite within the mtime granularity keeps size and mtime
-    if (after.st_size, after.st_mtime_ns) != (before.st_size, before.st_mtime_ns) or (
-        file_sha256(run.path) != sha
+    # the bytes parsed must be the bytes hashed: the digest of the reader's whole read of the
+    # file (hashed beside the parse), else the file hashed again (a rewrite within the mtime
+    # granularity keeps size and mtime)
+    if (after.st_size, after.st_mtime_ns) != (before.st_size, before.st_mtime_ns) or not (
+        all(d == sha for d in parsed) if parsed else file_sha256(run.path) == sha
     ):
         msg = f"{run.path}: the file changed while it was read (run {run.id!r}); ingest again"
         raise IngestError(msg)

@@ -1,9 +1,9 @@
 """Signal files of the campaign store: one Parquet file per stored signal, and its digest.
 
-A signal file holds the samples in the column ``value`` (float64, zstd, row groups of
-:data:`ROW_GROUP` samples) and everything else (name, unit, fs, t0, source, the reader's
-metadata, the processing history) as JSON in the schema metadata, at most
-:data:`MAX_METADATA_BYTES` of it. The catalog records each file's size and SHA-256;
+A signal file holds the samples in the column ``value`` (float64, byte stream split and
+zstd, row groups of :data:`ROW_GROUP` samples) and everything else (name, unit, fs, t0,
+source, the reader's metadata, the processing history) as JSON in the schema metadata, at
+most :data:`MAX_METADATA_BYTES` of it. The catalog records each file's size and SHA-256;
 :meth:`SignalRecord.load` checks the bytes it reads against them before it parses them.
 """
 
@@ -185,7 +185,12 @@ def write_signal(signal: Signal, path: Path) -> None:
         raise StoreError(msg)
     schema = pa.schema([("value", pa.float64())], metadata={_META_KEY: text})
     # one row group per slice: memory stays at one slice, whatever the recording's length
-    with pq.ParquetWriter(path, schema, compression="zstd") as writer:
+    # float64 samples: no dictionary (a hash of every distinct value, given up after 1 MiB
+    # anyway), the bytes of each value split into streams before zstd (exponents and high
+    # mantissa bytes compress, the noise does not): a third of the time, 20 % smaller
+    with pq.ParquetWriter(
+        path, schema, compression="zstd", use_dictionary=False, use_byte_stream_split=True
+    ) as writer:
         for start in range(0, max(signal.npts, 1), ROW_GROUP):
             chunk = signal.data[start : start + ROW_GROUP]
             writer.write_table(

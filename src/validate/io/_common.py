@@ -16,6 +16,7 @@ from validate.errors import FormatError
 from validate.io._clipping import CLIP_FRACTION, clipping_meta
 from validate.io._fast_table import FAST_ABOVE_BYTES, parse_table, scan
 from validate.io._numbers import check_last_line, convert_to_si, parse_number, round_sample_rate
+from validate.io.read_digests import read_whole
 from validate.limits import MAX_TABLE_EXPANSION, MIN_BYTES_PER_VALUE, check_samples
 
 __all__ = [
@@ -242,8 +243,7 @@ def load_table(
     fast_sep = sep if sep is not None else _guess_separator(path, skip, ncols)
     found = None
     if size >= FAST_ABOVE_BYTES and not chunked and not allow_short and len(fast_sep) == 1:
-        with open(path, "rb") as fh:
-            found = scan(fh.read(), skip)  # one read: the line count and the parse use it
+        found = scan(read_whole(path), skip)  # one read: the line count and the parse use it
     lines = max(0, (count_lines(path) if found is None else found.line_ends) - skip)
     cells = lines * ncols
     check_samples(

@@ -22,15 +22,16 @@ from __future__ import annotations
 
 import functools
 import itertools
-import os
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any, cast
 
 import numpy as np
 import pyarrow as pa
 from numpy.typing import NDArray
+
+from validate.threads import in_threads
+from validate.threads import workers as cpu_workers
 
 __all__ = ["FAST_ABOVE_BYTES", "Scan", "parse_table", "scan"]
 
@@ -220,20 +221,6 @@ def _kernels() -> tuple[_Kernel, Callable[..., None], Callable[..., None]]:
     return jit(_parse_rows), jit(_count), jit(_gather)
 
 
-def _workers() -> int:
-    """The CPUs this process may use, at most 8."""
-    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return max(1, min(8, cpus or 1))
-
-
-def _in_threads(task: Callable[[int], Any], count: int) -> list[Any]:
-    """``[task(k) for k in range(count)]``, in threads when more than one."""
-    if count == 1:
-        return [task(0)]
-    with ThreadPoolExecutor(max_workers=count) as pool:
-        return list(pool.map(task, range(count)))
-
-
 def _data_start(data: bytes, skip: int) -> int | None:
     """The byte offset of line ``skip + 1``; None when a lone CR might end a line before it
     (the general path counts lines as the tokenizer does)."""
@@ -281,7 +268,7 @@ def scan(data: bytes, skip: int, *, workers: int | None = None) -> Scan | None:
     start = _data_start(data, skip)
     if start is None or start >= len(data):
         return None
-    pieces = _pieces(data, start, workers or _workers())
+    pieces = _pieces(data, start, workers or cpu_workers())
     _, count, _ = _kernels()
     buf = np.frombuffer(data, dtype=np.uint8)
     counts = np.zeros((len(pieces), 2), dtype=np.int64)
@@ -289,7 +276,7 @@ def scan(data: bytes, skip: int, *, workers: int | None = None) -> Scan | None:
     def task(k: int) -> None:
         count(buf, pieces[k][0], pieces[k][1], counts[k])
 
-    _in_threads(task, len(pieces))
+    in_threads(task, len(pieces))
     head_cr = data.count(b"\r", 0, start)
     line_ends = max(skip + int(counts[:, 0].sum()), head_cr + int(counts[:, 1].sum()))
     return Scan(data=data, pieces=tuple(pieces), rows=counts[:, 0], line_ends=line_ends)
@@ -379,7 +366,7 @@ def parse_table(
         )  # fmt: skip
         return bool(rows == found.rows[k])
 
-    if not all(_in_threads(task, len(pieces))):
+    if not all(in_threads(task, len(pieces))):
         return None
     values = out.T
     if not has_text:
