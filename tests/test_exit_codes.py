@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -132,6 +133,38 @@ def test_report_jobs_runs_in_worker_processes(tmp_path, records, monkeypatch):
     assert main(["report", "--quiet", "--jobs", "2", "--out", str(out), str(root)]) == 0
     assert pools == [2]
     assert _verdicts(out) == {"v30a": "no_criteria", "v30b": "no_criteria"}
+
+
+def test_report_jobs_draws_the_run_sections_in_the_workers(tmp_path, records, monkeypatch):
+    """The worker that compares a run draws its report section as well; the page is the one
+    that --jobs 1 draws in the main process, byte for byte (but for the dates and the
+    command)."""
+    import validate.report
+
+    real_render = validate.report.render
+    given: list = []
+
+    def spy(comparison, **kwargs):
+        given.append(kwargs.get("sections"))
+        return real_render(comparison, **kwargs)
+
+    monkeypatch.setattr(validate.report, "render", spy)
+    good, _ = records
+    runs = [{"id": f"v30{k}", "nominal": 30, "data": good} for k in "abc"]
+    root = write_campaign(tmp_path / "c", runs, height=LOW_BUMP_HEIGHT)
+    pages = {}
+    for jobs in ("1", "2"):
+        out = tmp_path / f"out-{jobs}"
+        assert main(["report", "--quiet", "--jobs", jobs, "--out", str(out), str(root)]) == 0
+        html = (out / "index.html").read_text(encoding="utf-8")
+        html = re.sub(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\+00:00", "TIME", html)  # report, ingest
+        html = html.replace(f"--jobs {jobs} --out {out}", "ARGS")
+        pages[jobs] = [line for line in html.splitlines() if "@bottom-left" not in line]
+    serial, parallel = given
+    assert serial is None or all(s is None for s in serial)  # drawn by render itself
+    assert parallel is not None and len(parallel) == 3
+    assert all(isinstance(s, str) and 'class="run' in s for s in parallel)
+    assert pages["2"] == pages["1"]
 
 
 @pytest.fixture(scope="module")

@@ -1,5 +1,5 @@
 """``python -m validate``: the same as the ``validate`` console script."""
 
-from validate.cli import main
+from validate.cli import run
 
-raise SystemExit(main())
+run()

@@ -11,6 +11,7 @@ stderr (``--debug`` shows the traceback); other failures are bugs and keep their
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
 import json
 import math
@@ -20,7 +21,7 @@ import sys
 import warnings
 from collections.abc import Generator, Sequence
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, NoReturn, TextIO
 
 from validate._version import __version__
 from validate.errors import ValidateError
@@ -506,12 +507,14 @@ def _compare_campaigns(
     jobs: int,
     scheduler: str | None = None,
     rendered: bool = False,
-) -> Generator[tuple[int, Any], None, None]:
+) -> Generator[tuple[int, Any, tuple[str | None, ...]], None, None]:
     """Ingest the campaigns, then compare the runs of all of them at once, in this process,
     ``jobs`` worker processes or on the Dask cluster at ``scheduler``; yield ``(index,
-    comparison)`` as each campaign completes. The progress bar counts the run comparisons of
-    every campaign as they complete. ``rendered``: the caller renders the reports next, so
-    the report package is imported while the workers compare."""
+    comparison, sections)`` as each campaign completes. The progress bar counts the run
+    comparisons of every campaign as they complete. ``rendered``: the caller renders the
+    reports next, so the report package is imported while the workers compare, and the
+    ``jobs`` workers draw the report section of each run they compared (``sections``, for
+    :func:`validate.report.render`; None for each where this process draws it)."""
     from validate.campaign import ingest
     from validate.campaign.compare import prepare
     from validate.campaign.fleet import compare_fleet
@@ -530,14 +533,24 @@ def _compare_campaigns(
         bar = _progress_bar(total, quiet=quiet, desc="compare")
         if bar is not None:
             stack.callback(bar.close)
+        then = None
         if rendered and (jobs > 1 or client is not None):
             _import_meanwhile("validate.report")  # while this process waits for the workers
+        if rendered and jobs > 1 and client is None:
+            from validate.workers import ByName
+
+            run_ids: list[tuple[str, ...] | None] = []
+            for work in works:  # a section per run of each nominal comparison (first batch)
+                run_ids += [tuple(task[0] for task in work.tasks)]
+                run_ids += [None] * (len(work.batches()) - 1)
+            then = ByName("validate.report.render", "run_section", (tuple(run_ids),))
         yield from compare_fleet(
             works,
             jobs=jobs,
             client=client,
             progress=(lambda _run: bar.update(1)) if bar else None,
             command=command,
+            then=then,
         )
 
 
@@ -563,14 +576,15 @@ def _compare_with_progress(
     jobs: int,
     scheduler: str | None = None,
     rendered: bool = False,
-) -> Any:
-    """Ingest and compare one campaign (:func:`_compare_campaigns`)."""
+) -> tuple[Any, tuple[str | None, ...]]:
+    """Ingest and compare one campaign (:func:`_compare_campaigns`): its comparison and the
+    runs' report sections drawn by the workers."""
     campaigns = _compare_campaigns(
         [campaign], quiet=quiet, argv=argv, jobs=jobs, scheduler=scheduler, rendered=rendered
     )
     with contextlib.closing(campaigns) as results:
-        ((_, comparison),) = results
-    return comparison
+        ((_, comparison, sections),) = results
+    return comparison, sections
 
 
 def _check_report_dir(out: Path, campaign: Path) -> None:
@@ -596,12 +610,15 @@ def _check_fleet_dirs(out: Path, manifests: Sequence[Any]) -> list[Path]:
     return folders
 
 
-def _write_report(comparison: Any, out: Path, campaign: Path) -> Path:
+def _write_report(
+    comparison: Any, out: Path, campaign: Path, sections: tuple[str | None, ...] = ()
+) -> Path:
     from validate.campaign.outputs import prepare_report_dir, write_file
     from validate.campaign.results import results_files
     from validate.report import render
 
-    files = {"index.html": render(comparison).encode("utf-8"), **results_files(comparison)}
+    page = render(comparison, sections=sections or None)
+    files = {"index.html": page.encode("utf-8"), **results_files(comparison)}
     folder = prepare_report_dir(out, campaigns=[campaign], names=files)
     for name, payload in files.items():
         write_file(folder / name, payload)
@@ -686,7 +703,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
     (campaign,) = args.campaign
     out = args.out or Path("reports") / _campaign_name(campaign)
     _check_report_dir(out, campaign)
-    comparison = _compare_with_progress(
+    comparison, sections = _compare_with_progress(
         campaign,
         quiet=args.quiet,
         argv=args.argv,
@@ -694,7 +711,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         rendered=True,
     )
-    index = _write_report(comparison, out, campaign)
+    index = _write_report(comparison, out, campaign, sections)
     _summary(comparison)
     print(f"report: {index}")
     code = _exit_code(comparison)
@@ -735,10 +752,10 @@ def _report_fleet(args: argparse.Namespace) -> int:
     )
     folder: Path | None = None
     with contextlib.closing(results):
-        for k, comparison in results:
+        for k, comparison, sections in results:
             if folder is None:  # marked before the first campaign's report goes into it
                 folder = prepare_report_dir(out, campaigns=roots, names=OVERVIEW_FILES)
-            index = _write_report(comparison, folders[k], roots[k])
+            index = _write_report(comparison, folders[k], roots[k], sections)
             link = f"{manifests[k].name}/{REPORT_FILES[0]}"  # a name is [a-z0-9_-]+
             rows[k] = campaign_row(comparison, link=link)
             codes[k] = _exit_code(comparison)
@@ -788,10 +805,10 @@ def _cmd_demo(args: argparse.Namespace) -> int:
             source, campaign, ignore=shutil.ignore_patterns(".validate"), dirs_exist_ok=True
         )
     print(f"example campaign (SYNTHETIC data) copied to {campaign}")
-    comparison = _compare_with_progress(
+    comparison, sections = _compare_with_progress(
         campaign, quiet=args.quiet, argv=args.argv, jobs=args.jobs, rendered=True
     )
-    index = _write_report(comparison, out / "report", campaign)
+    index = _write_report(comparison, out / "report", campaign, sections)
     _summary(comparison)
     print(f"report: {index}")
     print(
@@ -849,7 +866,7 @@ def _cmd_uncertainty(args: argparse.Namespace) -> int:
     manifest = load_manifest(args.campaign)
     if not declares_uncertainty(manifest):  # say so before comparing anything
         raise CampaignError(f"{manifest.path}: {NOTHING_DECLARED}")
-    comparison = _compare_with_progress(
+    comparison, _ = _compare_with_progress(
         args.campaign, quiet=args.quiet, argv=args.argv, jobs=args.jobs
     )
     if args.json:
@@ -1061,6 +1078,24 @@ def _formats() -> list[str]:
     return list(FORMAT_NAMES)
 
 
+def run() -> NoReturn:
+    """The ``validate`` console script and ``python -m validate``: :func:`main`, then the exit
+    without the interpreter's teardown.
+
+    A command's work is done when :func:`main` returns: its files are written and closed,
+    its worker pools shut down. What is left is the output, which is flushed here, the
+    ``atexit`` handlers, which run here, and the interpreter's teardown of every module it
+    imported (numpy, scipy, pandas, numba, matplotlib: ~0.35 s of a ``validate report``,
+    measured), which frees nothing the operating system does not free anyway and is skipped
+    (:func:`os._exit`)."""
+    code = main()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):  # closed early (`| head`): code chosen
+            stream.flush()
+    atexit._run_exitfuncs()
+    os._exit(code)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code (0 ok, 1 a run failed or was not compared,
     2 bad input, 130 interrupted, 141 standard output closed early)."""
@@ -1070,7 +1105,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if getattr(args, "jobs", 1) > 1 and getattr(args, "scheduler", None) is None:
         from validate.workers import start_early
 
-        start_early()  # the workers' imports run beside this process's own
+        # the workers' imports run beside this process's own (with the report's, for the
+        # commands whose workers draw the runs' report sections)
+        start_early(render=args.command in ("report", "demo"))
     try:
         if args.debug:
             code = int(args.func(args))

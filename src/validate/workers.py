@@ -18,16 +18,43 @@ anything heavy.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import importlib
 import multiprocessing
 import multiprocessing.forkserver
 import os
 from collections.abc import Iterator
 from multiprocessing.context import BaseContext
+from typing import Any
 
-__all__ = ["WORKER_MODULES", "single_threaded_children", "start_early", "worker_context"]
+__all__ = [
+    "RENDER_MODULES",
+    "WORKER_MODULES",
+    "ByName",
+    "single_threaded_children",
+    "start_early",
+    "worker_context",
+]
 
 WORKER_MODULES = ("validate.campaign.compare",)
 """What a worker needs imported before its first run (the comparison of a run)."""
+
+RENDER_MODULES = ("validate.report.render",)
+"""What a worker needs besides, when it draws the report sections of the runs it compared."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ByName:
+    """``getattr(import_module(module), name)(*args, *more)``, imported where it is called: a
+    function that a worker process receives without the caller importing its module."""
+
+    module: str
+    name: str
+    args: tuple[Any, ...] = ()
+
+    def __call__(self, *more: Any) -> Any:
+        return getattr(importlib.import_module(self.module), self.name)(*self.args, *more)
+
 
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
@@ -49,21 +76,23 @@ def single_threaded_children() -> Iterator[None]:
                 os.environ[name] = value
 
 
-def worker_context() -> BaseContext:
-    """The fork server's context, its preload set to :data:`WORKER_MODULES` (spawn where
-    there is no fork server)."""
+def worker_context(*, render: bool = False) -> BaseContext:
+    """The fork server's context, its preload set to :data:`WORKER_MODULES` (and
+    :data:`RENDER_MODULES` with ``render``: the preload of a server started later; spawn
+    where there is no fork server)."""
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
     context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload(list(WORKER_MODULES))
+    context.set_forkserver_preload([*WORKER_MODULES, *(RENDER_MODULES if render else ())])
     return context
 
 
-def start_early() -> None:
+def start_early(*, render: bool = False) -> None:
     """Start the fork server now, with one BLAS thread, so that its import of
-    :data:`WORKER_MODULES` runs while the caller does its own work (a no-op where workers are
-    spawned, or when the server runs already)."""
-    if worker_context().get_start_method() != "forkserver":
+    :data:`WORKER_MODULES` (and :data:`RENDER_MODULES` with ``render``: the command draws a
+    report, whose run sections the workers draw) runs while the caller does its own work (a
+    no-op where workers are spawned, or when the server runs already)."""
+    if worker_context(render=render).get_start_method() != "forkserver":
         return
     with single_threaded_children():
         multiprocessing.forkserver.ensure_running()

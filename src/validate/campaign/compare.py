@@ -48,6 +48,7 @@ from validate.signal import Signal
 
 __all__ = [
     "TREND_POINTS",
+    "AfterRun",
     "Batch",
     "CampaignWork",
     "compare",
@@ -290,18 +291,33 @@ def _worker_call(manifest: Manifest, task: RunTask) -> tuple[Any, ...]:
     return (*portable(manifest), *task)
 
 
+AfterRun = Callable[[int, int, RunComparison], Any]
+"""What a worker does with a run it compared, beside returning it: ``then(batch index, task
+index, comparison)`` (the report's section of the run, drawn where the run was)."""
+
+
+def _compare_then(then: AfterRun, b: int, t: int, *call: Any) -> tuple[RunComparison, Any]:
+    """:func:`_compare_one` of ``call`` and ``then(b, t, comparison)``, in one worker."""
+    result = _compare_one(*call)
+    return result, then(b, t, result)
+
+
 def iter_compare(
-    batches: Sequence[Batch], *, jobs: int = 1, client: Any = None
-) -> Iterator[tuple[int, int, RunComparison]]:
-    """``(batch index, task index, run comparison)`` for every run of every batch, as each
-    comparison completes.
+    batches: Sequence[Batch], *, jobs: int = 1, client: Any = None, then: AfterRun | None = None
+) -> Iterator[tuple[int, int, RunComparison, Any]]:
+    """``(batch index, task index, run comparison, extra)`` for every run of every batch, as
+    each comparison completes.
 
     In this process with ``jobs=1`` (in task order); else every run of every batch is
     submitted at once, so the workers stay busy across batches (campaigns): to ``jobs``
-    spawned worker processes, or to the Dask cluster of ``client`` (``jobs`` not used). A
-    worker reloads the manifest from its path and uses the batch manifest's ``vehicle`` as its
+    worker processes, or to the Dask cluster of ``client`` (``jobs`` not used). A worker
+    reloads the manifest from its path and uses the batch manifest's ``vehicle`` as its
     quarter car and the parameters of its ``model.graph`` as its bond graph's, so the results
     equal ``jobs=1``.
+
+    ``then`` (importable by name: a worker unpickles it) is called in the local worker
+    processes on each comparison, and its value is ``extra``; ``extra`` is None where the
+    runs are compared in this process or on a cluster (the caller does that work itself).
 
     Raises
     ------
@@ -318,16 +334,21 @@ def iter_compare(
         for b, t in where:
             manifest, tasks = batches[b]
             run_id, stored, info = tasks[t]
-            yield b, t, compare_run(manifest, manifest.run(run_id), load_signal(stored), info)
+            run = compare_run(manifest, manifest.run(run_id), load_signal(stored), info)
+            yield b, t, run, None
         return
     calls = [_worker_call(batches[b][0], batches[b][1][t]) for b, t in where]
-    if client is None:
-        results = pool_results(_compare_one, calls, jobs=jobs)
-    else:
+    if client is not None:
         names = [f"{batches[b][0].path}: run {batches[b][1][t][0]!r}" for b, t in where]
-        results = dask_results(client, _compare_one, calls, names=names)
-    for i, result in results:
-        yield (*where[i], result)
+        for i, result in dask_results(client, _compare_one, calls, names=names):
+            yield (*where[i], result, None)
+    elif then is None:
+        for i, result in pool_results(_compare_one, calls, jobs=jobs):
+            yield (*where[i], result, None)
+    else:
+        calls = [(then, *where[i], *call) for i, call in enumerate(calls)]
+        for i, (result, extra) in pool_results(_compare_then, calls, jobs=jobs):
+            yield (*where[i], result, extra)
 
 
 def compare_batches(
@@ -340,7 +361,7 @@ def compare_batches(
     """:func:`iter_compare` collected: for each batch its runs' comparisons in task order;
     ``progress`` is called with the run id as each comparison completes."""
     done: list[list[RunComparison | None]] = [[None] * len(tasks) for _, tasks in batches]
-    for b, t, result in iter_compare(batches, jobs=jobs, client=client):
+    for b, t, result, _ in iter_compare(batches, jobs=jobs, client=client):
         done[b][t] = result
         if progress is not None:
             progress(result.run_id)

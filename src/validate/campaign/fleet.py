@@ -14,7 +14,7 @@ import os
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-from validate.campaign.compare import CampaignWork, iter_compare
+from validate.campaign.compare import AfterRun, CampaignWork, iter_compare
 from validate.campaign.ingest import _check_raw_file  # the one raw-file check ingest makes
 from validate.campaign.manifest import Manifest, load_manifest
 from validate.campaign.results import CampaignComparison, RunComparison
@@ -80,9 +80,10 @@ def compare_fleet(
     client: Any = None,
     progress: Callable[[str], None] | None = None,
     command: str = "",
-) -> Iterator[tuple[int, CampaignComparison]]:
-    """Compare the runs of every campaign at once; yield ``(index in works, comparison)`` as
-    each campaign's runs are all compared.
+    then: AfterRun | None = None,
+) -> Iterator[tuple[int, CampaignComparison, tuple[Any, ...]]]:
+    """Compare the runs of every campaign at once; yield ``(index in works, comparison,
+    extras)`` as each campaign's runs are all compared.
 
     Parameters
     ----------
@@ -98,20 +99,29 @@ def compare_fleet(
         :attr:`~validate.campaign.compare.CampaignWork.comparisons`).
     command : str
         The command line, kept in each report.
+    then : callable, optional
+        Called by the local workers on each run they compared (``then(batch, task, run)``,
+        the batches of every work in order, :meth:`CampaignWork.batches`):
+        :func:`~validate.campaign.compare.iter_compare`.
 
     Yields
     ------
-    (int, CampaignComparison)
-        In order of completion; each campaign exactly once. Every result equals that of
+    (int, CampaignComparison, tuple)
+        In order of completion; each campaign exactly once. Every comparison equals that of
         :func:`~validate.campaign.compare.compare` with ``jobs=1`` but for ``created_at``.
+        ``extras``: what ``then`` gave for each of the campaign's runs (nominal comparison,
+        task order); None for each where ``then`` did not run (no ``then``, ``jobs=1``, a
+        cluster).
     """
     batches = [batch for work in works for batch in work.batches()]
     owner = [k for k, work in enumerate(works) for _ in work.batches()]
     first = [owner.index(k) for k in range(len(works))]
     results: list[list[RunComparison | None]] = [[None] * len(tasks) for _, tasks in batches]
+    extras: list[list[Any]] = [[None] * len(tasks) for _, tasks in batches]
     remaining = [work.comparisons for work in works]  # >= 1: a manifest has runs
-    for b, t, result in iter_compare(batches, jobs=jobs, client=client):
+    for b, t, result, extra in iter_compare(batches, jobs=jobs, client=client, then=then):
         results[b][t] = result
+        extras[b][t] = extra
         if progress is not None:
             progress(result.run_id)
         k = owner[b]
@@ -119,6 +129,10 @@ def compare_fleet(
         if remaining[k] == 0:
             mine = range(first[k], first[k] + len(works[k].batches()))
             runs = [[r for r in results[i] if r is not None] for i in mine]
+            own = tuple(extras[first[k]])
             for i in mine:
-                results[i] = []  # the comparison below holds them; drop them with it
-            yield k, works[k].assemble(runs, command=command, jobs=jobs if client is None else 1)
+                results[i], extras[i] = [], []  # the comparison holds them; drop them with it
+            comparison = works[k].assemble(
+                runs, command=command, jobs=jobs if client is None else 1
+            )
+            yield k, comparison, own

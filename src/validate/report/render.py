@@ -13,6 +13,7 @@ disk and nothing is fetched: the CSS is inlined, figures are inline SVG.
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from typing import Any
 
 import jinja2
@@ -48,7 +49,7 @@ from validate.report.format import (
     verdict_class,
 )
 
-__all__ = ["environment", "render"]
+__all__ = ["environment", "render", "run_section"]
 
 
 @functools.lru_cache(maxsize=1)
@@ -250,6 +251,28 @@ def render_run(run: RunComparison, anchor: str, canvases: Canvases | None = None
     )
 
 
+@functools.cache
+def _worker_canvases() -> Canvases:
+    """The canvases of this process's :func:`run_section` calls (set up once per process)."""
+    return Canvases(fast=True)
+
+
+def run_section(
+    run_ids: Sequence[Sequence[str] | None], batch: int, task: int, run: RunComparison
+) -> str | None:
+    """The section of run ``task`` of ``batch``, drawn in the process that compared the run
+    (a ``--jobs`` worker: :func:`validate.campaign.compare.iter_compare`'s ``then``).
+
+    ``run_ids`` holds, for each batch, the run ids of a campaign's nominal comparison (in
+    task order: the anchors :func:`render` gives them follow from these), or None for a batch
+    whose runs have no section (a calibrated comparison): None then. :func:`render` puts the
+    section in the page as it would have drawn it."""
+    own = run_ids[batch]
+    if own is None:
+        return None
+    return str(render_run(run, anchor_ids(own)[task], _worker_canvases()))
+
+
 def render_method(comparison: CampaignComparison) -> Markup:
     """Method and provenance: model, road (its type's own description), chain, metrics,
     criteria, files, command."""
@@ -278,7 +301,12 @@ def render_method(comparison: CampaignComparison) -> Markup:
     )
 
 
-def render(comparison: CampaignComparison, *, fast_figures: bool = True) -> str:
+def render(
+    comparison: CampaignComparison,
+    *,
+    fast_figures: bool = True,
+    sections: Sequence[str | None] | None = None,
+) -> str:
     """Render the whole report of a campaign comparison as one self-contained HTML page.
 
     Parameters
@@ -291,6 +319,9 @@ def render(comparison: CampaignComparison, *, fast_figures: bool = True) -> str:
         ticks, grid and labels as a few SVG elements (:mod:`~validate.report.axis_frame`).
         False: every figure built afresh with matplotlib's own axes and legends, the same
         content several times slower (the baseline of ``benchmarks/bench_report.py``).
+    sections : sequence of str or None, optional
+        The runs' sections as :func:`run_section` drew them (one per run, in order; None
+        where it did not): put in the page instead of drawing them again.
 
     Returns
     -------
@@ -320,7 +351,13 @@ def render(comparison: CampaignComparison, *, fast_figures: bool = True) -> str:
         groups=[render_group(comparison, g, anchors, i, canvases) for i, g in enumerate(groups, 1)],
         group_links=[(f"group-{i}", g.speed_kmh) for i, g in enumerate(groups, 1)],
         runs=[
-            render_run(r, a, canvases) for r, a in zip(comparison.runs, anchors_list, strict=True)
+            Markup(done) if done is not None else render_run(r, a, canvases)
+            for r, a, done in zip(
+                comparison.runs,
+                anchors_list,
+                sections if sections is not None else [None] * len(comparison.runs),
+                strict=True,
+            )
         ],
         run_links=[
             (a, r.run_id, r.verdict) for r, a in zip(comparison.runs, anchors_list, strict=True)
