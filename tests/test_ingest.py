@@ -408,6 +408,31 @@ def test_a_file_rewritten_after_its_hash_and_before_its_parse_is_refused(
     assert not (campaign / ".validate").exists()
 
 
+def test_a_file_rewritten_after_the_fast_path_gave_it_up_is_refused(tmp_path, monkeypatch):
+    """The fast path read the file whole (its digest is the hashed bytes'), then gave it up to
+    pandas, which reads the file again: that read is the one parsed, so the file is hashed
+    again from disk, and the rewrite in between is found."""
+    from validate.errors import IngestError
+
+    common = importlib.import_module("validate.io._common")
+    campaign = _phone_campaign(tmp_path / "c", monkeypatch)
+    raw = campaign / "raw" / "phone.csv"
+
+    def give_up_after_a_rewrite(found, **kwargs):
+        stat = raw.stat()
+        data = bytearray(raw.read_bytes())
+        at = data.rindex(b";") + 1
+        data[at] = ord("3") if data[at] != ord("3") else ord("4")
+        raw.write_bytes(bytes(data))
+        os.utime(raw, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+        return None
+
+    monkeypatch.setattr(common, "parse_table", give_up_after_a_rewrite)
+    with pytest.raises(IngestError, match=r"phone\.csv: the file changed while it was read"):
+        ingest(campaign)
+    assert not (campaign / ".validate").exists()
+
+
 def test_two_concurrent_ingests_one_refuses(tmp_path):
     root = _big_campaign(tmp_path / "big")
     slow = (  # the real ingest in its own process, each read slowed so that the two overlap

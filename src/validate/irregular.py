@@ -185,7 +185,7 @@ def _means(
         else:
             hi = mid - 1
     i = lo
-    cumulative = 0.0  # the integral from t[i] (the first edge's segment) to t[i]
+    cumulative = 0.0  # the integral from the first edge's segment start to t[i]
     previous = 0.0  # at the previous edge
     for j in range(out.size + 1):
         e = (j0 + j - 0.5) * h

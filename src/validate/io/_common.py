@@ -16,7 +16,7 @@ from validate.errors import FormatError
 from validate.io._clipping import CLIP_FRACTION, clipping_meta
 from validate.io._fast_table import FAST_ABOVE_BYTES, parse_table, scan
 from validate.io._numbers import check_last_line, convert_to_si, parse_number, round_sample_rate
-from validate.io.read_digests import read_whole
+from validate.io.read_digests import read_otherwise, read_whole
 from validate.limits import MAX_TABLE_EXPANSION, MIN_BYTES_PER_VALUE, check_samples
 
 __all__ = [
@@ -338,6 +338,7 @@ def _parse(
 ) -> tuple[np.ndarray, Any] | None:
     """Parse the data block (and the text column); None when the tokenizer fails or the
     column count is wrong."""
+    read_otherwise(path)  # pandas reads the file itself
     options: _CsvOptions = {
         "sep": sep,
         "header": None,

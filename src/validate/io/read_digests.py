@@ -19,7 +19,7 @@ from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
-__all__ = ["ReadDigests", "collecting", "read_whole"]
+__all__ = ["ReadDigests", "collecting", "read_otherwise", "read_whole"]
 
 
 class ReadDigests:
@@ -28,15 +28,23 @@ class ReadDigests:
     def __init__(self) -> None:
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="sha256")
         self._futures: dict[str, list[Future[str]]] = {}
+        self._otherwise: set[str] = set()
 
     def add(self, path: str | os.PathLike[str], data: bytes) -> None:
         """Hash ``data``, read whole from ``path``, in the background."""
         future = self._pool.submit(lambda: hashlib.sha256(data).hexdigest())
         self._futures.setdefault(_key(path), []).append(future)
 
+    def read_otherwise(self, path: str | os.PathLike[str]) -> None:
+        """Note that ``path`` is (also) parsed from another read than :func:`read_whole`."""
+        self._otherwise.add(_key(path))
+
     def parsed(self, path: str | os.PathLike[str]) -> tuple[str, ...]:
         """The SHA-256 of each whole read of ``path`` (waiting for them); empty when the
-        reader read it otherwise (in lines, in chunks, through another library)."""
+        reader read it otherwise as well (in lines, in chunks, through another library:
+        :func:`read_otherwise`), or only otherwise."""
+        if _key(path) in self._otherwise:
+            return ()
         return tuple(f.result() for f in self._futures.get(_key(path), []))
 
     def close(self) -> None:
@@ -62,6 +70,15 @@ def collecting() -> Iterator[ReadDigests]:
     finally:
         _ACTIVE.reset(token)
         digests.close()
+
+
+def read_otherwise(path: str | os.PathLike[str]) -> None:
+    """Within :func:`collecting`: the caller parses ``path`` from a read of its own (a
+    library that opens the file), so the digests of its whole reads do not vouch for what
+    was parsed (:meth:`ReadDigests.parsed` is empty for it)."""
+    digests = _ACTIVE.get()
+    if digests is not None:
+        digests.read_otherwise(path)
 
 
 def read_whole(path: str | os.PathLike[str]) -> bytes:
