@@ -17,6 +17,10 @@ check, speed track, both SHA-256 passes, the Parquet write and read-back, the ca
 against ``pandas.read_csv(path, sep=";", decimal=",")`` of the same file (all five columns:
 the clock times as strings, the numbers as float64 with the decimal comma). As for the
 imports, the compiled kernels (numba's on-disk cache) are loaded before the clock starts.
+Two lines before it take the ingest apart: the table alone (``csv_timed.read_table``: the
+parse, the clock times, the units) and ``validate.read`` with the run's reader keys (the
+table, the gravity estimate, the projection, the resampling, the speed track, the checks:
+everything but the store's hashes and files).
 
 Each line gives the wall-time ratio and the ratio of the processes' CPU time (all threads):
 on a shared machine the wall time of either side depends on what else runs, the CPU time
@@ -72,6 +76,14 @@ elif kind == "validate-ingest":
     start, cpu = time.perf_counter(), time.process_time()
     result = validate.ingest(campaign)
     n = result.added[0].npts
+elif kind == "validate-table":  # the phone log's table: parse, clock times, units
+    from validate.io.csv_timed import read_table
+    n = read_table(path, unit="g", time_format="%H:%M:%S:%f",
+                   missing_ok=frozenset({"speed"})).time.size
+elif kind == "validate-keys":  # validate.read with the run's reader keys: no store, no hash
+    n = validate.read(path, time_format="%H:%M:%S:%f", unit="g", axes=["gFx", "gFy", "gFz"],
+                      resample=200.0, speed_channel="speed", speed_unit="m/s",
+                      channel="vertical")[0].npts
 elif kind == "pandas-phone":
     n = pd.read_csv(path, sep=";", decimal=",").shape[0]
 elif kind == "pandas-1col":
@@ -216,19 +228,27 @@ def main() -> None:
             ("nvgate", "validate", "pandas-1col"),
             ("nvgate", "validate-chunked", "pandas-1col"),
             ("uff", "validate", "pandas-6col"),
+            ("phone", "validate-table", "pandas-phone"),
+            ("phone", "validate-keys", "pandas-phone"),
             ("phone", "validate-ingest", "pandas-phone"),
         )
         for fmt, kind, baseline_kind in cases:
             if args.only is not None and fmt != args.only:
                 continue
             path, base = files[fmt], files[f"{fmt}_baseline"]
+            if kind in ("validate-table", "validate-keys"):
+                path = base  # the CSV file itself, not its campaign
             ours = measure(kind, path, args.repeat)
             ref = measure(baseline_kind, base, args.repeat)
             size = (base if fmt == "phone" else path).stat().st_size / 1e6
             payload_kib = ours["n"] * 8 / 1024
             label = f"{fmt}{' (chunked mode)' if kind.endswith('chunked') else ''}"
             if fmt == "phone":
-                label = "phone CSV, ingest"
+                label = {
+                    "validate-table": "phone CSV, table",
+                    "validate-keys": "phone CSV, read+keys",
+                    "validate-ingest": "phone CSV, ingest",
+                }[kind]
             print(
                 f"{label:22s} {size:6.1f} MB, {ours['n']:,} samples: {ours['seconds']:.2f} s "
                 f"({size / ours['seconds']:.0f} MB/s), pandas.read_csv {ref['seconds']:.2f} s "
