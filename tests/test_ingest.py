@@ -361,76 +361,119 @@ def _phone_campaign(root: Path, monkeypatch) -> Path:
     return root
 
 
-def test_a_file_read_whole_is_hashed_once_from_disk_and_once_as_parsed(tmp_path, monkeypatch):
-    campaign = _phone_campaign(tmp_path / "c", monkeypatch)
+def _opens_of(path: Path, monkeypatch) -> list[str]:
+    """The modes in which anything opens ``path`` from now on (builtins.open and io.open,
+    which pathlib uses)."""
+    import builtins
+    import io
+
+    seen: list[str] = []
+    real_open = io.open
+
+    def spy(file, mode="r", *args, **kwargs):
+        if isinstance(file, str | os.PathLike) and os.path.realpath(file) == str(path.resolve()):
+            seen.append(mode)
+        return real_open(file, mode, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "open", spy)
+    monkeypatch.setattr(io, "open", spy)
+    return seen
+
+
+def _nvgate_campaign(root: Path, tracks: int) -> Path:
+    from validate.io import nvgate
+    from validate.signal import Signal
+
+    signals = [
+        Signal(data=np.sin(np.arange(4096) * 0.01 * (k + 1)), fs=1024.0, name=f"Input {k + 1}")
+        for k in range(tracks)
+    ]
+    (root / "raw").mkdir(parents=True)
+    nvgate.write(root / "raw" / "run.txt", signals, unit="g")
+    runs = '[[runs]]\nid = "r"\nspeed_kmh = 30\nfile = "raw/run.txt"\nchannel = "Input 1"\n'
+    (root / "campaign.toml").write_text(MANIFEST_HEAD + runs, encoding="utf-8")
+    return root
+
+
+@pytest.mark.parametrize(
+    "kind", ["csv fast path", "csv general path", "nvgate", "nvgate, 3 tracks"]
+)
+def test_an_ingest_reads_a_raw_file_once_and_hashes_what_it_parsed(tmp_path, monkeypatch, kind):
+    """The sniffer, the header, the data and the checks all read the one snapshot: the file
+    is opened once, never hashed from disk, and the recorded SHA-256 is of its bytes."""
+    common = importlib.import_module("validate.io._common")
+    if kind.startswith("csv"):
+        campaign = _phone_campaign(tmp_path / "c", monkeypatch)
+        raw = campaign / "raw" / "phone.csv"
+        if kind == "csv general path":  # pandas parses it
+            monkeypatch.setattr(common, "FAST_ABOVE_BYTES", 1 << 62)
+    else:
+        campaign = _nvgate_campaign(tmp_path / "c", 3 if "3" in kind else 1)
+        raw = campaign / "raw" / "run.txt"
+        monkeypatch.setattr(common, "FAST_ABOVE_BYTES", 0)  # one track: the fast path
     hashed_from_disk = []
     real_sha = ingest_module.file_sha256
     monkeypatch.setattr(
         ingest_module, "file_sha256", lambda p: hashed_from_disk.append(p) or real_sha(p)
     )
+    opens = _opens_of(raw, monkeypatch)
     ingest(campaign)
-    assert len(hashed_from_disk) == 1  # the bytes parsed were hashed as they were parsed
-    raw = campaign / "raw" / "phone.csv"
+    assert opens == ["rb"]
+    assert hashed_from_disk == []
     (sha,) = _catalog(campaign, "SELECT sha256 FROM versions")[0]
     assert sha == hashlib.sha256(raw.read_bytes()).hexdigest()
 
 
-@pytest.mark.parametrize("whole", [True, False], ids=["read whole", "read otherwise"])
-def test_a_file_rewritten_after_its_hash_and_before_its_parse_is_refused(
-    tmp_path, monkeypatch, whole
-):
-    """Same size and the same mtime: only the hash of the bytes parsed can tell."""
-    from validate.errors import IngestError
-
-    campaign = _phone_campaign(tmp_path / "c", monkeypatch)
-    if not whole:
-        monkeypatch.setattr(
-            importlib.import_module("validate.io._common"), "FAST_ABOVE_BYTES", 1 << 62
-        )
-    raw = campaign / "raw" / "phone.csv"
+def test_a_uff_file_that_pyuff_opens_itself_is_hashed_again_from_disk(campaign, monkeypatch):
+    hashed_from_disk = []
     real_sha = ingest_module.file_sha256
-
-    def hash_then_rewrite(path):
-        digest = real_sha(path)
-        if Path(path) == raw.resolve() and not getattr(hash_then_rewrite, "done", False):
-            hash_then_rewrite.done = True
-            stat = raw.stat()
-            data = bytearray(raw.read_bytes())
-            at = data.rindex(b";") + 1  # a digit of the last value
-            data[at] = ord("3") if data[at] != ord("3") else ord("4")
-            raw.write_bytes(bytes(data))
-            os.utime(raw, ns=(stat.st_atime_ns, stat.st_mtime_ns))
-        return digest
-
-    monkeypatch.setattr(ingest_module, "file_sha256", hash_then_rewrite)
-    with pytest.raises(IngestError, match=r"phone\.csv: the file changed while it was read"):
-        ingest(campaign)
-    assert not (campaign / ".validate").exists()
+    monkeypatch.setattr(
+        ingest_module, "file_sha256", lambda p: hashed_from_disk.append(Path(p).name) or real_sha(p)
+    )
+    ingest(campaign)
+    assert hashed_from_disk == ["run_30.uff"]  # the NVGate and CSV runs: their snapshots
 
 
-def test_a_file_rewritten_after_the_fast_path_gave_it_up_is_refused(tmp_path, monkeypatch):
-    """The fast path read the file whole (its digest is the hashed bytes'), then gave it up to
-    pandas, which reads the file again: that read is the one parsed, so the file is hashed
-    again from disk, and the rewrite in between is found."""
+@pytest.mark.parametrize("mtime", ["kept", "moved"])
+def test_a_file_rewritten_while_it_is_read_is_stored_as_it_was_hashed(tmp_path, monkeypatch, mtime):
+    """Rewritten (same size) after the ingest read it: what is stored and the SHA-256
+    recorded are the bytes read, never a mix; a rewrite that moves the mtime is refused."""
     from validate.errors import IngestError
 
-    common = importlib.import_module("validate.io._common")
     campaign = _phone_campaign(tmp_path / "c", monkeypatch)
     raw = campaign / "raw" / "phone.csv"
+    original = raw.read_bytes()
+    twin = _phone_campaign(tmp_path / "twin", monkeypatch)  # the same file, left alone
+    ingest(twin)
+    real_sniff = ingest_module.sniff
 
-    def give_up_after_a_rewrite(found, **kwargs):
+    def rewrite_then_sniff(path):
         stat = raw.stat()
-        data = bytearray(raw.read_bytes())
-        at = data.rindex(b";") + 1
-        data[at] = ord("3") if data[at] != ord("3") else ord("4")
+        data = bytearray(original)
+        for at in (data.index(b";") + 1, data.rindex(b";") + 1):  # the header, the data
+            data[at] = ord("3") if data[at] != ord("3") else ord("4")
         raw.write_bytes(bytes(data))
-        os.utime(raw, ns=(stat.st_atime_ns, stat.st_mtime_ns))
-        return None
+        if mtime == "kept":
+            os.utime(raw, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+        return real_sniff(path)
 
-    monkeypatch.setattr(common, "parse_table", give_up_after_a_rewrite)
-    with pytest.raises(IngestError, match=r"phone\.csv: the file changed while it was read"):
-        ingest(campaign)
-    assert not (campaign / ".validate").exists()
+    monkeypatch.setattr(ingest_module, "sniff", rewrite_then_sniff)
+    if mtime == "moved":
+        with pytest.raises(IngestError, match=r"phone\.csv: the file changed while it was read"):
+            ingest(campaign)
+        assert not (campaign / ".validate").exists()
+        return
+    ingest(campaign)
+    query = "SELECT sha256 FROM versions"
+    assert _catalog(campaign, query) == [(hashlib.sha256(original).hexdigest(),)]
+    assert _catalog(campaign, query) == _catalog(twin, query)
+    stored, reference = (_stored_signal(c, "phone") for c in (campaign, twin))
+    np.testing.assert_array_equal(stored.data, reference.data)
+
+
+def _stored_signal(campaign: Path, run_id: str):
+    with Store(campaign).connect() as con:
+        return Store(campaign).versions(con, run_id)[-1].selected.load()
 
 
 def test_two_concurrent_ingests_one_refuses(tmp_path):

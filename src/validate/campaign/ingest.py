@@ -38,7 +38,7 @@ from validate.campaign.store import (
 )
 from validate.errors import CampaignError, IngestError, StoreError, ValidateError
 from validate.io import FORMATS, read, sniff
-from validate.io.read_digests import collecting
+from validate.io.raw_bytes import MAX_SNAPSHOT_BYTES, snapshot
 from validate.signal import Signal
 
 __all__ = [
@@ -342,34 +342,78 @@ def _ingest_locked(
     )
 
 
-def _prepare(
-    run: RunSpec, latest: VersionRecord | None, store: Store, undo: _Undo
-) -> _Pending | None:
+@dataclass(frozen=True, kw_only=True)
+class _Read:
+    """A raw file read and hashed (:func:`_read_hashed`)."""
+
+    sha256: str
+    format: str
+    stat: os.stat_result
+    """The file's size and mtime when the read began (recorded)."""
+    repair: bool
+    """The newest version was read from these bytes alike: its signal file is re-created."""
+    recording: Recording | None
+    """None when the newest version is up to date and intact: nothing to do."""
+
+
+def _read_hashed(run: RunSpec, latest: VersionRecord | None) -> _Read:
+    """The raw file of ``run`` read and hashed.
+
+    A file of at most :data:`~validate.io.raw_bytes.MAX_SNAPSHOT_BYTES` is read once into
+    memory (:func:`~validate.io.raw_bytes.snapshot`) and every reader parses those bytes, so
+    the hash is of what was parsed; for a reader that opens the file itself (pyuff), and for
+    a larger file, the file is hashed before and after the read instead, and the two must
+    agree. Either way a file whose size or mtime changed meanwhile is refused.
+
+    Raises
+    ------
+    IngestError
+        For a file that changed while it was read, or of no known format.
+    """
     before = run.path.stat()
-    sha = file_sha256(run.path)
-    fmt = run.format or sniff(run.path)
-    options = reader_options(run)
-    repair = is_current(run, latest, sha, fmt)
-    if repair and latest is not None and latest.selected.problem() is None:
-        return None
-    if fmt is None:
-        msg = f"{run.path}: not a known export format (run {run.id!r}); set format = ..."
-        read(run.path)  # raises the reader's own, more precise reason
-        raise IngestError(msg)
-    with collecting() as digests:
+    with contextlib.ExitStack() as stack:
+        snap = None
+        if before.st_size <= MAX_SNAPSHOT_BYTES:
+            snap = stack.enter_context(snapshot(run.path))
+            sha = ""  # hashed beside the parse; waited for first only where needed
+        else:
+            sha = file_sha256(run.path)
+        fmt = run.format or sniff(run.path)
+        if latest is not None and latest.size == before.st_size:  # may be up to date
+            sha = sha or (snap.sha256() if snap is not None else "")
+            if is_current(run, latest, sha, fmt) and latest.selected.problem() is None:
+                return _Read(sha256=sha, format=str(fmt), stat=before, repair=True, recording=None)
+        if fmt is None:
+            msg = f"{run.path}: not a known export format (run {run.id!r}); set format = ..."
+            read(run.path)  # raises the reader's own, more precise reason
+            raise IngestError(msg)
         recording = read_recording(
             run.path, run.reader, format=fmt, select=run.channel, reader=read
         )
-        parsed = digests.parsed(run.path)
+        if snap is not None:
+            sha = snap.sha256()
+        read_again = snap is None or snap.otherwise
     after = run.path.stat()
-    # the bytes parsed must be the bytes hashed: the digest of the reader's whole read of the
-    # file (hashed beside the parse), else the file hashed again (a rewrite within the mtime
-    # granularity keeps size and mtime)
-    if (after.st_size, after.st_mtime_ns) != (before.st_size, before.st_mtime_ns) or not (
-        all(d == sha for d in parsed) if parsed else file_sha256(run.path) == sha
+    # a reader that opened the file itself: the file hashed again must be the bytes hashed
+    # (a rewrite within the mtime granularity keeps size and mtime)
+    if (after.st_size, after.st_mtime_ns) != (before.st_size, before.st_mtime_ns) or (
+        read_again and file_sha256(run.path) != sha
     ):
         msg = f"{run.path}: the file changed while it was read (run {run.id!r}); ingest again"
         raise IngestError(msg)
+    repair = is_current(run, latest, sha, fmt)
+    return _Read(sha256=sha, format=fmt, stat=before, repair=repair, recording=recording)
+
+
+def _prepare(
+    run: RunSpec, latest: VersionRecord | None, store: Store, undo: _Undo
+) -> _Pending | None:
+    found = _read_hashed(run, latest)
+    recording = found.recording
+    if recording is None:
+        return None
+    sha, repair = found.sha256, found.repair
+    options = reader_options(run)
     signal = _select(run, recording)
     position = recording.position(signal.name)
     del recording  # only the selected channel is stored
@@ -403,10 +447,10 @@ def _prepare(
         version=version,
         repair=repair,
         sha256=sha,
-        size=before.st_size,
-        mtime_ns=before.st_mtime_ns,
-        format=fmt,
-        reader_version=FORMATS[fmt].VERSION,
+        size=found.stat.st_size,
+        mtime_ns=found.stat.st_mtime_ns,
+        format=found.format,
+        reader_version=FORMATS[found.format].VERSION,
         reader_options=_options_json(options),
         position=position,
         name=signal.name,

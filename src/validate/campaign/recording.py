@@ -37,6 +37,7 @@ from validate.io import FORMATS, sniff, uff
 from validate.io import read as read_export
 from validate.io.csv_header import column_names
 from validate.io.csv_timed import TimedTable, read_table, uniform_rate
+from validate.io.raw_bytes import release
 from validate.io.reader_keys import reader_keys
 from validate.irregular import find_gaps, oversampling, resample_irregular, step_statistics
 from validate.signal import Signal, Step
@@ -138,12 +139,15 @@ def read_recording(
         msg = f"{path}: not a known export format"  # pragma: no cover
         raise FormatError(msg)
     if fmt == "csv":
-        return _from_table(_table(path, keys), keys, select)
+        table = _table(path, keys)
+        release(path)  # what follows works on the table's arrays
+        return _from_table(table, keys, select)
     given = [k for k in CSV_ONLY_KEYS if getattr(keys, k) not in (None, ())]
     if given == ["unit"]:
         read_export(path, format=fmt, unit=keys.unit)  # the reader's own refusal
     timed = uff.read_timed(path) if given == ["resample"] and fmt == "uff" else None
     if timed is not None:  # an uneven abscissa: resampled as a CSV file's time stamps are
+        release(path)
         return _from_table(timed, keys, select, fmt=fmt)
     if given:
         msg = (
@@ -152,7 +156,9 @@ def read_recording(
             "is sampled evenly (a resample step in [processing] chain changes the rate)"
         )
         raise FormatError(msg)
-    return _from_uniform(path, fmt, reader(path, format=fmt), keys, select)
+    signals = reader(path, format=fmt)
+    release(path)
+    return _from_uniform(path, fmt, signals, keys, select)
 
 
 def read(

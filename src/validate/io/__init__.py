@@ -16,6 +16,7 @@ from types import ModuleType
 from typing import TYPE_CHECKING
 
 from validate.errors import FormatError
+from validate.io.raw_bytes import open_binary
 from validate.signal import Signal
 
 __all__ = ["FORMATS", "FORMAT_NAMES", "SNIFF_BYTES", "formats", "read", "sniff"]
@@ -61,7 +62,7 @@ def sniff(path: str | os.PathLike[str]) -> str | None:
     Never raises for content; an unreadable file raises :class:`FormatError`.
     """
     try:
-        with open(path, "rb") as fh:
+        with open_binary(path) as fh:
             head = fh.read(SNIFF_BYTES)
     except OSError as exc:
         msg = f"{path}: cannot open: {exc.strerror or exc}"
@@ -117,7 +118,7 @@ def read(
     if format is None:
         format = sniff(path)
         if format is None:
-            with open(path, "rb") as fh:
+            with open_binary(path) as fh:
                 head = fh.read(SNIFF_BYTES)
             if not head:
                 msg = f"{path}: the file is empty"

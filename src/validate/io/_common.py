@@ -16,7 +16,8 @@ from validate.errors import FormatError
 from validate.io._clipping import CLIP_FRACTION, clipping_meta
 from validate.io._fast_table import FAST_ABOVE_BYTES, parse_table, scan
 from validate.io._numbers import check_last_line, convert_to_si, parse_number, round_sample_rate
-from validate.io.read_digests import read_otherwise, read_whole
+from validate.io.raw_bytes import MAX_SNAPSHOT_BYTES, open_binary, open_text, read_whole, source
+from validate.io.raw_bytes import size as raw_size
 from validate.limits import MAX_TABLE_EXPANSION, MIN_BYTES_PER_VALUE, check_samples
 
 __all__ = [
@@ -32,7 +33,7 @@ __all__ = [
 
 
 def _iter_lines(path: os.PathLike[str] | str, skip: int) -> Iterator[tuple[int, str]]:
-    with open(path, encoding="latin-1", newline=None) as fh:
+    with open_text(path, encoding="latin-1") as fh:
         for number, line in enumerate(fh, start=1):
             if number > skip:
                 yield number, line
@@ -89,7 +90,7 @@ _NOTHING_FOUND = "a data line could not be parsed"
 def count_lines(path: os.PathLike[str] | str) -> int:
     """Number of line ends in a file (LF, CRLF or CR alone), read in 1 MiB chunks."""
     lf = cr = 0
-    with open(path, "rb") as fh:
+    with open_binary(path) as fh:
         for chunk in iter(lambda: fh.read(1 << 20), b""):
             lf += chunk.count(b"\n")
             if b"\r" in chunk:  # a quick scan where there is none (LF files): count only then
@@ -114,7 +115,7 @@ def _find_bad_line(
 
 def _guess_separator(path: os.PathLike[str] | str, skip: int, ncols: int) -> str:
     """The single character that separates the values of the first data line."""
-    with open(path, encoding="latin-1") as fh:
+    with open_text(path, encoding="latin-1") as fh:
         for number, line in enumerate(fh, start=1):
             if number > skip and line.strip():
                 text = line.strip()
@@ -133,9 +134,10 @@ def _guess_separator(path: os.PathLike[str] | str, skip: int, ncols: int) -> str
 CHUNK_ROWS = 1 << 20
 """Rows parsed per chunk in the bounded-memory mode."""
 
-CHUNKED_ABOVE_BYTES = 256 * 1024 * 1024
+CHUNKED_ABOVE_BYTES = MAX_SNAPSHOT_BYTES
 """Files larger than this are parsed in chunks: peak memory about 1.6x the float64 result
-instead of about 3.6x, at about twice the parse time (pandas' chunked mode is slower)."""
+instead of about 3.6x, at about twice the parse time (pandas' chunked mode is slower); an
+ingest does not hold them in memory whole either."""
 
 
 def load_numeric_table(
@@ -237,7 +239,7 @@ def load_table(
         ``text_column`` as strings (None without one).
     """
     check_last_line(path)
-    size = os.path.getsize(path)
+    size = raw_size(path)
     if chunked is None:
         chunked = size > CHUNKED_ABOVE_BYTES
     fast_sep = sep if sep is not None else _guess_separator(path, skip, ncols)
@@ -338,7 +340,6 @@ def _parse(
 ) -> tuple[np.ndarray, Any] | None:
     """Parse the data block (and the text column); None when the tokenizer fails or the
     column count is wrong."""
-    read_otherwise(path)  # pandas reads the file itself
     options: _CsvOptions = {
         "sep": sep,
         "header": None,
@@ -374,7 +375,7 @@ def _parse(
 
     if not chunked:
         try:
-            values = numbers(pd.read_csv(path, **options))
+            values = numbers(pd.read_csv(source(path), **options))
         except pd.errors.EmptyDataError:
             return np.empty((0, ncols), order="F"), pa.array([], pa.large_string())
         except (ValueError, pd.errors.ParserError, UnicodeDecodeError):
@@ -384,7 +385,7 @@ def _parse(
     extra: list[np.ndarray] = []
     filled = 0
     try:
-        reader = pd.read_csv(path, chunksize=CHUNK_ROWS, **options)
+        reader = pd.read_csv(source(path), chunksize=CHUNK_ROWS, **options)
         with reader:
             for frame in reader:
                 chunk = numbers(frame)
@@ -415,7 +416,7 @@ def _text(column: pd.Series) -> Any:
 def _reread_text(path: os.PathLike[str] | str, options: _CsvOptions, column: int) -> Any:
     """``column`` alone, read as text (the parser inferred numbers from its cells)."""
     frame = pd.read_csv(
-        path,
+        source(path),
         sep=options["sep"],
         header=None,
         skiprows=options["skiprows"],

@@ -10,6 +10,7 @@ import re
 import numpy as np
 
 from validate.errors import FormatError
+from validate.io.raw_bytes import open_binary
 
 __all__ = ["check_last_line", "convert_to_si", "parse_number", "round_sample_rate"]
 
@@ -77,7 +78,7 @@ def check_last_line(path: os.PathLike[str] | str) -> None:
     FormatError
         Naming the last line.
     """
-    with open(path, "rb") as fh:
+    with open_binary(path) as fh:
         fh.seek(0, os.SEEK_END)
         if fh.tell() == 0:
             return

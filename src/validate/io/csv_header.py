@@ -8,6 +8,8 @@ import re
 from pathlib import Path
 
 from validate.errors import FormatError
+from validate.io.raw_bytes import open_binary
+from validate.io.raw_bytes import size as raw_size
 
 __all__ = [
     "HEADER_CELL",
@@ -40,7 +42,7 @@ def separator(line: str) -> str | None:
 
 
 def _read_header(path: Path) -> tuple[str, str]:
-    with open(path, "rb") as fh:
+    with open_binary(path) as fh:
         raw = fh.readline()
     for encoding in ("utf-8-sig", "cp1252"):
         try:
@@ -85,7 +87,7 @@ def header(path: Path) -> tuple[str, list[str], list[str], list[str]]:
     FormatError
         For an empty file or a first line that is not a header of separated cells.
     """
-    if path.stat().st_size == 0:
+    if raw_size(path) == 0:
         msg = f"{path}: the file is empty"
         raise FormatError(msg)
     line, _ = _read_header(path)

@@ -17,6 +17,7 @@ import numpy as np
 from validate.errors import FormatError
 from validate.io._common import convert_to_si, load_table, round_sample_rate
 from validate.io.csv_header import column_index, header, time_index
+from validate.io.raw_bytes import open_text
 from validate.io.timed import TimedColumn, TimedTable
 from validate.io.timestamps import (
     TimeFormat,
@@ -235,7 +236,7 @@ def _column(
 def _first_data_has_comma(path: Path, sep: str, text_column: int, lines: int = 200) -> bool:
     """True when a comma appears in the numbers of the first data lines (the separator is not
     a comma; a clock-time column, ``text_column``, is not looked at)."""
-    with open(path, encoding="latin-1") as fh:
+    with open_text(path, encoding="latin-1") as fh:
         fh.readline()
         for _, line in zip(range(lines), fh, strict=False):
             if "," not in line:

@@ -35,6 +35,8 @@ import numpy as np
 
 from validate.errors import FormatError
 from validate.io._common import clipping_meta, convert_to_si, load_numeric_table, parse_number
+from validate.io.raw_bytes import open_text
+from validate.io.raw_bytes import size as raw_size
 from validate.limits import check_duration, check_fits_file, check_sample_rate, check_samples
 from validate.signal import Signal
 from validate.units import to_si
@@ -129,7 +131,7 @@ def parse_header(path: str | os.PathLike[str]) -> NVGateHeader:
     end_info = None
     data_line = None
     first_data: str | None = None
-    with open(path, encoding="latin-1", newline=None) as fh:
+    with open_text(path, encoding="latin-1") as fh:
         for number, row in enumerate(fh, start=1):
             text = row.strip()
             if number == 1:
@@ -271,7 +273,7 @@ def read(path: str | os.PathLike[str], **options: object) -> list[Signal]:
     """
     del options  # validate.io.read refuses every option OPTIONS does not list
     path = Path(path)
-    if path.stat().st_size == 0:
+    if raw_size(path) == 0:
         msg = f"{path}: the file is empty"
         raise FormatError(msg)
     header = parse_header(path)
@@ -329,7 +331,7 @@ def _check_declared(
     the file cannot hold is a corrupt header or a truncated file; the table the parser builds
     (the longest track x the tracks) must stay within :data:`validate.limits.MAX_SAMPLES`.
     """
-    size = path.stat().st_size
+    size = raw_size(path)
     for track, n, fs in zip(header.tracks, declared, rates, strict=True):
         where = f"{path}: track {track.number}"
         check_fits_file(n, size, "Number_of_points", where, error=FormatError)

@@ -30,6 +30,8 @@ import numpy as np
 
 from validate.errors import FormatError
 from validate.io._common import convert_to_si, round_sample_rate
+from validate.io.raw_bytes import open_binary, read_otherwise
+from validate.io.raw_bytes import size as raw_size
 from validate.io.timed import TimedColumn, TimedTable
 from validate.io.timestamps import time_format
 from validate.limits import (
@@ -87,7 +89,7 @@ def sniff(head: bytes) -> bool:
 
 def _truncated(path: Path) -> bool:
     """True when the file does not end with a ``-1`` delimiter (it stops inside a dataset)."""
-    with open(path, "rb") as fh:
+    with open_binary(path) as fh:
         fh.seek(0, os.SEEK_END)
         size = fh.tell()
         fh.seek(max(0, size - 256))
@@ -102,7 +104,7 @@ def _after_last_set(path: Path, uff: Any) -> bytes:
     dataset (or after a part of it that holds no ``-1``) leaves that part unpaired.
     """
     end = int(uff._block_ind[-1][1]) + 1 + len(b"    -1")
-    with open(path, "rb") as fh:
+    with open_binary(path) as fh:
         fh.seek(end)
         return fh.read().strip()
 
@@ -117,7 +119,7 @@ def _units_label(path: Path, uff: Any, index: int, fallback: str) -> str:
         return fallback.strip()
     try:
         start = int(uff._block_ind[index][0])
-        with open(path, "rb") as fh:
+        with open_binary(path) as fh:
             fh.seek(start)
             raw_lines = fh.read(2048).splitlines()
         record = raw_lines[10]
@@ -149,7 +151,7 @@ def _diagnose(path: Path, uff: Any, index: int) -> str | None:
     """
     try:
         start, end = (int(v) for v in uff._block_ind[index])
-        with open(path, "rb") as fh:
+        with open_binary(path) as fh:
             before = fh.read(start).count(b"\n")
             block = fh.read(end - start + 1)
     except Exception:  # pragma: no cover - pyuff found the block a moment ago
@@ -220,7 +222,7 @@ def _check_point_count(path: Path, uff: Any, index: int) -> None:
     """
     try:
         start, end = (int(v) for v in uff._block_ind[index])
-        with open(path, "rb") as fh:
+        with open_binary(path) as fh:
             fh.seek(start)
             head = fh.read(min(end - start + 1, 4096)).splitlines()
         binary = head[1][6:7].lower() == b"b"
@@ -385,12 +387,13 @@ def _to_signal(path: Path, found: _Dataset) -> Signal:
 
 def _datasets(path: Path) -> Iterator[_Dataset]:
     """Every real time-response dataset 58 of the file, checked (see :func:`read`)."""
-    if path.stat().st_size == 0:
+    if raw_size(path) == 0:
         msg = f"{path}: the file is empty"
         raise FormatError(msg)
     try:
         import pyuff  # here, not at the top: sniffing (validate status) needs no parser
 
+        read_otherwise(path)  # pyuff opens the file itself
         uff = pyuff.UFF(str(path))
         types = [int(t) for t in uff.get_set_types()]
     except Exception as exc:
