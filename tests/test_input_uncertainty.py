@@ -362,15 +362,16 @@ def test_worker_processes_give_the_same_propagation(declared, monkeypatch):
     pids: set[int] = set()
     pool_results = module.pool_results
 
-    def with_pids(fn, calls, *, jobs):
-        assert fn is module._worker_peaks and jobs == 2
-        for index, (pid, peaks) in pool_results(_peaks_and_pid, calls, jobs=jobs):
+    def with_pids(fn, calls, *, jobs, pool=None):
+        assert fn is module._worker_peaks and jobs == 2 and pool is not None  # one pool
+        for index, (pid, peaks) in pool_results(_peaks_and_pid, calls, jobs=jobs, pool=pool):
             pids.add(pid)
             yield index, peaks
 
     monkeypatch.setattr(module, "pool_results", with_pids)
     parallel = module.input_uncertainty(manifest, runs, groups, jobs=2)
     assert pids and os.getpid() not in pids
+    assert len(pids) <= 2  # the same two workers for every batch
     assert _same(parallel, serial)
 
 

@@ -23,7 +23,7 @@ from validate._version import __version__
 from validate.errors import ClusterError
 from validate.workers import single_threaded_children, worker_context
 
-__all__ = ["RETRIES", "connect", "dask_results", "pool_results"]
+__all__ = ["RETRIES", "connect", "dask_results", "pool_results", "worker_pool"]
 
 T = TypeVar("T")
 
@@ -35,31 +35,48 @@ scheduler itself, up to ``distributed.scheduler.allowed-failures`` times (3 by d
 that it fails with :class:`ClusterError`."""
 
 
+@contextlib.contextmanager
+def worker_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
+    """``jobs`` worker processes for several :func:`pool_results` in a row (each worker
+    started once, its imports and caches kept), shut down at the end of the block."""
+    # forked from the fork server (validate.workers), never from this process, which may hold
+    # threads (BLAS, pyarrow); spawned where there is no fork server
+    context = worker_context()
+    with (
+        single_threaded_children(),
+        ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool,
+    ):
+        yield pool
+
+
 def pool_results(
-    fn: Callable[..., T], calls: Sequence[tuple[Any, ...]], *, jobs: int
+    fn: Callable[..., T],
+    calls: Sequence[tuple[Any, ...]],
+    *,
+    jobs: int,
+    pool: ProcessPoolExecutor | None = None,
 ) -> Iterator[tuple[int, T]]:
     """``(index, fn(*calls[index]))`` for every call, in order of completion, computed by
-    ``jobs`` spawned worker processes (at most one per call).
+    ``jobs`` worker processes (at most one per call), or by those of ``pool``
+    (:func:`worker_pool`).
 
     Raises
     ------
     Exception
         The first exception a call raised; the calls not yet started are cancelled.
     """
-    # forked from the fork server (validate.workers), never from this process, which may hold
-    # threads (BLAS, pyarrow); spawned where there is no fork server
-    context = worker_context()
-    with (
-        single_threaded_children(),
-        ProcessPoolExecutor(max_workers=min(jobs, len(calls)), mp_context=context) as pool,
-    ):
-        futures = {pool.submit(fn, *args): index for index, args in enumerate(calls)}
-        try:
-            for future in as_completed(futures):
-                yield futures[future], future.result()
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
+    if pool is None:
+        with worker_pool(min(jobs, len(calls))) as own:
+            yield from pool_results(fn, calls, jobs=jobs, pool=own)
+        return
+    futures = {pool.submit(fn, *args): index for index, args in enumerate(calls)}
+    try:
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+    except BaseException:
+        for future in futures:
+            future.cancel()
+        raise
 
 
 @contextlib.contextmanager

@@ -21,10 +21,12 @@ another run's speed) is not computed again (:func:`peak_model`).
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 import tomllib
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -32,7 +34,7 @@ import numpy as np
 
 from validate.campaign.calibrate_result import CALIBRATED_NAME, CALIBRATION_TABLE
 from validate.campaign.compared_model import model_parameters, with_values
-from validate.campaign.executors import pool_results
+from validate.campaign.executors import pool_results, worker_pool
 from validate.campaign.manifest import Manifest
 from validate.campaign.results import RunComparison
 from validate.campaign.simulated import conditioned_peak, model_id, simulation_duration
@@ -432,6 +434,7 @@ def peak_model(
     inputs: Sequence[UncertainInput],
     *,
     jobs: int = 1,
+    pool: ProcessPoolExecutor | None = None,
 ) -> Model:
     """The batched model ``(N, d) -> (N, len(cases))``: each case's simulated peak for each row
     of input values (columns in the order of ``inputs``).
@@ -444,6 +447,9 @@ def peak_model(
         With ``jobs > 1`` a batch of :data:`PARALLEL_ITEMS` or more value sets is computed by
         that many worker processes (:mod:`validate.workers`), each value set whole in one of
         them: the same computations as in this process, so the same peaks.
+    pool : ProcessPoolExecutor, optional
+        Those worker processes, kept for every batch (:func:`~validate.campaign.executors.
+        worker_pool`); else each batch starts its own.
 
     Notes
     -----
@@ -485,7 +491,7 @@ def peak_model(
         if jobs > 1 and len(items) >= PARALLEL_ITEMS:
             where = portable(manifest)
             calls = [(where, tuple(cases), tuple(inputs), c) for c in _chunks(items, jobs)]
-            for _, found in pool_results(_worker_peaks, calls, jobs=jobs):
+            for _, found in pool_results(_worker_peaks, calls, jobs=jobs, pool=pool):
                 peaks.update(found)
         else:
             peaks.update(compute(items))
@@ -535,14 +541,15 @@ def input_uncertainty(
     for g, members in enumerate(groups.values()):
         for run_id in members:
             weights[index[run_id], g] = 1.0 / len(members)
-    runs_model = peak_model(manifest, cases, inputs, jobs=jobs)
-
-    def model(x: np.ndarray) -> np.ndarray:
-        y = runs_model(x)
-        return np.hstack([y, y @ weights])
-
     names = [c.run_id for c in cases] + [f"S at {speed:g} km/h" for speed in groups]
-    results = propagate(model, inputs, names, correlation=correlation, seed=seed)
+    with worker_pool(jobs) if jobs > 1 else contextlib.nullcontext() as pool:
+        runs_model = peak_model(manifest, cases, inputs, jobs=jobs, pool=pool)
+
+        def model(x: np.ndarray) -> np.ndarray:
+            y = runs_model(x)
+            return np.hstack([y, y @ weights])
+
+        results = propagate(model, inputs, names, correlation=correlation, seed=seed)
     correlated = (
         ()
         if correlation is None
