@@ -167,6 +167,60 @@ def test_report_jobs_draws_the_run_sections_in_the_workers(tmp_path, records, mo
     assert pages["2"] == pages["1"]
 
 
+def test_report_jobs_draws_the_sections_of_a_fleet_with_a_calibration(
+    tmp_path, records, monkeypatch
+):
+    """Two campaigns in one call, the first compared with its calibrated.toml as well (a batch
+    of runs whose sections are not drawn): each page is the one --jobs 1 draws."""
+    import validate.report
+
+    real_render = validate.report.render
+    given: list = []
+
+    def spy(comparison, **kwargs):
+        given.append((comparison.name, kwargs.get("sections")))
+        return real_render(comparison, **kwargs)
+
+    monkeypatch.setattr(validate.report, "render", spy)
+    good, _ = records
+    roots = []
+    for name, ids in (("alpha", "ab"), ("beta", "cde")):
+        runs = [{"id": f"v30{k}", "nominal": 30, "data": good} for k in ids]
+        root = write_campaign(tmp_path / name, runs, height=LOW_BUMP_HEIGHT)
+        manifest = root / "campaign.toml"
+        manifest.write_text(
+            manifest.read_text().replace('name = "synthetic"', f'name = "{name}"'),
+            encoding="utf-8",
+        )
+        roots.append(root)
+    vehicle = "\n".join(
+        line
+        for line in (roots[0] / "campaign.toml").read_text().split("[road]")[0].splitlines()
+        if line.startswith(("[vehicle]", "sprung", "unsprung", "suspension", "tire", "wheel"))
+    )
+    (roots[0] / "calibrated.toml").write_text(
+        vehicle.replace("suspension_damping = 475.0", "suspension_damping = 520.0") + "\n",
+        encoding="utf-8",
+    )
+    pages = {}
+    for jobs in ("1", "2"):
+        out = tmp_path / f"out-{jobs}"
+        argv = ["report", "--quiet", "--jobs", jobs, "--out", str(out), *map(str, roots)]
+        assert main(argv) == 0
+        for name in ("alpha", "beta"):
+            html = (out / name / "index.html").read_text(encoding="utf-8")
+            html = re.sub(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\+00:00", "TIME", html)
+            html = html.replace(f"--jobs {jobs} --out {out}", "ARGS")
+            pages[jobs, name] = [line for line in html.splitlines() if "@bottom-left" not in line]
+    assert "calibrated.toml" in "\n".join(pages["1", "alpha"])  # compared with it as well
+    assert "calibrated.toml" not in "\n".join(pages["1", "beta"])
+    drawn = dict(given[2:])  # --jobs 2: what the workers drew, by campaign
+    assert {name: len(sections) for name, sections in drawn.items()} == {"alpha": 2, "beta": 3}
+    assert all(isinstance(s, str) for sections in drawn.values() for s in sections)
+    for name in ("alpha", "beta"):
+        assert pages["2", name] == pages["1", name]
+
+
 @pytest.fixture(scope="module")
 def lifting_record():
     """A record of the linear quarter car over the 5 cm bump, where its tire would leave the
