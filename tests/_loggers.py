@@ -14,6 +14,19 @@ import numpy as np
 
 G = 9.80665
 
+PHONE_RUN = """
+[[runs]]
+id = "phone"
+speed_kmh = 30
+file = "raw/phone.csv"
+channel = "vertical"
+time_format = "%H:%M:%S:%f"
+units = { gFx = "g", gFy = "g", gFz = "g" }
+axes = ["gFx", "gFy", "gFz"]
+resample = 200.0
+"""
+"""The ``[[runs]]`` entry of a phone log written by :func:`write_phone_csv` as ``raw/phone.csv``."""
+
 
 def rotation(about_x_deg: float, about_y_deg: float) -> np.ndarray:
     """A sensor tilted about the car's x then y axis: ``f_sensor = R @ f_car``."""

@@ -337,22 +337,9 @@ def test_raw_file_changing_while_read_is_detected(campaign, monkeypatch):
     assert not (campaign / ".validate").exists()
 
 
-PHONE_RUN = """
-[[runs]]
-id = "phone"
-speed_kmh = 30
-file = "raw/phone.csv"
-channel = "vertical"
-time_format = "%H:%M:%S:%f"
-units = { gFx = "g", gFy = "g", gFz = "g" }
-axes = ["gFx", "gFy", "gFz"]
-resample = 200.0
-"""
-
-
 def _phone_campaign(root: Path, monkeypatch) -> Path:
     """A campaign of one phone log that the fast path reads whole (its threshold lowered)."""
-    from _loggers import write_phone_csv
+    from _loggers import PHONE_RUN, write_phone_csv
 
     (root / "raw").mkdir(parents=True)
     (root / "campaign.toml").write_text(MANIFEST_HEAD + PHONE_RUN, encoding="utf-8")

@@ -13,6 +13,7 @@ from scipy import signal as sps
 
 from _files import nvgate_text, uff58_dict, write_text, write_uff
 from _loggers import (
+    PHONE_RUN,
     G,
     android_times,
     read_phone_csv_by_hand,
@@ -28,18 +29,6 @@ from validate.campaign.run_keys import ReaderKeys
 from validate.cli import main
 from validate.errors import FormatError, ManifestError
 from validate.model import QuarterCarParams
-
-PHONE_RUN = """
-[[runs]]
-id = "phone"
-speed_kmh = 30
-file = "raw/phone.csv"
-channel = "vertical"
-time_format = "%H:%M:%S:%f"
-units = { gFx = "g", gFy = "g", gFz = "g" }
-axes = ["gFx", "gFy", "gFz"]
-resample = 200.0
-"""
 
 
 def _campaign(root: Path, runs: str) -> Path:
