@@ -311,6 +311,9 @@ def test_inspect_takes_the_reader_keys_as_flags(tmp_path, capsys):
     assert names == ["gFx", "gFy", "gFz", "vertical"]
     assert doc["channels"][3]["fs"] == 100.0
     assert [s["name"] for s in doc["channels"][3]["history"]] == ["resample_irregular", "vertical"]
+    assert main(["inspect", str(path), *flags, "--resample", "100"]) == 0
+    steps = [line for line in capsys.readouterr().out.splitlines() if ": fs=" in line]
+    assert len(steps) == 1 and steps[0].startswith("every channel: resample_irregular: fs=100.0")
     assert main(["inspect", str(path), *flags]) == 2  # no --resample: uneven steps
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "uneven time step" in err and "--resample FS" in err

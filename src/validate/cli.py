@@ -276,10 +276,14 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
     line = _speed_line(recording)
     if line:
         print(line)
+    shown: dict[str, list[str]] = {}  # a step, and the channels it applies to
     for s in signals:
         for step in s.history:
             params = ", ".join(f"{k}={v}" for k, v in step.params.items())
-            print(f"{s.name}: {step.name}: {params}")
+            shown.setdefault(f"{step.name}: {params}", []).append(s.name)
+    for text, names in shown.items():  # a step of every channel (resampling, a window) once
+        who = "every channel" if len(names) == len(signals) > 1 else ", ".join(names)
+        print(f"{who}: {text}")
     header = signals[0].meta.get("header") if signals else None
     if header:
         print("header:")
