@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from _loggers import G, rotation
@@ -15,7 +15,8 @@ from validate.orientation import gravity_direction, project, remove_gravity
 
 def _drive(tilt, manoeuvre_share, rng, seconds=60.0, fs=100.0):
     """Specific force in the sensor's axes: vertical road input, and braking or a bend (one
-    direction, 3-4 m/s²) in ``manoeuvre_share`` of the 1-s blocks."""
+    direction, 3-4 m/s²) in each 1-s block with probability ``manoeuvre_share``; also the
+    share of the samples in such blocks (what tilts the plain mean)."""
     t = np.arange(int(seconds * fs)) / fs
     vertical = 0.8 * np.sin(2 * np.pi * 1.3 * t) + 0.3 * np.sin(2 * np.pi * 9.0 * t)
     along, across = np.zeros_like(t), np.zeros_like(t)
@@ -25,7 +26,7 @@ def _drive(tilt, manoeuvre_share, rng, seconds=60.0, fs=100.0):
     across[busy] = 4.0 * (t[busy] % 2 < 1)
     R = rotation(*tilt)
     xyz = R @ np.stack([along, across, G + vertical])
-    return t, xyz, vertical, R @ [0.0, 0.0, 1.0]
+    return t, xyz, vertical, R @ [0.0, 0.0, 1.0], float(busy.mean())
 
 
 def _angle(u, v):
@@ -34,13 +35,14 @@ def _angle(u, v):
 
 @settings(max_examples=30, deadline=None)
 @given(st.floats(-60, 60), st.floats(-60, 60), st.floats(0.0, 0.35), st.integers(0, 2**32 - 1))
+@example(ax=0.0, ay=0.0, share=0.25, seed=527)  # 5 of the 60 blocks drawn busy: 1.65° only
 def test_the_direction_is_robust_to_braking_and_turning(ax, ay, share, seed):
     rng = np.random.default_rng(seed)
-    t, xyz, _, up = _drive((ax, ay), share, rng)
+    t, xyz, _, up, busy = _drive((ax, ay), share, rng)
     estimate = gravity_direction(t, *xyz)
     assert _angle(estimate.direction, up) < 0.5
     plain = xyz.mean(axis=1)
-    if share > 0.2:  # the plain mean is tilted by the manoeuvres
+    if busy > 0.2:  # the plain mean is tilted by the manoeuvres (atan(3.6 busy / g) > 4°)
         assert _angle(plain / np.linalg.norm(plain), up) > 2.0
     tilts = np.degrees(np.arccos(up))
     np.testing.assert_allclose(estimate.tilt_deg, tilts, atol=0.5)
@@ -48,7 +50,7 @@ def test_the_direction_is_robust_to_braking_and_turning(ax, ay, share, seed):
 
 def test_the_vertical_is_the_road_input_with_gravity_removed():
     rng = np.random.default_rng(1)
-    t, xyz, vertical, _ = _drive((25.0, -40.0), 0.3, rng)
+    t, xyz, vertical, _, _ = _drive((25.0, -40.0), 0.3, rng)
     estimate = gravity_direction(t, *xyz)
     v, g = remove_gravity(project(*xyz, estimate))
     assert g == pytest.approx(G, abs=0.05)
