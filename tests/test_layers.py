@@ -16,7 +16,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "validate"
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("cli", "__main__"),
     ("report",),
-    ("campaign", "workers"),  # workers: the fork server of --jobs (standard library only)
+    # workers: the fork server of --jobs, fork_server: its last preload (standard library only)
+    ("campaign", "workers", "fork_server"),
     (
         "metric_table",
         "metrics",

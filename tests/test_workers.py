@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
@@ -25,3 +26,4 @@ def test_a_worker_starts_with_the_comparison_imported_and_one_blas_thread():
         assert pool.submit(_loaded, WORKER_MODULES[0]).result()
         assert pool.submit(_environment, "OPENBLAS_NUM_THREADS").result() == "1"
         assert pool.submit(os.getpid).result() != os.getpid()
+        assert pool.submit(gc.get_freeze_count).result() > 10_000  # the server froze its heap

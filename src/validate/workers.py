@@ -4,8 +4,9 @@ A spawned worker imports numpy, scipy, pandas, pyarrow and numba before its firs
 CPU each on 2 cores: scipy.stats alone, which scipy.signal loads, is 0.5 s), which is what kept
 ``--jobs 2`` from paying off on a campaign of a few dozen runs. Where the platform has it
 (Linux, macOS), the workers come from a *fork server* (:mod:`multiprocessing.forkserver`): a
-fresh interpreter, started with one BLAS thread, that imports :data:`WORKER_MODULES` once and
-forks each worker with all of it loaded. It starts no threads before it forks (unlike the
+fresh interpreter, started with one BLAS thread, that imports :data:`WORKER_MODULES` once,
+freezes its garbage collector's view of them (:data:`FREEZE_MODULE`) and forks each worker
+with all of it loaded. It starts no threads before it forks (unlike the
 calling process, whose pyarrow or BLAS may run threads: a fork of that could deadlock, which is
 why the workers are never forked from the caller). The command line starts it at the beginning
 of a command (:func:`start_early`), so its import runs beside the caller's own. Elsewhere
@@ -28,6 +29,7 @@ from multiprocessing.context import BaseContext
 from typing import Any
 
 __all__ = [
+    "FREEZE_MODULE",
     "RENDER_MODULES",
     "WORKER_MODULES",
     "ByName",
@@ -41,6 +43,10 @@ WORKER_MODULES = ("validate.campaign.compare",)
 
 RENDER_MODULES = ("validate.report.render",)
 """What a worker needs besides, when it draws the report sections of the runs it compared."""
+
+FREEZE_MODULE = "validate.fork_server"
+"""Imported last by the fork server: freezes what the server imported (:mod:`validate.
+fork_server`), so that a worker's garbage collector does not copy those pages."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,7 +89,8 @@ def worker_context(*, render: bool = False) -> BaseContext:
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
     context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload([*WORKER_MODULES, *(RENDER_MODULES if render else ())])
+    preload = [*WORKER_MODULES, *(RENDER_MODULES if render else ()), FREEZE_MODULE]
+    context.set_forkserver_preload(preload)
     return context
 
 
