@@ -115,3 +115,27 @@ def test_numeric_formats(values):
 def test_unix_milliseconds_are_named():
     with pytest.raises(FormatError, match=r"row 1: Unix time 1\.49264e\+12 s .*milliseconds"):
         numeric_seconds(np.array([1492638964.5, 1492638964500.0]), time_format("unix"))
+
+
+@pytest.mark.parametrize(
+    ("stamps", "pattern", "bad"),
+    [
+        (["1", "2", "x", "5"], "%S", 2),  # one character a stamp: the transpose is no copy
+        (["7"], "%S", None),  # one stamp
+        (["x"], "%S", 0),
+        (["00:01", "00:0x"], "%M:%S", 1),
+    ],
+)
+def test_parsing_leaves_the_stamps_as_written_and_names_the_first_bad_one(stamps, pattern, bad):
+    """Was: the digits were shifted in place in the caller's Arrow buffer when its transpose
+    needed no copy, so every stamp read as garbage and the error named the wrong line."""
+    import pyarrow as pa
+
+    texts = pa.array(stamps, pa.large_string())
+    parsed = parse_clock(texts, time_format(pattern))
+    assert texts.to_pylist() == stamps
+    assert parsed.bad == bad
+    good = [i for i in range(len(stamps)) if bad is None or i < bad]
+    for i in good:
+        wanted = sum(int(v) * w for v, w in zip(stamps[i].split(":")[::-1], (1, 60), strict=False))
+        assert parsed.seconds[i] == wanted

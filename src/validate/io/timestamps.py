@@ -230,7 +230,9 @@ def _fixed_width(arr: Any, fmt: TimeFormat) -> dict[str, np.ndarray] | None:
     digit = np.zeros(width, dtype=bool)
     for a, b in spans:
         digit[a:b] = True
-    columns = np.ascontiguousarray(data.T)  # one row per character: contiguous operations
+    # one row per character (contiguous operations), always a copy: the digits are shifted in
+    # place below, and data.T is already contiguous (no copy) for one-character stamps
+    columns = data.T.copy()
     for j in np.flatnonzero(~digit):  # the literals, where the first stamp has them
         if np.any(columns[j] != columns[j, 0]):
             return None
