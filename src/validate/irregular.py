@@ -260,11 +260,17 @@ _THREAD_MIN = 1 << 18
 """Fewest cells or outputs worth a thread of their own."""
 
 
-def _ranges(size: int) -> list[tuple[int, int]]:
-    """``0 .. size`` cut into one range per thread (at least :data:`_THREAD_MIN` each)."""
-    count = max(1, min(cpu_workers(), size // _THREAD_MIN))
+def _ranges(size: int, least: int = _THREAD_MIN) -> list[tuple[int, int]]:
+    """``0 .. size`` cut into one range per thread (at least ``least`` each)."""
+    count = max(1, min(cpu_workers(), size // max(1, least)))
     bounds = [size * k // count for k in range(count + 1)]
     return list(itertools.pairwise(bounds))
+
+
+_MEANS_BLOCK = 1 << 16
+"""Cells whose integral starts afresh at their first edge (:func:`_means`): fixed blocks,
+whatever the number of threads that share them, so the rounding and the stored samples are
+the same on every machine."""
 
 
 def _cell_means(
@@ -273,15 +279,18 @@ def _cell_means(
     """Mean of the piecewise-linear interpolant of ``(t - origin, x - offset)`` over the cells
     ``[(j - 1/2) h, (j + 1/2) h)``, ``j = 0 .. cells - 1``, exactly: the cumulative
     trapezoid integral is a quadratic in each segment (compiled by numba: one pass, no
-    temporaries; ranges of cells in threads)."""
+    temporaries; blocks of :data:`_MEANS_BLOCK` cells, shared out among threads)."""
     means, _ = _kernels()
     out = np.empty(int(cells))
+    blocks = -(-out.size // _MEANS_BLOCK)
 
     def task(k: int) -> None:
-        a, b = parts[k]
-        means(t, x, float(origin), float(offset), float(h), a, out[a:b])
+        first, last = parts[k]
+        for j0 in range(first * _MEANS_BLOCK, min(last * _MEANS_BLOCK, out.size), _MEANS_BLOCK):
+            block = out[j0 : j0 + _MEANS_BLOCK]
+            means(t, x, float(origin), float(offset), float(h), j0, block)
 
-    parts = _ranges(out.size)
+    parts = _ranges(blocks, _THREAD_MIN // _MEANS_BLOCK)
     in_threads(task, len(parts))
     return out
 
