@@ -537,17 +537,17 @@ def _compare_campaigns(
         bar = _progress_bar(total, quiet=quiet, desc="compare")
         if bar is not None:
             stack.callback(bar.close)
-        then = None
+        then: list[Any] | None = None
         if rendered and (jobs > 1 or client is not None):
             _import_meanwhile("validate.report")  # while this process waits for the workers
         if rendered and jobs > 1 and client is None:
             from validate.workers import ByName
 
-            run_ids: list[tuple[str, ...] | None] = []
+            then = []
             for work in works:  # a section per run of each nominal comparison (first batch)
-                run_ids += [tuple(task[0] for task in work.tasks)]
-                run_ids += [None] * (len(work.batches()) - 1)
-            then = ByName("validate.report.render", "run_section", (tuple(run_ids),))
+                ids = tuple(task[0] for task in work.tasks)
+                then += [ByName("validate.report.render", "run_section", (ids,))]
+                then += [None] * (len(work.batches()) - 1)
         yield from compare_fleet(
             works,
             jobs=jobs,

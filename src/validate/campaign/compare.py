@@ -291,19 +291,28 @@ def _worker_call(manifest: Manifest, task: RunTask) -> tuple[Any, ...]:
     return (*portable(manifest), *task)
 
 
-AfterRun = Callable[[int, int, RunComparison], Any]
-"""What a worker does with a run it compared, beside returning it: ``then(batch index, task
+AfterRun = Callable[[int, RunComparison], Any]
+"""What a worker does with a run of a batch it compared, beside returning it: ``then(task
 index, comparison)`` (the report's section of the run, drawn where the run was)."""
 
 
-def _compare_then(then: AfterRun, b: int, t: int, *call: Any) -> tuple[RunComparison, Any]:
-    """:func:`_compare_one` of ``call`` and ``then(b, t, comparison)``, in one worker."""
+def _compare_then(then: AfterRun, t: int, *call: Any) -> tuple[RunComparison, Any]:
+    """:func:`_compare_one` of ``call`` and ``then(t, comparison)``, in one worker."""
     result = _compare_one(*call)
-    return result, then(b, t, result)
+    return result, then(t, result)
+
+
+def _call(fn: Callable[..., Any], *args: Any) -> Any:
+    """``fn(*args)``: one worker function for tasks of two kinds."""
+    return fn(*args)
 
 
 def iter_compare(
-    batches: Sequence[Batch], *, jobs: int = 1, client: Any = None, then: AfterRun | None = None
+    batches: Sequence[Batch],
+    *,
+    jobs: int = 1,
+    client: Any = None,
+    then: Sequence[AfterRun | None] | None = None,
 ) -> Iterator[tuple[int, int, RunComparison, Any]]:
     """``(batch index, task index, run comparison, extra)`` for every run of every batch, as
     each comparison completes.
@@ -315,9 +324,11 @@ def iter_compare(
     quarter car and the parameters of its ``model.graph`` as its bond graph's, so the results
     equal ``jobs=1``.
 
-    ``then`` (importable by name: a worker unpickles it) is called in the local worker
-    processes on each comparison, and its value is ``extra``; ``extra`` is None where the
-    runs are compared in this process or on a cluster (the caller does that work itself).
+    ``then`` holds for each batch a function (importable by name: a worker unpickles it, with
+    each of that batch's tasks only) or None; it is called in the local worker processes on
+    each comparison of its batch, and its value is ``extra``. ``extra`` is None for a batch
+    without one, and where the runs are compared in this process or on a cluster (the caller
+    does that work itself).
 
     Raises
     ------
@@ -342,12 +353,17 @@ def iter_compare(
         names = [f"{batches[b][0].path}: run {batches[b][1][t][0]!r}" for b, t in where]
         for i, result in dask_results(client, _compare_one, calls, names=names):
             yield (*where[i], result, None)
-    elif then is None:
+    elif then is None or not any(then):
         for i, result in pool_results(_compare_one, calls, jobs=jobs):
             yield (*where[i], result, None)
     else:
-        calls = [(then, *where[i], *call) for i, call in enumerate(calls)]
-        for i, (result, extra) in pool_results(_compare_then, calls, jobs=jobs):
+        after = [then[b] for b, _ in where]
+        calls = [
+            (_compare_one, *call) if f is None else (_compare_then, f, where[i][1], *call)
+            for i, (f, call) in enumerate(zip(after, calls, strict=True))
+        ]
+        for i, done in pool_results(_call, calls, jobs=jobs):
+            result, extra = done if after[i] is not None else (done, None)
             yield (*where[i], result, extra)
 
 

@@ -80,7 +80,7 @@ def compare_fleet(
     client: Any = None,
     progress: Callable[[str], None] | None = None,
     command: str = "",
-    then: AfterRun | None = None,
+    then: Sequence[AfterRun | None] | None = None,
 ) -> Iterator[tuple[int, CampaignComparison, tuple[Any, ...]]]:
     """Compare the runs of every campaign at once; yield ``(index in works, comparison,
     extras)`` as each campaign's runs are all compared.
@@ -99,9 +99,9 @@ def compare_fleet(
         :attr:`~validate.campaign.compare.CampaignWork.comparisons`).
     command : str
         The command line, kept in each report.
-    then : callable, optional
-        Called by the local workers on each run they compared (``then(batch, task, run)``,
-        the batches of every work in order, :meth:`CampaignWork.batches`):
+    then : sequence of callable or None, optional
+        One per batch of every work in order (:meth:`CampaignWork.batches`): called by the
+        local workers on each run of that batch they compared (``then(task, run)``):
         :func:`~validate.campaign.compare.iter_compare`.
 
     Yields

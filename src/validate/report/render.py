@@ -257,20 +257,19 @@ def _worker_canvases() -> Canvases:
     return Canvases(fast=True)
 
 
-def run_section(
-    run_ids: Sequence[Sequence[str] | None], batch: int, task: int, run: RunComparison
-) -> str | None:
-    """The section of run ``task`` of ``batch``, drawn in the process that compared the run
-    (a ``--jobs`` worker: :func:`validate.campaign.compare.iter_compare`'s ``then``).
+@functools.lru_cache(maxsize=8)
+def _anchors(run_ids: tuple[str, ...]) -> tuple[str, ...]:
+    """:func:`anchor_ids` of a campaign's runs, once per campaign in a worker."""
+    return tuple(anchor_ids(run_ids))
 
-    ``run_ids`` holds, for each batch, the run ids of a campaign's nominal comparison (in
-    task order: the anchors :func:`render` gives them follow from these), or None for a batch
-    whose runs have no section (a calibrated comparison): None then. :func:`render` puts the
-    section in the page as it would have drawn it."""
-    own = run_ids[batch]
-    if own is None:
-        return None
-    return str(render_run(run, anchor_ids(own)[task], _worker_canvases()))
+
+def run_section(run_ids: tuple[str, ...], task: int, run: RunComparison) -> str:
+    """The section of run ``task`` of a campaign's nominal comparison, drawn in the process
+    that compared the run (a ``--jobs`` worker: :func:`validate.campaign.compare.
+    iter_compare`'s ``then``). ``run_ids``: the comparison's run ids in task order, from which
+    follow the anchors :func:`render` gives them; :func:`render` puts the section in the page
+    as it would have drawn it."""
+    return str(render_run(run, _anchors(run_ids)[task], _worker_canvases()))
 
 
 def render_method(comparison: CampaignComparison) -> Markup:
