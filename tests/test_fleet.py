@@ -56,8 +56,10 @@ def client():
     import dask
     from distributed import Client, LocalCluster
 
-    context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload(["validate.campaign.compare", "distributed"])
+    from validate.workers import preload
+
+    context = multiprocessing.get_context("forkserver")  # the server of --jobs, and Dask's too
+    context.set_forkserver_preload(preload(render=True, extra=("distributed",)))
     multiprocessing.forkserver.ensure_running()
     with (
         dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}),

@@ -33,6 +33,7 @@ __all__ = [
     "RENDER_MODULES",
     "WORKER_MODULES",
     "ByName",
+    "preload",
     "single_threaded_children",
     "start_early",
     "worker_context",
@@ -82,6 +83,14 @@ def single_threaded_children() -> Iterator[None]:
                 os.environ[name] = value
 
 
+def preload(*, render: bool = False, extra: tuple[str, ...] = ()) -> list[str]:
+    """What the fork server imports before it forks a worker: :data:`WORKER_MODULES`, with
+    ``render`` :data:`RENDER_MODULES`, then ``extra`` (a Dask worker's ``distributed``), and
+    last :data:`FREEZE_MODULE`. Only the process that starts the server sets it (the server
+    runs once per process): every start goes here."""
+    return [*WORKER_MODULES, *(RENDER_MODULES if render else ()), *extra, FREEZE_MODULE]
+
+
 def worker_context(*, render: bool = False) -> BaseContext:
     """The fork server's context, its preload set to :data:`WORKER_MODULES` (and
     :data:`RENDER_MODULES` with ``render``: the preload of a server started later; spawn
@@ -89,8 +98,7 @@ def worker_context(*, render: bool = False) -> BaseContext:
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
     context = multiprocessing.get_context("forkserver")
-    preload = [*WORKER_MODULES, *(RENDER_MODULES if render else ()), FREEZE_MODULE]
-    context.set_forkserver_preload(preload)
+    context.set_forkserver_preload(preload(render=render))
     return context
 
 
