@@ -1087,16 +1087,16 @@ def run() -> NoReturn:
     without the interpreter's teardown.
 
     A command's work is done when :func:`main` returns: its files are written and closed,
-    its worker pools shut down. What is left is the output, which is flushed here, the
-    ``atexit`` handlers, which run here, and the interpreter's teardown of every module it
+    its worker pools shut down. What is left is the ``atexit`` handlers, which run here, the
+    output, which is flushed here, and the interpreter's teardown of every module it
     imported (numpy, scipy, pandas, numba, matplotlib: ~0.35 s of a ``validate report``,
     measured), which frees nothing the operating system does not free anyway and is skipped
     (:func:`os._exit`)."""
     code = main()
+    atexit._run_exitfuncs()  # first: what a handler prints is flushed below
     for stream in (sys.stdout, sys.stderr):
         with contextlib.suppress(OSError, ValueError):  # closed early (`| head`): code chosen
             stream.flush()
-    atexit._run_exitfuncs()
     os._exit(code)
 
 

@@ -379,9 +379,12 @@ def _read_hashed(run: RunSpec, latest: VersionRecord | None) -> _Read:
         else:
             sha = file_sha256(run.path)
         fmt = run.format or sniff(run.path)
+        current = False
         if latest is not None and latest.size == before.st_size:  # may be up to date
-            sha = sha or (snap.sha256() if snap is not None else "")
-            if is_current(run, latest, sha, fmt) and latest.selected.problem() is None:
+            if snap is not None:  # the snapshot's hash, waited for before the parse
+                sha = snap.sha256()
+            current = is_current(run, latest, sha, fmt)
+            if current and latest.selected.problem() is None:
                 return _Read(sha256=sha, format=str(fmt), stat=before, repair=True, recording=None)
         if fmt is None:
             msg = f"{run.path}: not a known export format (run {run.id!r}); set format = ..."
@@ -401,8 +404,8 @@ def _read_hashed(run: RunSpec, latest: VersionRecord | None) -> _Read:
     ):
         msg = f"{run.path}: the file changed while it was read (run {run.id!r}); ingest again"
         raise IngestError(msg)
-    repair = is_current(run, latest, sha, fmt)
-    return _Read(sha256=sha, format=fmt, stat=before, repair=repair, recording=recording)
+    # the bytes read are those hashed first (else the check above refused the file)
+    return _Read(sha256=sha, format=fmt, stat=before, repair=current, recording=recording)
 
 
 def _prepare(

@@ -104,8 +104,6 @@ class InputUncertainty:
         What was declared but could not be propagated, and why.
     seed : int
         Seed of the Sobol' points.
-    jobs : int
-        Worker processes for the model's evaluations (:func:`peak_model`); the same results.
     """
 
     inputs: tuple[UncertainInput, ...]
@@ -525,6 +523,9 @@ def input_uncertainty(
         Nominal speed → the run ids whose simulated peaks average to the group's S.
     seed : int
         Seed of the Sobol' points.
+    jobs : int
+        Worker processes for the model's evaluations (one pool for all of them:
+        :func:`peak_model`); the same results.
 
     Returns
     -------
