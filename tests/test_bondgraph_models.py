@@ -168,6 +168,43 @@ def test_full_car_with_other_parameters_and_a_sweep():
             params, BUMP, speeds, fs=2000.0, duration=1.5, track="left"
         )[output]
         assert np.abs(graph - hand).max() <= 1e-9 * np.abs(hand).max()
+        # the vehicle's own path: FullCarParams -> the graph's parameter names -> the graph
+        vehicle = simulate_sweep(
+            params, BUMP, speeds, fs=2000.0, duration=1.5, output=output, track="left"
+        )
+        assert np.abs(vehicle - hand).max() <= 1e-9 * np.abs(hand).max()
+
+
+@pytest.mark.parametrize("graph", ["builtin:quarter-car", "builtin:quarter-car-unilateral"])
+def test_the_quarter_cars_tire_carries_the_whole_weight_at_rest(graph):
+    """The built-in quarter car's tire C holds (M3 + M9) g at equilibrium, the closed form
+    (the wheel's own weight, SE8, included)."""
+    from validate.model.quarter_car import quarter_car_graph
+
+    params = QuarterCarParams(
+        sprung_mass=410.0,
+        unsprung_mass=52.0,
+        suspension_stiffness=21000.0,
+        suspension_damping=900.0,
+        tire_stiffness=180000.0,
+    )
+    g = quarter_car_graph(params, unilateral=graph.endswith("unilateral"))
+    assert g.equilibrium().efforts["C11"] == pytest.approx((410.0 + 52.0) * 9.80665, rel=1e-12)
+    assert params.static_tire_load == pytest.approx((410.0 + 52.0) * 9.80665, rel=1e-15)
+
+
+def test_the_full_cars_tires_carry_the_corner_weights_at_rest():
+    """Each tire C of the built-in full car holds its corner's share of the body's weight
+    (by the CG position) plus the wheel's, at equilibrium: the closed form."""
+    from validate.model.full_car import full_car_graph
+
+    p = FullCarParams.xuv500()
+    a, b = p.cg_to_front, p.cg_to_rear
+    front = (p.sprung_mass * b / (2 * (a + b)) + p.unsprung_mass) * 9.80665
+    rear = (p.sprung_mass * a / (2 * (a + b)) + p.unsprung_mass) * 9.80665
+    efforts = full_car_graph(p).equilibrium().efforts
+    for corner, load in (("fl", front), ("fr", front), ("rl", rear), ("rr", rear)):
+        assert efforts[f"Ct_{corner}"] == pytest.approx(load, rel=1e-9)
 
 
 @pytest.mark.parametrize("speed", [25.0, 70.0])
@@ -178,7 +215,8 @@ def test_unilateral_quarter_car(speed):
     hand = hand_models.simulate_unilateral(params, BUMP, speed, fs=5000.0, duration=1.0, rtol=1e-12)
     vehicle = simulate(params, BUMP, speed, fs=5000.0, duration=1.0, unilateral_tire=True)
     assert_same(vehicle, hand, list(hand.columns))
-    assert vehicle.attrs["contact_changes"] == graph.attrs["mode_changes"]
+    assert vehicle.attrs["contact_changes"] == hand.attrs["contact_changes"]
+    assert graph.attrs["mode_changes"] == hand.attrs["contact_changes"]
     if speed < 60:
         assert graph.attrs["mode_changes"] >= 2  # the wheel leaves the road and lands
     # tire_deflection is left out of the graph: contact.py clips it in flight, while the
