@@ -253,3 +253,19 @@ def test_peak_table_of_a_graph_without_a_tire_force_says_lift_off_is_unknown():
     text = ISSUE_FILE.replace('tire_force = "effort:C11"\n', "")
     table = peak_table(parse_bond_graph(text), BUMP, [30.0], fs=2000.0, duration=1.0)
     assert np.isnan(table["lift_off"]).all()
+
+
+def test_a_graphs_set_parameters_passed_on_keep_its_expressions():
+    """Was: calibrate wrote, and the workers received, every parameter's value, so a fitted
+    ``a`` came with ``sensor_x = <the old a>`` frozen beside it. The parameters given as
+    numbers are passed on; those defined by an expression follow them."""
+    from validate.model.full_car import full_car_graph
+
+    g = full_car_graph(FullCarParams.xuv500())
+    assert {"sensor_x", "sensor_y"} <= set(g.parameters)
+    assert not {"sensor_x", "sensor_y"} & set(g.set_parameters)
+    moved = g.with_parameters({**g.set_parameters, "a": 1.3, "w": 1.7})
+    assert (moved.parameters["sensor_x"], moved.parameters["sensor_y"]) == (1.3, 0.85)
+    pinned = g.with_parameters({"sensor_x": 0.5})  # an override of one is kept as given
+    assert pinned.set_parameters["sensor_x"] == 0.5
+    assert pinned.with_parameters({**pinned.set_parameters, "a": 1.3}).parameters["sensor_x"] == 0.5

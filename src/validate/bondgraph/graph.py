@@ -97,6 +97,19 @@ class BondGraph:
         return self.spec.parameters
 
     @property
+    def set_parameters(self) -> dict[str, float]:
+        """The parameters given as numbers (in the file or by an override): what
+        :meth:`with_parameters` may pass on, unlike :attr:`parameters`, which also holds the
+        values of those defined by an expression (``sensor_x = "a"``): passed on, those would
+        no longer follow the parameters they are defined by."""
+        raw = self.spec.document.get("parameters", {})
+        return {
+            name: value
+            for name, value in self.spec.parameters.items()
+            if name in self.spec.overrides or not isinstance(raw.get(name), str)
+        }
+
+    @property
     def states(self) -> tuple[str, ...]:
         """State names: ``p_I`` for each I, ``q_C`` for each C, in file order."""
         return self.structure.states

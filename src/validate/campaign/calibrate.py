@@ -482,7 +482,7 @@ def calibrate(
         after = replace(manifest, quarter_car=fitted_params, vehicle=vehicle)
     else:
         vehicle = _vehicle_as_written(manifest)
-        model_parameters = {**graph.parameters, **fitted_values}
+        model_parameters = {**graph.set_parameters, **fitted_values}
         after = replace(manifest, model=replace(manifest.model, graph=fitted_params))
     fitted_ids = {r.id for r in runs}
     by_id = {

@@ -33,7 +33,7 @@ def portable(manifest: Manifest) -> Portable:
     return (
         str(manifest.path),
         dict(manifest.vehicle),
-        None if graph is None else dict(graph.parameters),
+        None if graph is None else graph.set_parameters,
     )
 
 
