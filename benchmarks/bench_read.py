@@ -30,6 +30,7 @@ much less.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import subprocess
 import sys
@@ -97,19 +98,22 @@ print(json.dumps({"seconds": elapsed, "cpu": cpu, "n": n, "rss_rise_kib": peak -
 """
 
 
+@functools.cache
 def measure(kind: str, path: Path, repeat: int) -> dict:
-    best = None
-    for _ in range(repeat):
-        out = subprocess.run(
-            [sys.executable, "-c", CHILD, kind, str(path)],
-            check=True,
-            capture_output=True,
-            text=True,
-        ).stdout
-        result = json.loads(out)
-        if best is None or result["seconds"] < best["seconds"]:
-            best = result
-    return best
+    """The best of ``repeat`` runs, each figure its own minimum (a baseline shared by several
+    cases is measured once)."""
+    runs = [
+        json.loads(
+            subprocess.run(
+                [sys.executable, "-c", CHILD, kind, str(path)],
+                check=True,
+                capture_output=True,
+                text=True,
+            ).stdout
+        )
+        for _ in range(repeat)
+    ]
+    return {key: min(r[key] for r in runs) for key in runs[0]}
 
 
 def write_files(folder: Path, megabytes: float) -> dict[str, Path]:
