@@ -402,11 +402,16 @@ def test_the_trend_sweep_equals_one_simulation_per_speed(two_hit_campaign):
     root, _, result = two_hit_campaign
     manifest = load_manifest(root)
     grid = np.array([17.0, 29.5, 44.0])
-    swept = _swept_peaks(manifest, manifest.compared_model, grid, FS)
-    one_by_one = [_conditioned_peak(manifest, manifest.compared_model, v, FS) for v in grid]
+    swept = _swept_peaks(manifest, manifest.compared_model, grid, FS, unilateral_tire=False)
+    one_by_one = [
+        _conditioned_peak(manifest, manifest.compared_model, v, FS, unilateral_tire=False)
+        for v in grid
+    ]
     np.testing.assert_allclose(swept, one_by_one, rtol=1e-12)
     trend = result.trend
     assert len(trend) == 41 and np.isfinite(trend["quarter_car"]).all()
     # too few samples on the bump at 2000 km/h: NaN there, the other speeds still computed
-    mixed = _swept_peaks(manifest, manifest.compared_model, np.array([30.0, 2000.0]), FS)
+    mixed = _swept_peaks(
+        manifest, manifest.compared_model, np.array([30.0, 2000.0]), FS, unilateral_tire=False
+    )
     assert np.isfinite(mixed[0]) and np.isnan(mixed[1])

@@ -153,6 +153,7 @@ class Model:
                 fs=fs,
                 duration=self.duration,
                 output=self.manifest.model.output,
+                unilateral_tire=False,  # calibrate refuses [model] tire other than linear
             )
             for i in members:
                 run = self.runs[i]

@@ -485,11 +485,19 @@ def _conditioned_peak(
     sensor: tuple[float, float] | None = None,
     track: Track = "both",
     output: str = DEFAULT_OUTPUT,
+    unilateral_tire: bool,
 ) -> float:
     """max |a| of a simulation conditioned by the campaign's chain, over the compared window."""
     post = manifest.processing["window_post"]
     frame = simulate(
-        params, manifest.road_model, speed_kmh, fs=fs, duration=post, sensor=sensor, track=track
+        params,
+        manifest.road_model,
+        speed_kmh,
+        fs=fs,
+        duration=post,
+        sensor=sensor,
+        track=track,
+        unilateral_tire=unilateral_tire,
     )
     acceleration = frame[output].to_numpy()
     return conditioned_peak(
@@ -497,19 +505,34 @@ def _conditioned_peak(
     )
 
 
-def _model_peak(manifest: Manifest, speed_kmh: float, fs: float) -> float:
+def _may_leave_road(manifest: Manifest) -> bool:
+    """Whether the compared model is simulated with the unilateral tire away from a run: for
+    ``[model] tire = "unilateral"``, and for ``"auto"`` too, which simulates the linear tire
+    only where it stays on the road over the compared window, and there the two are equal."""
+    return manifest.tire != "linear"
+
+
+def _model_peak(manifest: Manifest, speed_kmh: float, fs: float, *, unilateral_tire: bool) -> float:
     """:func:`_conditioned_peak` of the compared model (the quarter car, or the bond graph's
     ``[model] output``)."""
     return _conditioned_peak(
-        manifest, manifest.compared_model, speed_kmh, fs, output=manifest.model.output
+        manifest,
+        manifest.compared_model,
+        speed_kmh,
+        fs,
+        output=manifest.model.output,
+        unilateral_tire=unilateral_tire,
     )
 
 
 def _numerical_uncertainty(manifest: Manifest, run: RunComparison) -> float:
-    """|peak at fs - peak at 2 fs| of the conditioned simulation: the discretisation's share
-    (the solution is exact for the held input; what remains is the output sampling)."""
+    """|peak at fs - peak at 2 fs| of the conditioned simulation with the run's tire: the
+    discretisation's share (the solution is exact for the held input; what remains is the
+    output sampling)."""
+    unilateral = run.compared is not None and run.compared.extras.tire == "unilateral"
     coarse, fine = (
-        _model_peak(manifest, run.speed_used_kmh, fs) for fs in (run.raw.fs, 2 * run.raw.fs)
+        _model_peak(manifest, run.speed_used_kmh, fs, unilateral_tire=unilateral)
+        for fs in (run.raw.fs, 2 * run.raw.fs)
     )
     return abs(coarse - fine)
 
@@ -533,9 +556,12 @@ def _references(manifest: Manifest, runs: list[RunComparison]) -> tuple[Referenc
                     fs,
                     sensor=spec.sensor,
                     track=spec.bump_track,
+                    unilateral_tire=False,
                 )
             elif r.model != "full":
-                model_value = _model_peak(manifest, r.speed_kmh, fs)
+                model_value = _model_peak(
+                    manifest, r.speed_kmh, fs, unilateral_tire=_may_leave_road(manifest)
+                )
         except ValidateError:
             model_value = None
         written = {k: v for k, v in dataclasses.asdict(r).items() if k != "model"}
@@ -558,12 +584,23 @@ def _trend(manifest: Manifest, runs: list[RunComparison]) -> pd.DataFrame:
     fs = max(r.raw.fs for r in compared)
     columns: dict[str, Any] = {"speed_kmh": grid}
     columns["quarter_car"] = _swept_peaks(  # the compared model's (a bond graph's, with [model])
-        manifest, manifest.compared_model, grid, fs, output=manifest.model.output
+        manifest,
+        manifest.compared_model,
+        grid,
+        fs,
+        output=manifest.model.output,
+        unilateral_tire=_may_leave_road(manifest),
     )
     if manifest.full_car is not None:
         spec = manifest.full_car
         columns["full_car"] = _swept_peaks(
-            manifest, spec.params, grid, fs, sensor=spec.sensor, track=spec.bump_track
+            manifest,
+            spec.params,
+            grid,
+            fs,
+            sensor=spec.sensor,
+            track=spec.bump_track,
+            unilateral_tire=False,
         )
     return pd.DataFrame(columns)
 
@@ -577,6 +614,7 @@ def _swept_peaks(
     sensor: tuple[float, float] | None = None,
     track: Track = "both",
     output: str = DEFAULT_OUTPUT,
+    unilateral_tire: bool,
 ) -> list[float]:
     """:func:`_conditioned_peak` at every speed of ``grid``: one simulation sweep for all of
     them, each row then through the sensor and the chain as a run's simulation goes (equal to
@@ -595,6 +633,7 @@ def _swept_peaks(
             output=output,
             sensor=sensor,
             track=track,
+            unilateral_tire=unilateral_tire,
         )
     except ValidateError:
         rows = None
@@ -603,7 +642,14 @@ def _swept_peaks(
         try:
             if rows is None:
                 peak = _conditioned_peak(
-                    manifest, params, float(speed), fs, sensor=sensor, track=track, output=output
+                    manifest,
+                    params,
+                    float(speed),
+                    fs,
+                    sensor=sensor,
+                    track=track,
+                    output=output,
+                    unilateral_tire=unilateral_tire,
                 )
             else:
                 peak = conditioned_peak(

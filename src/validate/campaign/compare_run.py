@@ -444,6 +444,7 @@ def model_extras(
             duration=aligner.duration,
             sensor=spec.sensor,
             track=spec.bump_track,
+            unilateral_tire=False,  # the full car's tires are linear
         )
         conditioned = condition(full_raw, manifest.processing["chain"])
         full = conditioned.with_step(conditioned.data[: m.npts], align_step, t0=m.t0)

@@ -41,7 +41,7 @@ from validate.campaign.simulated import conditioned_peak, model_id, simulation_d
 from validate.campaign.uncertainty_spec import SPEED_KEY, DeclaredUncertainty, uncertainty_keys
 from validate.campaign.worker_manifest import Portable, portable, rebuilt
 from validate.errors import CampaignError, ValidateError
-from validate.model import simulate, simulate_sweep
+from validate.model import simulate_sweep
 from validate.propagation import Distribution, Model, OutputUncertainty, UncertainInput, propagate
 
 __all__ = [
@@ -344,8 +344,8 @@ def _peak_computer(
     output = manifest.model.output
     vehicle_keys = [k for k in model_parameters(manifest) if k in columns]
     road_keys = [p.name for p in type(manifest.road_model).parameters() if p.name in columns]
-    swept = [case.tire == "linear" or graph is not None for case in cases]  # a graph sweeps
-    # its own contact too; the quarter car's unilateral tire is simulated run by run
+    # the quarter car's unilateral tire (a graph models its own contact, whatever the case)
+    unilateral = [case.tire == "unilateral" and graph is None for case in cases]
 
     name = model_id(manifest.compared_model)
 
@@ -379,29 +379,23 @@ def _peak_computer(
         return params, road
 
     def compute(items: Sequence[WorkItem]) -> dict[PeakKey, float]:
-        """Each item's peaks with its model and road: one sweep per sampling rate."""
+        """Each item's peaks with its model and road: one sweep per sampling rate and tire."""
         peaks: dict[PeakKey, float] = {}
         for key, row, todo in items:
             params, road = models(row)
-            by_fs: dict[float, list[tuple[int, float]]] = {}
+            by_fs: dict[tuple[float, bool], list[tuple[int, float]]] = {}
             for j, speeds in todo.items():
                 for speed in sorted(speeds):
-                    if swept[j]:
-                        by_fs.setdefault(cases[j].fs, []).append((j, speed))
-                        continue
-                    frame = simulate(
-                        params,
-                        road,
-                        speed,
-                        fs=cases[j].fs,
-                        duration=duration,
-                        unilateral_tire=True,
-                    )
-                    acc = frame["sprung_acceleration"].to_numpy()
-                    peaks[key, j, speed] = peak(acc, cases[j], speed)
-            for fs, members in by_fs.items():
+                    by_fs.setdefault((cases[j].fs, unilateral[j]), []).append((j, speed))
+            for (fs, tire), members in by_fs.items():
                 rows = simulate_sweep(
-                    params, road, [v for _, v in members], fs=fs, duration=duration, output=output
+                    params,
+                    road,
+                    [v for _, v in members],
+                    fs=fs,
+                    duration=duration,
+                    output=output,
+                    unilateral_tire=tire,
                 )
                 for acc, (j, speed) in zip(rows, members, strict=True):
                     peaks[key, j, speed] = peak(acc, cases[j], speed)

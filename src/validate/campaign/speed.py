@@ -129,6 +129,7 @@ def full_car_speed(
             duration=duration,
             sensor=spec.sensor,
             track=spec.bump_track,
+            unilateral_tire=False,  # the full car's tires are linear
         )
         out = []
         for row, v in zip(rows, speeds, strict=True):

@@ -231,12 +231,13 @@ def simulate_sweep(
     output: str = "sprung_acceleration",
     sensor: tuple[float, float] | None = None,
     track: Track = "both",
+    unilateral_tire: bool = False,
 ) -> np.ndarray:
     """Simulate many speeds at once and return one output for each.
 
     Parameters
     ----------
-    params, road, fs, duration, sensor, track
+    params, road, fs, duration, sensor, track, unilateral_tire
         As for :func:`simulate`.
     speeds_kmh : sequence of float
         Speeds, km/h, each > 0.
@@ -253,14 +254,25 @@ def simulate_sweep(
     -----
     All speeds share the discrete-time model (``e^{Ah}`` does not depend on speed), so the
     modal recursion runs over a (speeds × samples) array at once, and after the bump the
-    decay of every mode is one matrix product for all speeds.
+    decay of every mode is one matrix product for all speeds. The unilateral tire switches
+    model where the wheel leaves and regains the road, at times that depend on the speed: its
+    rows are one :func:`~validate.model.contact.simulate_unilateral` each.
     """
     n = check_run(fs, duration)
     speeds = speeds_ms(speeds_kmh)
     model: DynamicModel
     if isinstance(params, QuarterCarParams | FullCarParams):
-        model = vehicle_model(params, sensor=sensor, track=track)
+        model = vehicle_model(params, sensor=sensor, track=track, unilateral_tire=unilateral_tire)
     else:
-        _no_vehicle_options(sensor=sensor, unilateral_tire=False)
+        _no_vehicle_options(sensor=sensor, unilateral_tire=unilateral_tire)
         model = params
+    if isinstance(params, QuarterCarParams) and unilateral_tire:
+        out = np.empty((speeds.size, n))
+        for k, v in enumerate(np.atleast_1d(np.asarray(speeds_kmh, dtype=float))):
+            frame = simulate_unilateral(params, road, float(v), fs=fs, duration=duration)
+            if output not in frame:
+                msg = f"unknown output {output!r}; the quarter car has {', '.join(frame)}"
+                raise ModelError(msg)
+            out[k] = frame[output].to_numpy()
+        return out
     return sweep_dynamic(model, road, speeds, fs=float(fs), n=n, output=output, track=track)

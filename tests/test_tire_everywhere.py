@@ -1,0 +1,153 @@
+"""``[model] tire`` reaches every simulation a comparison makes, not only the runs' own.
+
+Was: the runs were compared with the unilateral tire, but the numerical uncertainty of the V&V 20
+check, the references' model values and the trend simulated the linear tire, which pulls the
+wheel down where the chosen tire leaves the road.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from _campaigns import FS, model_record, write_campaign
+from validate.campaign import ingest
+from validate.campaign.compare import compare
+from validate.campaign.manifest import load_manifest
+from validate.campaign.simulated import conditioned_peak
+from validate.errors import ModelError
+from validate.model import HalfSineBump, QuarterCarParams, simulate
+
+SIMULATIONS = ("simulate", "simulate_sweep", "simulated_signal")
+"""The functions through which the campaign package simulates a vehicle."""
+
+CAMPAIGN = Path(__file__).resolve().parents[1] / "src" / "validate" / "campaign"
+
+REFERENCE = """
+[[reference]]
+source = "like"
+speed_kmh = 30
+value = "3.0"
+kind = "measured"
+quantity = "conditioned_peak"
+"""
+
+
+def _calls_without_a_tire(source: str) -> list[str]:
+    """The simulation calls in ``source`` that do not name their tire, as ``line name()``."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if not isinstance(node, ast.Call):
+            continue
+        name = getattr(node.func, "id", getattr(node.func, "attr", ""))
+        if name in SIMULATIONS and "unilateral_tire" not in {k.arg for k in node.keywords}:
+            found.append(f"{node.lineno} {name}()")
+    return found
+
+
+def test_every_simulation_of_a_comparison_names_its_tire():
+    """The property that would have caught the whole class: a simulation that leaves the tire
+    to the default simulates the linear one, whatever the manifest says."""
+    files = sorted(CAMPAIGN.glob("*.py"))
+    assert len(files) > 20
+    calls = [f"{f.name}:{c}" for f in files for c in _calls_without_a_tire(f.read_text("utf-8"))]
+    assert calls == []
+    source = "simulate(p, r, 30, fs=1)\nm.simulate_sweep(p, r, [30], unilateral_tire=True)\n"
+    assert _calls_without_a_tire(source + "simulated_signal(p, m, 30)") == [
+        "1 simulate()",
+        "3 simulated_signal()",
+    ]
+
+
+def _peak(manifest, speed: float, fs: float, *, unilateral: bool) -> float:
+    """The conditioned peak over the compared window of the quarter car simulated here with
+    the tire asked for (the campaign's chain applied by ``conditioned_peak``)."""
+    duration = manifest.processing["window_post"]
+    frame = simulate(
+        QuarterCarParams.seed_table_5_1(),
+        HalfSineBump(height=0.05, length=0.4),
+        speed,
+        fs=fs,
+        duration=duration,
+        unilateral_tire=unilateral,
+    )
+    acceleration = frame["sprung_acceleration"].to_numpy()
+    return conditioned_peak(
+        acceleration, manifest, fs, speed_kmh=speed, model="quarter_car", duration=duration
+    )
+
+
+@pytest.fixture(scope="module")
+def lifting(tmp_path_factory):
+    """Two passes at 30 km/h over the 5 cm bump, where the linear tire would leave the road,
+    compared with each tire: {tire: Comparison}."""
+    base = tmp_path_factory.mktemp("tires")
+    runs = [
+        {
+            "id": f"v30-{k}",
+            "nominal": 30,
+            "data": model_record(30.0, bump_time=1.6, duration=4.0, rng=rng),
+        }
+        for k, rng in enumerate(np.random.default_rng(s) for s in (4, 5))
+    ]
+    out = {}
+    for tire in ("linear", "unilateral", "auto"):
+        root = write_campaign(base / tire, runs, extra=REFERENCE + f'\n[model]\ntire = "{tire}"\n')
+        ingest(root)
+        out[tire] = compare(root), load_manifest(root)
+    return out
+
+
+@pytest.mark.parametrize("tire", ["linear", "unilateral", "auto"])
+def test_the_references_and_the_trend_simulate_the_chosen_tire(lifting, tire):
+    comparison, manifest = lifting[tire]
+    unilateral = tire != "linear"  # 'auto' leaves the road here, as the runs show
+    assert {r.compared.extras.tire for r in comparison.runs} == {
+        "unilateral" if unilateral else "linear"
+    }
+    (reference,) = comparison.references
+    expected = _peak(manifest, 30.0, FS, unilateral=unilateral)
+    assert reference.model_value == pytest.approx(expected, rel=1e-9)
+    other = _peak(manifest, 30.0, FS, unilateral=not unilateral)
+    assert abs(other - expected) > 0.05 * expected  # the two tires differ here
+    trend = comparison.trend
+    for k in (0, len(trend) // 2, len(trend) - 1):
+        speed = float(trend["speed_kmh"].iloc[k])
+        value = float(trend["quarter_car"].iloc[k])
+        assert value == pytest.approx(_peak(manifest, speed, FS, unilateral=unilateral), rel=1e-9)
+
+
+@pytest.mark.parametrize("tire", ["linear", "unilateral"])
+def test_the_numerical_uncertainty_is_the_runs_tires(lifting, tire):
+    """u_num = |peak at fs − peak at 2 fs| of the run's own model, its tire included."""
+    comparison, manifest = lifting[tire]
+    (group,) = comparison.groups
+    speed = comparison.runs[0].speed_used_kmh
+    unilateral = tire == "unilateral"
+    expected = abs(
+        _peak(manifest, speed, FS, unilateral=unilateral)
+        - _peak(manifest, speed, 2 * FS, unilateral=unilateral)
+    )
+    assert group.uncertainty.u_num == pytest.approx(expected, rel=1e-6, abs=1e-12)
+
+
+def test_a_sweep_with_the_unilateral_tire_is_one_simulation_per_speed():
+    """simulate_sweep's rows are simulate's columns for the unilateral tire too, and a speed
+    at which the wheel leaves the road differs from the linear sweep."""
+    from validate.model import simulate_sweep
+
+    params, bump = QuarterCarParams.seed_table_5_1(), HalfSineBump(height=0.05, length=0.4)
+    speeds = [12.0, 30.0]
+    rows = simulate_sweep(params, bump, speeds, fs=FS, duration=1.5, unilateral_tire=True)
+    linear = simulate_sweep(params, bump, speeds, fs=FS, duration=1.5)
+    for row, speed in zip(rows, speeds, strict=True):
+        frame = simulate(params, bump, speed, fs=FS, duration=1.5, unilateral_tire=True)
+        np.testing.assert_array_equal(row, frame["sprung_acceleration"].to_numpy())
+    assert np.max(np.abs(rows[1] - linear[1])) > 1.0
+    with pytest.raises(ModelError, match="unknown output 'pitch'"):
+        simulate_sweep(
+            params, bump, speeds, fs=FS, duration=1.5, output="pitch", unilateral_tire=True
+        )
