@@ -271,7 +271,8 @@ def simulate_sweep(
         for k, v in enumerate(np.atleast_1d(np.asarray(speeds_kmh, dtype=float))):
             frame = simulate_unilateral(params, road, float(v), fs=fs, duration=duration)
             if output not in frame:
-                msg = f"unknown output {output!r}; the quarter car has {', '.join(frame)}"
+                names = ", ".join(map(str, frame.columns))
+                msg = f"unknown output {output!r}; the quarter car has {names}"
                 raise ModelError(msg)
             out[k] = frame[output].to_numpy()
         return out
