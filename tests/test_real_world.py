@@ -347,3 +347,43 @@ def test_bad_reader_keys_in_the_manifest(tmp_path, keys, problem):
     message = str(info.value)
     assert message.startswith(str(campaign / "campaign.toml")) and "[[runs]] #1" in message
     assert problem in message
+
+
+@pytest.mark.parametrize("fmt", ["nvgate", "uff"])
+def test_speed_unit_is_the_unit_of_a_speed_channel_whose_file_gives_none(tmp_path, fmt):
+    """Was: an NVGate track without Unit, or a UFF channel labelled NONE, named by
+    speed_channel with speed_unit = "km/h" was refused as "not a speed: set speed_unit". Now
+    speed_unit is its unit; a file that gives another unit is still refused."""
+    fs, seconds = 256.0, 6.0
+    t = np.arange(int(fs * seconds)) / fs
+    speed_kmh = 30.0 + 2.0 * t  # as written in the file, km/h
+    acc = np.sin(2 * np.pi * 1.5 * t)
+    if fmt == "nvgate":
+        text = nvgate_text([acc, speed_kmh], fs=fs, units=["m/s²", ""], names=["acc", "v"])
+        path = write_text(tmp_path / "drive.txt", text)
+    else:
+        sets = [
+            uff58_dict(acc, fs=fs, name="acc"),
+            uff58_dict(speed_kmh, fs=fs, unit="NONE", name="v"),
+        ]
+        path = write_uff(tmp_path / "drive.uff", sets)
+    with pytest.raises(FormatError, match="not a speed: set speed_unit"):
+        read_recording(path, ReaderKeys(speed_channel="v"))
+    recording = read_recording(path, ReaderKeys(speed_channel="v", speed_unit="km/h"))
+    speed = recording.speed
+    assert speed is not None and speed.original_unit == "km/h"
+    inside = (t >= 2.0) & (t < 4.0)
+    assert 3.6 * speed.mean(2.0, 4.0) == pytest.approx(speed_kmh[inside].mean(), rel=1e-3)
+    assert recording.channels == ("acc", "v")
+    assert read_recording(path, ReaderKeys(speed_channel="v", speed_unit="m/s")).speed.mean(
+        2.0, 4.0
+    ) == pytest.approx(speed_kmh[inside].mean(), rel=1e-3)
+
+
+def test_a_speed_unit_that_contradicts_the_file_is_refused(tmp_path):
+    t = np.arange(512) / 256.0
+    text = nvgate_text([np.sin(t), 30.0 + t], fs=256.0, units=["m/s²", "km/h"], names=["acc", "v"])
+    path = write_text(tmp_path / "drive.txt", text)
+    with pytest.raises(FormatError, match=r"drive\.txt: speed_unit is 'm/s' but the file gives"):
+        read_recording(path, ReaderKeys(speed_channel="v", speed_unit="m/s"))
+    assert read_recording(path, ReaderKeys(speed_channel="v", speed_unit="km/h")).speed

@@ -42,6 +42,7 @@ from validate.io.reader_keys import reader_keys
 from validate.irregular import find_gaps, oversampling, resample_irregular, step_statistics
 from validate.signal import Signal, Step
 from validate.speed_track import SpeedTrack
+from validate.units import to_si
 
 __all__ = ["CSV_ONLY_KEYS", "Recording", "read", "read_recording"]
 
@@ -345,9 +346,11 @@ def _from_table(
     if keys.speed_channel is not None:
         c = columns[keys.speed_channel]
         original = str(c.meta.get("original_unit") or "")
+        unit, values = c.unit, c.data[rows]
         if fmt != "csv":  # a CSV speed_unit is the column's unit (checked against the header)
             _check_speed_unit(path, keys, c.name, original)
-        speed = derived.speed(path, c.name, c.unit, original, times, c.data[rows])
+            unit, original, values = _declared_speed_unit(keys, unit, original, values)
+        speed = derived.speed(path, c.name, unit, original, times, values)
 
     def window(name: str, data: np.ndarray) -> Signal:
         c = columns[name]
@@ -393,6 +396,19 @@ def _check_speed_unit(path: Path, keys: ReaderKeys, name: str, original: str) ->
         raise FormatError(msg)
 
 
+def _declared_speed_unit(
+    keys: ReaderKeys, unit: str, original: str, values: np.ndarray
+) -> tuple[str, str, np.ndarray]:
+    """The speed channel's (unit, original unit, values): ``speed_unit`` is the unit of a
+    channel whose file gives none (an NVGate track without ``Unit``, a UFF units label
+    ``NONE``, whose SI unit is at most assumed from its data type), its values converted
+    to m/s; a file's own unit is kept (:func:`_check_speed_unit` has checked that it agrees)."""
+    if original or keys.speed_unit is None:
+        return unit, original, values
+    conversion = to_si(keys.speed_unit)
+    return conversion.si, keys.speed_unit, values * conversion.scale
+
+
 def _cut(path: Path, signal: Signal, keys: ReaderKeys) -> Signal:
     """An evenly sampled signal cut to the run's window (the step recorded)."""
     if keys.start is None and keys.end is None:
@@ -419,7 +435,8 @@ def _from_uniform(
         s = _cut(path, by_name[keys.speed_channel], keys)
         original = str(s.meta.get("original_unit") or "")
         _check_speed_unit(path, keys, s.name, original)
-        speed = derived.speed(path, s.name, s.unit, original, s.time, np.asarray(s.data))
+        unit, original, values = _declared_speed_unit(keys, s.unit, original, np.asarray(s.data))
+        speed = derived.speed(path, s.name, unit, original, s.time, values)
     signals = []
     for name in wanted:
         if name != VERTICAL:
