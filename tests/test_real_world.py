@@ -327,7 +327,7 @@ def test_inspect_takes_the_reader_keys_as_flags(tmp_path, capsys):
         ('axes = ["x", "y", "z"]', "axes build the channel 'vertical': set channel = 'vertical'"),
         ('channel = "vertical"\naxes = ["x", "x", "z"]', "axes must name three different"),
         ("resample = -5.0", "resample must be > 0"),
-        ("resample = 1e9", "resample must be within"),
+        ("resample = 1e9", "resample must be > 0 and within"),
         ("max_gap = 0", "max_gap must be > 0"),
         ("start = 5.0\nend = 2.0", "end (2 s) must be after start (5 s)"),
         ('speed_unit = "m/s"', "speed_unit needs speed_channel"),

@@ -15,7 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from validate.campaign._checks import build, fail, number, string
+from validate.campaign._checks import build, fail
 from validate.errors import FormatError
 from validate.io.reader_keys import (
     DEFAULT_MAX_GAP,
@@ -23,6 +23,7 @@ from validate.io.reader_keys import (
     READER_KEYS,
     VERTICAL,
     ReaderKeys,
+    reader_keys,
 )
 
 __all__ = [
@@ -62,12 +63,7 @@ def keys_from_flags(
         if len(names) != 3:
             msg = f"--axes {axes!r}: expected three names X,Y,Z"
             raise FormatError(msg)
-    return ReaderKeys(
-        units=tuple(pairs),
-        axes=names,  # type: ignore[arg-type]
-        max_gap=DEFAULT_MAX_GAP if max_gap is None else max_gap,
-        **keys,
-    )
+    return reader_keys(units=dict(pairs), axes=names, max_gap=max_gap, **keys)
 
 
 def parse_run_keys(path: Path, where: str, entry: dict[str, Any]) -> ReaderKeys:
@@ -79,35 +75,16 @@ def parse_run_keys(path: Path, where: str, entry: dict[str, Any]) -> ReaderKeys:
         Naming the manifest, the run and the key; also when ``axes`` is given and
         ``channel`` is not ``"vertical"``.
     """
-    kwargs: dict[str, Any] = {}
-    for key in ("unit", "time_column", "time_format", "speed_channel", "speed_unit"):
-        if key in entry:
-            kwargs[key] = string(path, where, key, entry[key])
-    for key in ("resample", "max_gap"):
-        if key in entry:
-            kwargs[key] = number(path, where, key, entry[key])
-    for key in ("start", "end"):
-        if key in entry:
-            kwargs[key] = number(path, where, key, entry[key], allow_zero=True)
-    if "units" in entry:
-        units = entry["units"]
-        if not isinstance(units, dict):
-            raise fail(path, where, 'units must be a table, e.g. units = { gFx = "g" }')
-        kwargs["units"] = tuple(
-            (name, string(path, where, f"units.{name}", unit)) for name, unit in units.items()
-        )
-    if "axes" in entry:
-        axes = entry["axes"]
-        if not isinstance(axes, list) or not all(isinstance(a, str) for a in axes):
-            raise fail(path, where, 'axes must be a list of three names, e.g. ["ax", "ay", "az"]')
-        kwargs["axes"] = tuple(axes)
+    if "axes" in entry and entry.get("channel") != VERTICAL:
         channel = entry.get("channel")
-        if channel != VERTICAL:
-            raise fail(
-                path,
-                where,
-                f"axes build the channel {VERTICAL!r}: set channel = {VERTICAL!r}"
-                + (f" (found {channel!r})" if channel is not None else ""),
-            )
-    keys: ReaderKeys = build(path, where, ReaderKeys, kwargs)
+        raise fail(
+            path,
+            where,
+            f"axes build the channel {VERTICAL!r}: set channel = {VERTICAL!r}"
+            + (f" (found {channel!r})" if channel is not None else ""),
+        )
+    if "units" in entry and not isinstance(entry["units"], dict):
+        raise fail(path, where, 'units must be a table, e.g. units = { gFx = "g" }')
+    given = {key: entry[key] for key in (*READER_KEYS, "unit") if key in entry}
+    keys: ReaderKeys = build(path, where, reader_keys, given)
     return keys

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, NoReturn
 
 from validate.errors import FormatError
 from validate.io.timestamps import time_format
@@ -102,8 +102,12 @@ class ReaderKeys:
     def __post_init__(self) -> None:
         if self.time_format is not None:
             time_format(self.time_format)
-        if self.resample is not None and self.resample not in SAMPLE_RATE_HZ:
-            _refuse(f"resample must be within {SAMPLE_RATE_HZ.text()}, found {self.resample:g}")
+        if self.resample is not None and not (
+            self.resample > 0 and self.resample in SAMPLE_RATE_HZ
+        ):
+            _refuse(
+                f"resample must be > 0 and within {SAMPLE_RATE_HZ.text()}, found {self.resample:g}"
+            )
         if not (math.isfinite(self.max_gap) and 0 < self.max_gap <= MAX_DURATION_S):
             _refuse(f"max_gap must be > 0 and at most {MAX_DURATION_S:g} s, found {self.max_gap:g}")
         for key in ("start", "end"):
@@ -156,8 +160,27 @@ NO_KEYS = ReaderKeys()
 """No reader key set: the file is read as it is."""
 
 
-def _refuse(problem: str) -> None:
+def _refuse(problem: str) -> NoReturn:
     raise FormatError(problem)
+
+
+def _number(key: str, value: Any) -> float:
+    """``value`` as a finite float (not a bool; an integer beyond the float range refused)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        _refuse(f"{key} must be a number, found {_short(value)}")
+    try:
+        number = float(value)
+    except OverflowError:  # a Python or TOML integer beyond the float range
+        _refuse(f"{key} must be finite, found an integer beyond the float range")
+    if not math.isfinite(number):
+        _refuse(f"{key} must be finite, found {number!r}")
+    return number
+
+
+def _short(value: Any) -> str:
+    """``repr(value)``, cut to 60 characters for messages."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def reader_keys(**keys: Any) -> ReaderKeys:
@@ -185,23 +208,27 @@ def reader_keys(**keys: Any) -> ReaderKeys:
         if not isinstance(units, Mapping) or not all(
             isinstance(k, str) and isinstance(v, str) for k, v in units.items()
         ):
-            _refuse(f'units must map column names to units, e.g. {{"gFx": "g"}}, found {units!r}')
+            _refuse(
+                f'units must map column names to units, e.g. {{"gFx": "g"}}, found {_short(units)}'
+            )
         kwargs["units"] = tuple(units.items())
     axes = kwargs.pop("axes", None)
     if axes is not None:
         if isinstance(axes, str) or not isinstance(axes, Sequence):
-            _refuse(f'axes must be three channel names, e.g. ["ax", "ay", "az"], found {axes!r}')
+            _refuse(
+                f'axes must be three channel names, e.g. ["ax", "ay", "az"], found {_short(axes)}'
+            )
+        if not all(isinstance(a, str) for a in axes):
+            _refuse(f"axes must be three channel names (strings), found {_short(list(axes))}")
         kwargs["axes"] = tuple(axes)
     for key in ("resample", "max_gap", "start", "end"):
         value = kwargs.get(key)
-        if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
-            _refuse(f"{key} must be a number, found {value!r}")
         if value is not None:
-            kwargs[key] = float(value)
+            kwargs[key] = _number(key, value)
     for key in ("unit", "time_column", "time_format", "speed_channel", "speed_unit"):
         value = kwargs.get(key)
         if value is not None and not isinstance(value, str):
-            _refuse(f"{key} must be a string, found {value!r}")
+            _refuse(f"{key} must be a string, found {_short(value)}")
     if kwargs.get("max_gap") is None:
         kwargs.pop("max_gap", None)
     return ReaderKeys(**kwargs)
