@@ -398,3 +398,40 @@ def _same(a, b) -> bool:
     if isinstance(a, float) and math.isnan(a):
         return isinstance(b, float) and math.isnan(b)
     return a == b
+
+
+def test_one_worker_pool_compares_the_runs_and_propagates(declared, tmp_path, monkeypatch):
+    """Was: the input uncertainty opened a pool of its own while the comparison's was alive
+    (during a fleet, 4 processes on 2 cores, 2 of them idle). Now one pool of `jobs` workers
+    per command does both, in compare() and across the campaigns of a fleet; the
+    results are those of jobs = 1."""
+    import shutil
+
+    import validate.campaign.executors as executors
+    from validate.campaign.compare import prepare
+    from validate.campaign.fleet import compare_fleet
+
+    root, serial = declared
+    other = tmp_path / "other"
+    shutil.copytree(root, other)
+    text = (other / "campaign.toml").read_text(encoding="utf-8")
+    (other / "campaign.toml").write_text(
+        text.replace('name = "synthetic"', 'name = "other"'), encoding="utf-8"
+    )
+    pools: list[int] = []
+    real = executors.ProcessPoolExecutor
+
+    class Counted(real):  # type: ignore[misc, valid-type]
+        def __init__(self, *args, **kwargs):
+            pools.append(kwargs["max_workers"])
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(executors, "ProcessPoolExecutor", Counted)
+    parallel = compare(root, jobs=2)
+    assert pools == [2]
+    assert _same(parallel.input_uncertainty, serial.input_uncertainty)
+    pools.clear()
+    done = dict((k, c) for k, c, _ in compare_fleet([prepare(root), prepare(other)], jobs=2))
+    assert pools == [2] and sorted(done) == [0, 1]
+    for comparison in done.values():
+        assert _same(comparison.input_uncertainty, serial.input_uncertainty)

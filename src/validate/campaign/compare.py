@@ -8,12 +8,14 @@ spirit of ASME V&V 20. The results table has one row per run with the columns of
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime as dt
 import math
 import os
 import tomllib
 from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +26,7 @@ from validate._version import __version__
 from validate.campaign.calibrate_result import CALIBRATED_NAME
 from validate.campaign.compare_run import compare_run
 from validate.campaign.compared_model import model_name
-from validate.campaign.executors import dask_results, pool_results
+from validate.campaign.executors import dask_results, pool_results, worker_pool
 from validate.campaign.input_uncertainty import InputUncertainty, input_uncertainty
 from validate.campaign.manifest import Manifest, load_manifest
 from validate.campaign.results import (
@@ -104,8 +106,12 @@ def compare(
         When a run is not ingested or its raw file changed since (ingest again).
     """
     work = prepare(campaign_dir)
-    results = compare_batches(work.batches(), jobs=jobs, client=client, progress=progress)
-    return work.assemble(results, command=command, jobs=jobs if client is None else 1)
+    local = client is None and jobs > 1
+    with worker_pool(jobs) if local else contextlib.nullcontext() as pool:
+        results = compare_batches(
+            work.batches(), jobs=jobs, client=client, progress=progress, pool=pool
+        )
+        return work.assemble(results, command=command, jobs=jobs if local else 1, pool=pool)
 
 
 Batch = tuple[Manifest, Sequence[RunTask]]
@@ -136,12 +142,18 @@ class CampaignWork:
         return len(self.tasks) * (1 if self.calibrated is None else 2)
 
     def assemble(
-        self, results: Sequence[Sequence[RunComparison]], *, command: str = "", jobs: int = 1
+        self,
+        results: Sequence[Sequence[RunComparison]],
+        *,
+        command: str = "",
+        jobs: int = 1,
+        pool: ProcessPoolExecutor | None = None,
     ) -> CampaignComparison:
         """The campaign comparison from ``results``, the runs of each of :meth:`batches` in
         task order (:func:`compare_batches`); the campaign-level work (speed groups, V&V 20,
         references, the trend, the input uncertainty) is done here, in this process, but for
-        the input uncertainty's simulations, which go to ``jobs`` worker processes."""
+        the input uncertainty's simulations, which go to ``jobs`` worker processes (those of
+        ``pool`` when given: :func:`~validate.campaign.executors.worker_pool`)."""
         manifest = self.manifest
         runs = list(results[0])
         calibrated = None
@@ -151,7 +163,7 @@ class CampaignWork:
                 source=str(path), vehicle=vehicle, table=_table(list(results[1]))
             )
         by_speed = _speed_groups(runs)
-        inputs = input_uncertainty(manifest, runs, by_speed, jobs=jobs)
+        inputs = input_uncertainty(manifest, runs, by_speed, jobs=jobs, pool=pool)
         return CampaignComparison(
             name=manifest.name,
             title=manifest.title,
@@ -313,6 +325,7 @@ def iter_compare(
     jobs: int = 1,
     client: Any = None,
     then: Sequence[AfterRun | None] | None = None,
+    pool: ProcessPoolExecutor | None = None,
 ) -> Iterator[tuple[int, int, RunComparison, Any]]:
     """``(batch index, task index, run comparison, extra)`` for every run of every batch, as
     each comparison completes.
@@ -328,7 +341,8 @@ def iter_compare(
     each of that batch's tasks only) or None; it is called in the local worker processes on
     each comparison of its batch, and its value is ``extra``. ``extra`` is None for a batch
     without one, and where the runs are compared in this process or on a cluster (the caller
-    does that work itself).
+    does that work itself). ``pool``: the caller's ``jobs`` local workers
+    (:func:`~validate.campaign.executors.worker_pool`; else a pool for this call).
 
     Raises
     ------
@@ -354,7 +368,7 @@ def iter_compare(
         for i, result in dask_results(client, _compare_one, calls, names=names):
             yield (*where[i], result, None)
     elif then is None or not any(then):
-        for i, result in pool_results(_compare_one, calls, jobs=jobs):
+        for i, result in pool_results(_compare_one, calls, jobs=jobs, pool=pool):
             yield (*where[i], result, None)
     else:
         after = [then[b] for b, _ in where]
@@ -362,7 +376,7 @@ def iter_compare(
             (_compare_one, *call) if f is None else (_compare_then, f, where[i][1], *call)
             for i, (f, call) in enumerate(zip(after, calls, strict=True))
         ]
-        for i, done in pool_results(_call, calls, jobs=jobs):
+        for i, done in pool_results(_call, calls, jobs=jobs, pool=pool):
             result, extra = done if after[i] is not None else (done, None)
             yield (*where[i], result, extra)
 
@@ -373,11 +387,12 @@ def compare_batches(
     jobs: int = 1,
     client: Any = None,
     progress: Callable[[str], None] | None = None,
+    pool: ProcessPoolExecutor | None = None,
 ) -> list[list[RunComparison]]:
     """:func:`iter_compare` collected: for each batch its runs' comparisons in task order;
     ``progress`` is called with the run id as each comparison completes."""
     done: list[list[RunComparison | None]] = [[None] * len(tasks) for _, tasks in batches]
-    for b, t, result, _ in iter_compare(batches, jobs=jobs, client=client):
+    for b, t, result, _ in iter_compare(batches, jobs=jobs, client=client, pool=pool):
         done[b][t] = result
         if progress is not None:
             progress(result.run_id)

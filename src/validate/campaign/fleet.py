@@ -10,11 +10,14 @@ its own runs are done: the caller writes that report and drops it while the work
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 from validate.campaign.compare import AfterRun, CampaignWork, iter_compare
+from validate.campaign.executors import worker_pool
 from validate.campaign.ingest import _check_raw_file  # the one raw-file check ingest makes
 from validate.campaign.manifest import Manifest, load_manifest
 from validate.campaign.results import CampaignComparison, RunComparison
@@ -113,13 +116,30 @@ def compare_fleet(
         task order); None for each where ``then`` did not run (no ``then``, ``jobs=1``, a
         cluster).
     """
+    local = client is None and jobs > 1
+    with worker_pool(jobs) if local else contextlib.nullcontext() as pool:
+        yield from _fleet(works, jobs, client, progress, command, then, pool)
+
+
+def _fleet(
+    works: Sequence[CampaignWork],
+    jobs: int,
+    client: Any,
+    progress: Callable[[str], None] | None,
+    command: str,
+    then: Sequence[AfterRun | None] | None,
+    pool: ProcessPoolExecutor | None,
+) -> Iterator[tuple[int, CampaignComparison, tuple[Any, ...]]]:
+    """:func:`compare_fleet` with its one pool of local workers (None: in this process or on
+    a cluster), which compares the runs and then every campaign's input uncertainty."""
     batches = [batch for work in works for batch in work.batches()]
     owner = [k for k, work in enumerate(works) for _ in work.batches()]
     first = [owner.index(k) for k in range(len(works))]
     results: list[list[RunComparison | None]] = [[None] * len(tasks) for _, tasks in batches]
     extras: list[list[Any]] = [[None] * len(tasks) for _, tasks in batches]
     remaining = [work.comparisons for work in works]  # >= 1: a manifest has runs
-    for b, t, result, extra in iter_compare(batches, jobs=jobs, client=client, then=then):
+    compared = iter_compare(batches, jobs=jobs, client=client, then=then, pool=pool)
+    for b, t, result, extra in compared:
         results[b][t] = result
         extras[b][t] = extra
         if progress is not None:
@@ -133,6 +153,6 @@ def compare_fleet(
             for i in mine:
                 results[i], extras[i] = [], []  # the comparison holds them; drop them with it
             comparison = works[k].assemble(
-                runs, command=command, jobs=jobs if client is None else 1
+                runs, command=command, jobs=jobs if client is None else 1, pool=pool
             )
             yield k, comparison, own

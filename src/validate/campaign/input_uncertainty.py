@@ -503,6 +503,7 @@ def input_uncertainty(
     *,
     seed: int = SEED,
     jobs: int = 1,
+    pool: ProcessPoolExecutor | None = None,
 ) -> InputUncertainty | None:
     """Propagate the campaign's input uncertainty to every compared run's simulated peak and
     every speed group's S, by sensitivities and by sampling
@@ -520,6 +521,9 @@ def input_uncertainty(
     jobs : int
         Worker processes for the model's evaluations (one pool for all of them:
         :func:`peak_model`); the same results.
+    pool : ProcessPoolExecutor, optional
+        The caller's pool of ``jobs`` workers (:func:`~validate.campaign.executors.
+        worker_pool`), used instead of a pool of its own.
 
     Returns
     -------
@@ -537,8 +541,9 @@ def input_uncertainty(
         for run_id in members:
             weights[index[run_id], g] = 1.0 / len(members)
     names = [c.run_id for c in cases] + [f"S at {speed:g} km/h" for speed in groups]
-    with worker_pool(jobs) if jobs > 1 else contextlib.nullcontext() as pool:
-        runs_model = peak_model(manifest, cases, inputs, jobs=jobs, pool=pool)
+    own = pool is None and jobs > 1
+    with worker_pool(jobs) if own else contextlib.nullcontext(pool) as workers:
+        runs_model = peak_model(manifest, cases, inputs, jobs=jobs, pool=workers)
 
         def model(x: np.ndarray) -> np.ndarray:
             y = runs_model(x)
