@@ -188,3 +188,43 @@ def test_layout_api():
     steps = np.hypot(*np.diff(pos, axis=0).T)
     assert steps.min() > 20  # two 1-character boxes' half diagonals + 6 pt
     assert np.hypot(*(pos[3] - pos[0])) > 2 * steps.max()  # a path is drawn stretched out
+
+
+def _turn_one_direction_at_a_time(pos, half, leaf, anchor, bonds):
+    """The leaf turn as first written: each 5° direction placed and tested in turn with
+    ``_leaf_is_clear`` (the oracle of the vectorised ``_turn_leaf``)."""
+    import math
+
+    from validate.report.bondgraph_layout import _leaf_is_clear, _reach
+
+    start = pos[leaf].copy()
+    heading = math.atan2(*(start - pos[anchor])[::-1])
+    for step in range(1, 37):
+        for sign in (1.0, -1.0):
+            angle = heading + sign * math.radians(5.0 * step)
+            u = np.array([math.cos(angle), math.sin(angle)])
+            pos[leaf] = pos[anchor] + _reach(half, anchor, leaf, u) * u
+            if _leaf_is_clear(pos, half, leaf, anchor, bonds):
+                return True
+    pos[leaf] = start
+    return False
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_a_leaf_turns_where_testing_each_direction_in_turn_puts_it(seed):
+    """The 72 directions tested at once give the position, to the bit, that testing them one
+    by one gives (crowded random layouts: some leaves find no clear direction)."""
+    from validate.report.bondgraph_layout import _turn_leaf
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(4, 30))
+    pos = rng.uniform(0, 40 + 10 * n, (n, 2))
+    half = rng.uniform(4, 20, (n, 2))
+    bonds = np.array([(int(rng.integers(0, i)), i) for i in range(1, n)], dtype=int)
+    leaf = n - 1
+    anchor = int(bonds[-1, 0])
+    mine, theirs = pos.copy(), pos.copy()
+    assert _turn_leaf(mine, half, leaf, anchor, bonds) == _turn_one_direction_at_a_time(
+        theirs, half, leaf, anchor, bonds
+    )
+    assert np.array_equal(mine, theirs)

@@ -446,19 +446,35 @@ def _leaf_is_clear(
 def _turn_leaf(
     pos: np.ndarray, half: np.ndarray, leaf: int, anchor: int, bonds: np.ndarray
 ) -> bool:
-    """Turn ``leaf`` about its anchor to the nearest clear direction (5° steps), in place;
-    False (and unmoved) when no direction is clear."""
-    start = pos[leaf].copy()
-    heading = math.atan2(*(start - pos[anchor])[::-1])
-    for step in range(1, 37):
-        for sign in (1.0, -1.0):
-            angle = heading + sign * math.radians(5.0 * step)
-            u = np.array([math.cos(angle), math.sin(angle)])
-            pos[leaf] = pos[anchor] + _reach(half, anchor, leaf, u) * u
-            if _leaf_is_clear(pos, half, leaf, anchor, bonds):
-                return True
-    pos[leaf] = start
-    return False
+    """Turn ``leaf`` about its anchor to the nearest clear direction (5° steps, each turn
+    first anticlockwise, then clockwise), in place; False (and unmoved) when no direction is
+    clear. The 72 directions are tested at once, each as :func:`_leaf_is_clear` tests one."""
+    start = pos[anchor]
+    heading = math.atan2(*(pos[leaf] - start)[::-1])
+    angles = [
+        heading + sign * math.radians(5.0 * step) for step in range(1, 37) for sign in (1, -1)
+    ]
+    u = np.array([[math.cos(a), math.sin(a)] for a in angles])
+    reach = clearance(half[anchor], u) + clearance(half[leaf], u) + _BOND + 2 * BOND_CLEAR
+    at = start + reach[:, None] * u  # (72, 2) candidate centres of the leaf
+    others = np.ones(len(pos), dtype=bool)
+    others[[leaf]] = False
+    over = np.abs(pos[others][None, :, :] - at[:, None, :]) < (
+        half[others] + half[leaf] + 2 * _MARGIN
+    )
+    clear = ~over.all(axis=2).any(axis=1)
+    foreign = (bonds[:, 0] != leaf) & (bonds[:, 1] != leaf)
+    boxes = np.broadcast_to(half[leaf] + _BOND_MARGIN, at.shape)
+    clear &= ~_hits(pos[bonds[foreign, 0]], pos[bonds[foreign, 1]], at, boxes).any(axis=0)
+    ends = np.broadcast_to(start, at.shape)
+    own = _hits(ends, at, pos, half + _BOND_MARGIN)  # (72, nodes): the leaf's bond
+    own[:, [leaf, anchor]] = False
+    clear &= ~own.any(axis=1)
+    first = np.flatnonzero(clear)
+    if not first.size:
+        return False
+    pos[leaf] = at[first[0]]
+    return True
 
 
 def _separate(
@@ -479,6 +495,9 @@ def _separate(
     members = [
         [i, *(j for j in range(n) if anchor[j] == i)] if anchor[i] < 0 else [i] for i in range(n)
     ]
+    is_leaf = np.array(anchor) >= 0
+    leaves = np.flatnonzero(is_leaf)
+    anchors = np.array(anchor, dtype=int)[leaves]
     for _ in range(_ROUNDS):
         over = _box_overlaps(pos, half, 2 * _MARGIN)
         both = (over[..., 0] > 0) & (over[..., 1] > 0)
@@ -487,10 +506,10 @@ def _separate(
         if not both.any() and not crossed.any():
             return
         turned = set()
-        for leaf in range(n):
-            trouble = both[leaf].any() or crossed[:, leaf].any()
-            if trouble and anchor[leaf] >= 0 and _turn_leaf(pos, half, leaf, anchor[leaf], edges):
-                turned.add(leaf)
+        trouble = both.any(axis=1) | crossed.any(axis=0)
+        for leaf in np.flatnonzero(trouble & is_leaf):
+            if _turn_leaf(pos, half, int(leaf), anchor[leaf], edges):
+                turned.add(int(leaf))
         if turned:
             continue
         push = np.zeros_like(pos)
@@ -520,11 +539,11 @@ def _separate(
         for i in range(n):
             move[members[i]] += push[i]
         pos += move
-        for leaf in range(n):  # back to a leaf's bond length: a push turns the leaf
-            if anchor[leaf] >= 0:
-                d = pos[leaf] - pos[anchor[leaf]]
-                u = d / max(float(np.hypot(*d)), 1e-9)
-                pos[leaf] = pos[anchor[leaf]] + _reach(half, anchor[leaf], leaf, u) * u
+        # back to a leaf's bond length: a push turns the leaf (an anchor is no leaf)
+        d = pos[leaves] - pos[anchors]
+        u = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)[:, None]
+        reach = clearance(half[anchors], u) + clearance(half[leaves], u) + _BOND + 2 * BOND_CLEAR
+        pos[leaves] = pos[anchors] + reach[:, None] * u
 
 
 def _chains(
