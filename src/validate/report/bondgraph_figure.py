@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 from markupsafe import Markup
+from matplotlib.collections import LineCollection
 
 from validate.report.bondgraph_layout import (
     BOND_CLEAR,
@@ -70,6 +71,8 @@ def bond_graph_figure(graph: Any, key: str) -> Markup:
         ax = fig.add_subplot()
         ax.set_axis_off()
         ax.set_aspect("equal")
+        lines: list[tuple[np.ndarray, np.ndarray]] = []  # bonds and their half-arrows
+        strokes: list[tuple[np.ndarray, np.ndarray]] = []
         for bond, (t, h) in zip(bonds, place.bonds, strict=True):
             p, q = pos[t], pos[h]
             d = q - p
@@ -81,13 +84,14 @@ def bond_graph_figure(graph: Any, key: str) -> Markup:
             z = q - u * (float(clearance(half[h], u)) + BOND_CLEAR)
             if float((z - a) @ u) <= 0:  # boxes overlap along the bond: keep a stub
                 a, z = p + 0.5 * d - u * _BARB, p + 0.5 * d + u * _BARB
-            ax.plot(*zip(a, z, strict=True), color=COLORS["measured"], lw=1.0)
             normal = np.array([-u[1], u[0]])
             tip = z - u * _BARB + normal * _BARB * 0.8  # half-arrow on one side, at the head
-            ax.plot(*zip(z, tip, strict=True), color=COLORS["measured"], lw=1.0)
+            lines += [(a, z), (z, tip)]
             stroke_end = a if graph.causality.stroke_at(bond) == bond.tail else z
-            s1, s2 = stroke_end + normal * _STROKE, stroke_end - normal * _STROKE
-            ax.plot(*zip(s1, s2, strict=True), color=COLORS["quarter"], lw=1.6)
+            strokes.append((stroke_end + normal * _STROKE, stroke_end - normal * _STROKE))
+        for segments, color, width in ((lines, "measured", 1.0), (strokes, "quarter", 1.6)):
+            if segments:
+                ax.add_collection(LineCollection(segments, colors=COLORS[color], linewidths=width))
         for text, junction, (x, y) in zip(place.labels, place.junction, pos, strict=True):
             ax.text(
                 x,
