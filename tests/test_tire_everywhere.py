@@ -151,3 +151,66 @@ def test_a_sweep_with_the_unilateral_tire_is_one_simulation_per_speed():
         simulate_sweep(
             params, bump, speeds, fs=FS, duration=1.5, output="pitch", unilateral_tire=True
         )
+
+
+def test_every_built_in_bond_graph_has_its_tires_checked():
+    """A built-in model's tire contact is checked, one tire or four: its outputs tire_force
+    or tire_force_<corner> are the efforts of its tire C elements (was: the full car names
+    them tire_force_fl ... tire_force_rr, and its contact was never checked)."""
+    from validate.bondgraph import BUILTIN_MODELS, builtin_bond_graph
+    from validate.campaign.compared_model import _tires
+
+    found = {name: _tires(builtin_bond_graph(name)) for name in BUILTIN_MODELS}
+    assert {name: len(t) for name, t in found.items()} == {
+        "quarter-car": 1,
+        "quarter-car-unilateral": 1,
+        "full-car": 4,
+    }
+    assert all(element.kind == "C" for tires in found.values() for _, element in tires)
+    assert [e.unilateral for _, e in found["quarter-car-unilateral"]] == [True]
+
+
+def _graph_campaign(root: Path, runs: list[dict], model: str) -> Path:
+    write_campaign(root, runs, extra=model + "\n[acceptance]\npeak_error_max = 0.5\n")
+    text = (root / "campaign.toml").read_text(encoding="utf-8")
+    head, tail = text.split("[vehicle]", 1)
+    text = head + "[vehicle]\nwheelbase = 2.85\n" + tail[tail.index("\n[road]") :]
+    (root / "campaign.toml").write_text(text, encoding="utf-8")
+    ingest(root)
+    return root
+
+
+def test_the_full_car_graph_leaving_the_road_is_outside_validity(tmp_path):
+    """builtin:full-car over the 5 cm bump: its linear tires would leave the road inside the
+    compared window, so the run is outside_validity (was: pass, 'tire contact not checked')."""
+    record = model_record(30.0, bump_time=1.6, duration=4.0, rng=np.random.default_rng(4))
+    model = '\n[model]\nbond_graph = "builtin:full-car"\noutput = "sensor_acceleration"\n'
+    root = _graph_campaign(tmp_path / "c", [{"id": "v30", "nominal": 30, "data": record}], model)
+    (run,) = compare(root).runs
+    assert run.verdict == "outside_validity"
+    assert not any("tire contact not checked" in w for w in run.warnings)
+    lift = run.compared.extras.lift_off
+    assert lift.lifted and len(lift.corners) == 4 and lift.corner in {"fl", "fr", "rl", "rr"}
+    assert 3000.0 < lift.static_load < 5000.0  # a corner's weight, the graph's equilibrium
+
+
+def test_a_unilateral_tire_graph_with_repeated_runs_is_compared(tmp_path):
+    """builtin:quarter-car-unilateral, two runs at one speed: the V&V 20 check's u_num comes
+    from the graph itself (was: exit 2, the quarter car's unilateral_tire option passed to a
+    graph)."""
+    rng = np.random.default_rng(6)
+    runs = [
+        {
+            "id": f"v30{k}",
+            "nominal": 30,
+            "data": model_record(30.0, bump_time=1.6, duration=4.0, rng=rng),
+        }
+        for k in "ab"
+    ]
+    model = '\n[model]\nbond_graph = "builtin:quarter-car-unilateral"\n'
+    root = _graph_campaign(tmp_path / "c", runs, model)
+    comparison = compare(root)
+    assert {r.compared.extras.tire for r in comparison.runs} == {"unilateral"}
+    assert {r.verdict for r in comparison.runs} <= {"pass", "fail"}
+    (group,) = comparison.groups
+    assert 0.0 <= group.uncertainty.u_num < 0.05

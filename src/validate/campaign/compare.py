@@ -544,7 +544,11 @@ def _numerical_uncertainty(manifest: Manifest, run: RunComparison) -> float:
     """|peak at fs - peak at 2 fs| of the conditioned simulation with the run's tire: the
     discretisation's share (the solution is exact for the held input; what remains is the
     output sampling)."""
-    unilateral = run.compared is not None and run.compared.extras.tire == "unilateral"
+    unilateral = (  # the quarter car's unilateral tire; a bond graph models its own contact
+        manifest.model.graph is None
+        and run.compared is not None
+        and run.compared.extras.tire == "unilateral"
+    )
     coarse, fine = (
         _model_peak(manifest, run.speed_used_kmh, fs, unilateral_tire=unilateral)
         for fs in (run.raw.fs, 2 * run.raw.fs)

@@ -40,7 +40,9 @@ __all__ = [
 ]
 
 TIRE_OUTPUT = "tire_force"
-"""The output of a bond graph its tire contact is checked on (the effort of one C element)."""
+"""The output of a bond graph its tire contact is checked on (the effort of one C element);
+a graph with several tires declares one per tire, ``tire_force_<corner>`` (the full car's
+``tire_force_fl`` … ``tire_force_rr``)."""
 
 
 def quarter_car(manifest: Manifest) -> QuarterCarParams:
@@ -84,9 +86,17 @@ def with_values(model: Any, values: Mapping[str, float]) -> Any:
     return model.with_parameters(values)
 
 
-def _tire_element(graph: Any) -> Any | None:
-    """The C element whose effort the graph's ``tire_force`` output is, or None."""
-    return graph.effort_element(TIRE_OUTPUT)
+def _tires(graph: Any) -> list[tuple[str, Any]]:
+    """(output, C element) of each tire of ``graph``: its outputs ``tire_force`` and
+    ``tire_force_<corner>`` that are exactly the effort of one C element."""
+    names = [o.name for o in graph.spec.outputs]
+    tires = []
+    for name in names:
+        if name == TIRE_OUTPUT or name.startswith(TIRE_OUTPUT + "_"):
+            element = graph.effort_element(name)
+            if element is not None:
+                tires.append((name, element))
+    return tires
 
 
 def model_name(manifest: Manifest) -> str:
@@ -101,28 +111,41 @@ def model_tire(manifest: Manifest, frame: Any) -> str:
     graph = manifest.model.graph
     if graph is None:
         return "unilateral" if frame.attrs.get("unilateral_tire") else "linear"
-    tire = _tire_element(graph)
-    return "unilateral" if tire is not None and tire.unilateral else "linear"
+    tires = _tires(graph)
+    return "unilateral" if tires and all(e.unilateral for _, e in tires) else "linear"
 
 
 def lift_off(manifest: Manifest, frame: Any, warnings: list[str] | None = None) -> LiftOff:
     """Where the compared model's tire would leave the road in ``frame``.
 
-    For a bond graph without a checkable ``tire_force`` output the result is empty and, when
-    ``warnings`` is given, a warning says the contact was not checked.
+    A bond graph's tires are its outputs ``tire_force`` or ``tire_force_<corner>``
+    (:data:`TIRE_OUTPUT`); with several, the result is the worst tire's (the least margin to
+    lift-off) with every tire in ``corners``, as the full car's. For a bond graph without a
+    checkable tire output the result is empty and, when ``warnings`` is given, a warning says
+    the contact was not checked.
     """
     graph = manifest.model.graph
     if graph is None:
         return tire_lift_off(frame, quarter_car(manifest))
-    tire = _tire_element(graph)
-    if tire is None or TIRE_OUTPUT not in frame:
+    tires = [(name, e) for name, e in _tires(graph) if name in frame]
+    if not tires:
         if warnings is not None:
             warnings.append(
                 f"tire contact not checked: the bond graph {graph.name!r} declares no output "
-                f'{TIRE_OUTPUT} = "effort:C..." of its tire'
+                f'{TIRE_OUTPUT} = "effort:C..." (or {TIRE_OUTPUT}_<corner>) of its tire'
             )
         return LiftOff(intervals=(), peak_force=0.0, time_of_peak=0.0, static_load=0.0)
-    return tire_lift_off_at(frame, _static_load(graph, tire.name), TIRE_OUTPUT)
+    each = [
+        replace(
+            tire_lift_off_at(frame, _static_load(graph, e.name), name),
+            corner=name.removeprefix(TIRE_OUTPUT).lstrip("_"),
+        )
+        for name, e in tires
+    ]
+    if len(each) == 1:
+        return each[0]
+    worst = min(each, key=lambda r: r.margin)
+    return replace(worst, corners=tuple(each))
 
 
 @functools.lru_cache(maxsize=16)

@@ -20,6 +20,7 @@ so a report written anywhere inside any campaign is checked, not only the one re
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import tomllib
 from collections.abc import Callable, Iterable
@@ -46,26 +47,92 @@ PROTECTED_DIRS = ("raw", ".validate")
 _MANIFEST = "campaign.toml"
 
 
-def _campaign_roots(path: Path, extra: Iterable[Path] = ()) -> list[Path]:
-    """Resolved campaign folders holding ``path`` (walking up), plus ``extra``."""
-    roots = [Path(p).resolve() for p in extra]
+@dataclasses.dataclass(frozen=True)
+class _Campaign:
+    """A campaign folder found near an output: its manifests and the files they name."""
+
+    root: Path
+    files: frozenset[Path]
+    """The manifests and every file they name (resolved)."""
+    broken: Path | None
+    """Its ``campaign.toml`` when that does not parse (what it names is then unknown)."""
+
+
+def _declares_runs(path: Path) -> bool:
+    """Whether the TOML file ``path`` parses and holds ``[[runs]]`` (a campaign manifest)."""
+    try:
+        doc = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
+        return False
+    runs = doc.get("runs")
+    return isinstance(runs, list) and any(isinstance(r, dict) for r in runs)
+
+
+def _manifests(folder: Path) -> list[Path]:
+    """The manifests in ``folder``: ``campaign.toml``, and any other ``*.toml`` there that
+    declares ``[[runs]]`` (a manifest may have any name)."""
+    found = []
+    with contextlib.suppress(OSError):
+        if (folder / _MANIFEST).is_file():
+            found.append(folder / _MANIFEST)
+        for path in sorted(folder.glob("*.toml")):
+            if path.name != _MANIFEST and path.is_file() and _declares_runs(path):
+                found.append(path)
+    return found
+
+
+def _is_campaign(folder: Path) -> bool:
+    """A folder with a manifest, or with a store (``.validate/``, made by an ingest)."""
+    with contextlib.suppress(OSError):
+        if (folder / ".validate").is_dir():
+            return True
+    return bool(_manifests(folder))
+
+
+def _campaigns(path: Path, extra: Iterable[Path] = ()) -> list[_Campaign]:
+    """The campaigns holding ``path`` (walking up), plus ``extra`` (campaign folders or
+    manifest files)."""
+    given: dict[Path, list[Path]] = {}
+    for item in extra:
+        resolved = Path(item).resolve()
+        if resolved.is_file():  # a manifest given by its file
+            given.setdefault(resolved.parent, []).append(resolved)
+        else:
+            given.setdefault(resolved, [])
     for parent in (path, *path.parents):
-        with contextlib.suppress(OSError):
-            if (parent / _MANIFEST).is_file() and parent not in roots:
-                roots.append(parent)
-    return roots
+        if parent not in given and _is_campaign(parent):
+            given[parent] = []
+    return [_campaign(root, named) for root, named in given.items()]
+
+
+def _campaign(root: Path, named: list[Path]) -> _Campaign:
+    manifests = list(dict.fromkeys([*_manifests(root), *named]))
+    files: set[Path] = set()
+    broken = None
+    for manifest in manifests:
+        found = _named_files(root, manifest)
+        if found is None:
+            files.add(manifest.resolve())
+            if manifest.name == _MANIFEST or manifest in named:
+                broken = manifest
+        else:
+            files |= found
+    return _Campaign(root=root, files=frozenset(files), broken=broken)
 
 
 def protected_files(root: Path) -> set[Path]:
-    """The resolved files of the campaign at ``root`` that no output may replace: the
-    manifest, every ``[[runs]] file`` and a ``[road] file``. A manifest that cannot be parsed
-    protects itself only (its raw folder and store are protected as folders anyway)."""
-    manifest = root / _MANIFEST
-    files = {manifest.resolve()}
+    """The resolved files of the campaign at ``root`` that no output may replace: its
+    manifests (:func:`_manifests`), every ``[[runs]] file`` and ``[road] file`` they name."""
+    return set(_campaign(root.resolve(), []).files)
+
+
+def _named_files(root: Path, manifest: Path) -> set[Path] | None:
+    """``manifest`` and the files it names (resolved); None when it does not parse."""
     try:
         doc = tomllib.loads(manifest.read_bytes().decode("utf-8-sig"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
-        return files
+        return None
+    files = {manifest.resolve()}
     named: list[object] = []
     runs = doc.get("runs")
     if isinstance(runs, list):
@@ -84,13 +151,15 @@ def _inside(path: Path, folder: Path) -> bool:
     return path == folder or folder in path.parents
 
 
-def _guard(roots: Iterable[Path], what: str) -> Callable[[Path], None]:
-    """A check that refuses a target inside a campaign's protected folders or equal to one of
-    its protected files; each manifest is read once, however many targets are checked."""
-    protected = [(root, protected_files(root)) for root in roots]
+def _guard(campaigns: Iterable[_Campaign], what: str) -> Callable[[Path], None]:
+    """A check that refuses a target inside a campaign's protected folders, equal to one of
+    its protected files, or anywhere inside a campaign whose ``campaign.toml`` does not parse;
+    each manifest is read once, however many targets are checked."""
+    found = list(campaigns)
 
     def check(target: Path) -> None:
-        for root, files in protected:
+        for campaign in found:
+            root = campaign.root
             for name in PROTECTED_DIRS:
                 if _inside(target, root / name):
                     msg = (
@@ -98,8 +167,15 @@ def _guard(roots: Iterable[Path], what: str) -> Callable[[Path], None]:
                         f"{'raw files' if name == 'raw' else 'store'}); give a folder outside it"
                     )
                     raise OutputError(msg)
-            if target in files:
+            if target in campaign.files:
                 msg = f"{target}: {what} would replace a file of the campaign {root}; refused"
+                raise OutputError(msg)
+            if campaign.broken is not None and _inside(target, root):
+                msg = (
+                    f"{target}: {what} would be written inside the campaign {root}, whose "
+                    f"{campaign.broken.name} does not parse, so the files it names are not "
+                    "known; mend it or write outside the campaign"
+                )
                 raise OutputError(msg)
 
     return check
@@ -164,11 +240,11 @@ def check_report_dir(
     if resolved.exists() and not resolved.is_dir():
         msg = f"{out}: {what} exists and is not a folder"
         raise OutputError(msg)
-    roots = _campaign_roots(resolved, campaigns)
-    check = _guard(roots, what)
+    found = _campaigns(resolved, campaigns)
+    check = _guard(found, what)
     check(resolved)
-    for root in roots:
-        if resolved == root:
+    for campaign in found:
+        if resolved == campaign.root:
             msg = f"{out}: {what} is the campaign folder itself; give a folder of its own"
             raise OutputError(msg)
     if resolved.is_dir():
@@ -213,14 +289,31 @@ def prepare_report_dir(
     return resolved
 
 
-def check_output_file(path: str | os.PathLike[str], *, campaigns: Iterable[Path] = ()) -> Path:
+def check_output_file(
+    path: str | os.PathLike[str],
+    *,
+    campaigns: Iterable[Path] = (),
+    own: Callable[[Path], bool] | None = None,
+) -> Path:
     """Check that one output file may be written at ``path`` and return it resolved.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to write.
+    campaigns : iterable of paths
+        Campaign folders (or manifest files) to protect besides those found above ``path``.
+    own : callable, optional
+        Whether an existing file at ``path`` is one that this output wrote (its docstring
+        says what such a file holds): only such a file is replaced.
 
     Raises
     ------
     OutputError
         When ``path`` is a symlink or a folder, lies under a file or in a missing folder, is a
-        campaign's manifest or a file it names, or lies inside ``raw/`` or ``.validate/``.
+        campaign's manifest or a file it names, lies inside ``raw/`` or ``.validate/`` or
+        inside a campaign whose ``campaign.toml`` does not parse, or exists and ``own`` says
+        it is not such an output.
     """
     path = Path(path)
     what = "the output file"
@@ -232,7 +325,13 @@ def check_output_file(path: str | os.PathLike[str], *, campaigns: Iterable[Path]
     if not resolved.parent.is_dir():
         msg = f"{path}: the folder {resolved.parent} does not exist"
         raise OutputError(msg)
-    _guard(_campaign_roots(resolved.parent, campaigns), what)(resolved)
+    _guard(_campaigns(resolved.parent, campaigns), what)(resolved)
+    if resolved.exists() and own is not None and not own(resolved):
+        msg = (
+            f"{path}: exists and was not written by validate ({own.__doc__ or 'another file'}"
+            "); remove it or give another name"
+        )
+        raise OutputError(msg)
     return resolved
 
 
