@@ -428,3 +428,25 @@ def test_start_residual_is_the_reports_comparison_with_a_resampling_chain(tmp_pa
     cost = sum(0.5 * float(np.sum((r.measured.data - r.simulated.data) ** 2)) for r in runs)
     result = calibrate(root, max_nfev=2)
     assert result.cost_before == pytest.approx(cost, rel=1e-6)
+
+
+def test_a_new_calibration_keeps_the_one_it_replaces(campaign, two_param):
+    """calibrate --write replaces calibrated.toml (a manifest may depend on it, with
+    [uncertainty] from = "calibrated"), so the one it replaces is kept beside it; a file of
+    that name that validate did not write is never replaced."""
+    from validate.errors import OutputError
+
+    result, _ = two_param
+    path = write_calibrated_toml(result, campaign)
+    with path.open("a", encoding="utf-8") as fh:
+        fh.write("# a reviewer's note\n")
+    first = path.read_bytes()
+    write_calibrated_toml(result, campaign)
+    previous = campaign / "calibrated.previous.toml"
+    assert previous.read_bytes() == first
+    assert b"reviewer" not in path.read_bytes()
+    path.write_text("[vehicle]\nsprung_mass = 300.0\n")  # written by hand
+    with pytest.raises(OutputError, match="was not written by validate"):
+        write_calibrated_toml(result, campaign)
+    assert path.read_text() == "[vehicle]\nsprung_mass = 300.0\n"
+    assert previous.read_bytes() == first

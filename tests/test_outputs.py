@@ -204,3 +204,143 @@ def test_nothing_outside_the_campaign_and_out_changes(tmp_path, record, capsys):
     touched = changed(before, snapshot(world))
     assert touched, "the session wrote nothing?"
     assert {t for t in touched if not t.startswith(allowed)} == set()
+
+
+def _moved_run(root: Path, manifest: str = "campaign.toml") -> Path:
+    """The campaign's raw file moved to data/run.csv (a run file may lie anywhere inside the
+    campaign, and a CSV is what `simulate --out` could replace)."""
+    (root / "data").mkdir()
+    moved = root / "data" / "run.csv"
+    (root / "raw" / "v30.txt").rename(moved)
+    text = (root / manifest).read_text().replace("raw/v30.txt", "data/run.csv")
+    (root / manifest).write_text(text)
+    return moved
+
+
+def test_nothing_is_written_inside_a_campaign_whose_manifest_does_not_parse(root, capsys):
+    """Was: a typo in campaign.toml left its run files unprotected, and `simulate --out`
+    replaced one. Now nothing is written inside such a campaign."""
+    moved = _moved_run(root)
+    before = moved.read_bytes()
+    with (root / "campaign.toml").open("a") as fh:
+        fh.write("oops = \n")
+    for out in (moved, root / "data" / "new.csv", root / "sim.csv"):
+        assert main(["simulate", "--speed", "30", "--out", str(out)]) == 2
+        _one_line_error(capsys, "campaign.toml does not parse")
+    assert moved.read_bytes() == before and not (root / "sim.csv").exists()
+    with pytest.raises(OutputError, match="does not parse"):
+        check_report_dir(root / "reports" / "r")
+
+
+def test_a_manifest_of_any_name_protects_its_campaign(root, capsys):
+    """Was: with the manifest named setup.toml, raw/ and the files it names were not found
+    by the walk up (it looked for campaign.toml only), and `simulate --out` replaced a raw
+    file; `report setup.toml --out raw/x` wrote into raw/."""
+    (root / "campaign.toml").rename(root / "setup.toml")
+    assert main(["simulate", "--speed", "30", "--out", str(root / "raw" / "x.csv")]) == 2
+    _one_line_error(capsys, "inside")
+    assert not (root / "raw" / "x.csv").exists()
+    assert (
+        main(["report", "--quiet", "--out", str(root / "raw" / "rep"), str(root / "setup.toml")])
+        == 2
+    )
+    _one_line_error(capsys, "raw files")
+    assert not (root / "raw" / "rep").exists()
+    moved = _moved_run(root, "setup.toml")
+    before = moved.read_bytes()
+    assert main(["simulate", "--speed", "30", "--out", str(moved)]) == 2
+    _one_line_error(capsys, "replace a file of the campaign")
+    assert moved.read_bytes() == before
+
+
+def test_an_output_replaces_only_an_output_of_its_kind(tmp_path, capsys):
+    """Outside every campaign too, an existing file is replaced only when validate wrote it:
+    a user's CSV, SVG or results file is never overwritten."""
+    mine = tmp_path / "notes.csv"
+    mine.write_text("t,a\n0,1\n")
+    assert main(["simulate", "--speed", "30", "--out", str(mine)]) == 2
+    _one_line_error(capsys, "was not written by validate")
+    assert mine.read_text() == "t,a\n0,1\n"
+    sim = tmp_path / "sim.csv"
+    assert main(["simulate", "--speed", "30", "--out", str(sim)]) == 0
+    assert main(["simulate", "--speed", "40", "--out", str(sim)]) == 0  # its own: replaced
+    assert sim.read_text().splitlines()[1].startswith("40.0,")
+    parquet = tmp_path / "sim.parquet"
+    assert main(["simulate", "--speed", "30", "--out", str(parquet)]) == 0
+    assert main(["simulate", "--speed", "30", "--out", str(parquet)]) == 0
+    drawing = tmp_path / "graph.svg"
+    drawing.write_text("<svg xmlns='http://www.w3.org/2000/svg'><circle r='1'/></svg>")
+    assert main(["model", "draw", "builtin:quarter-car", "--out", str(drawing)]) == 2
+    _one_line_error(capsys, "was not written by validate")
+    drawing.unlink()
+    assert main(["model", "draw", "builtin:quarter-car", "--out", str(drawing)]) == 0
+    assert main(["model", "draw", "builtin:quarter-car", "--out", str(drawing)]) == 0
+
+
+def test_save_checks_the_folder_before_making_it_and_keeps_other_files(tmp_path, root):
+    """Was: CampaignComparison.save() made the folder before checking it (empty folders left
+    in raw/ and the store) and replaced any results.csv. Now neither."""
+    from validate.campaign import ingest
+    from validate.campaign.compare import compare
+
+    ingest(root)
+    comparison = compare(root)
+    for bad in (root / "raw" / "x" / "y", root / ".validate" / "signals" / "zz", root):
+        with pytest.raises(OutputError):
+            comparison.save(bad)
+    assert (
+        not (root / "raw" / "x").exists() and not (root / ".validate" / "signals" / "zz").exists()
+    )
+    folder = tmp_path / "out"
+    folder.mkdir()
+    (folder / "results.csv").write_text("mine\n")
+    with pytest.raises(OutputError, match="was not written by validate"):
+        comparison.save(folder)
+    assert (folder / "results.csv").read_text() == "mine\n"
+    assert not (folder / "results.json").exists()  # nothing written when one is refused
+    (folder / "results.csv").unlink()
+    assert len(comparison.save(folder)) == 2
+    assert len(comparison.save(folder)) == 2  # its own files: replaced
+
+
+def test_a_report_folder_holds_one_campaigns_report(tmp_path, record, capsys):
+    """Was: `report A` then `report B` of two campaigns of one name both went to
+    reports/<name>, the second replacing the first without a word."""
+    runs = [{"id": "v30", "nominal": 30, "data": record}]
+    a = write_campaign(tmp_path / "a", runs, height=LOW_BUMP_HEIGHT)
+    b = write_campaign(tmp_path / "b", runs, height=LOW_BUMP_HEIGHT)
+    out = tmp_path / "reports" / "same"
+    assert main(["report", "--quiet", "--allow-fail", "--out", str(out), str(a)]) == 0
+    first = (out / "index.html").read_bytes()
+    assert main(["report", "--quiet", "--allow-fail", "--out", str(out), str(b)]) == 2
+    _one_line_error(capsys, "holds the report of")
+    assert (out / "index.html").read_bytes() == first
+    assert main(["report", "--quiet", "--allow-fail", "--out", str(out), str(a)]) == 0  # its own
+
+
+def test_demo_out_is_checked_before_anything_is_copied(root, capsys):
+    """Was: `demo --out CAMPAIGN/raw/demo` copied and ingested the example there, then failed."""
+    for out in (root / "raw" / "demo", root / ".validate" / "demo"):
+        assert main(["demo", "--quiet", "--out", str(out)]) == 2
+        _one_line_error(capsys, "inside")
+        assert not out.exists()
+
+
+def test_two_manifests_in_one_folder_do_not_share_its_store(root, capsys):
+    """Was: a second manifest beside campaign.toml ingested into the same store, and each
+    then read the other's recordings as its own. Now the store belongs to one manifest."""
+    assert main(["ingest", str(root)]) == 0
+    other = root / "alt.toml"
+    other.write_text(
+        (root / "campaign.toml").read_text().replace('name = "synthetic"', 'name = "alt"')
+    )
+    catalog = (root / ".validate" / "catalog.sqlite").read_bytes()
+    for command in (
+        ["ingest", str(other)],
+        ["status", str(other)],
+        ["report", "--quiet", "--out", str(root.parent / "r"), str(other)],
+    ):
+        assert main(command) == 2
+        _one_line_error(capsys, "a folder holds one campaign's store")
+    assert (root / ".validate" / "catalog.sqlite").read_bytes() == catalog
+    assert main(["status", str(root)]) == 0

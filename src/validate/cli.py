@@ -398,14 +398,14 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.out:
         import io
 
-        from validate.campaign.outputs import check_output_file, write_file
+        from validate.campaign.outputs import check_output_file, simulated_histories, write_file
 
         suffix = args.out.suffix.lower()
         if suffix not in (".csv", ".parquet"):
             msg = f"{args.out}: --out must end in .csv or .parquet"
             raise CampaignError(msg)
         campaigns = [manifest.root] if args.params else []
-        target = check_output_file(args.out, campaigns=campaigns)
+        target = check_output_file(args.out, campaigns=campaigns, own=simulated_histories)
         frames = []
         for speed in args.speed:
             frame = simulate(params, road, speed, **options)
@@ -462,7 +462,7 @@ def _simulate_graph(args: argparse.Namespace) -> int:
     )
     _table(rows, ["speed [km/h]", *graph.outputs], sys.stdout)
     if args.out:
-        from validate.campaign.outputs import check_output_file, write_file
+        from validate.campaign.outputs import check_output_file, simulated_histories, write_file
 
         if args.out.suffix.lower() != ".csv":
             msg = f"{args.out}: --out must end in .csv for a bond graph"
@@ -471,7 +471,7 @@ def _simulate_graph(args: argparse.Namespace) -> int:
             [f.reset_index().assign(speed_kmh=v) for v, f in frames.items()], ignore_index=True
         )
         history = history[["speed_kmh", "time", *graph.outputs]]
-        target = check_output_file(args.out, campaigns=[])
+        target = check_output_file(args.out, own=simulated_histories)
         write_file(target, history.to_csv(index=False).encode("utf-8"))
         print(f"time histories of {len(frames)} speed(s) written to {args.out}")
     return EXIT_OK
@@ -486,7 +486,7 @@ def _cmd_model_check(args: argparse.Namespace) -> int:
 
 
 def _cmd_model_draw(args: argparse.Namespace) -> int:
-    from validate.campaign.outputs import check_output_file, write_file
+    from validate.campaign.outputs import check_output_file, drawn_figure, write_file
     from validate.errors import CampaignError
     from validate.report.bondgraph_figure import bond_graph_figure
 
@@ -497,7 +497,7 @@ def _cmd_model_draw(args: argparse.Namespace) -> int:
     svg = str(bond_graph_figure(graph, "bond-graph"))
     if "xmlns=" not in svg[:200]:  # inline SVG in the report; a file needs the namespace
         svg = svg.replace("<svg ", '<svg xmlns="http://www.w3.org/2000/svg" ', 1)
-    target = check_output_file(args.out, campaigns=[])
+    target = check_output_file(args.out, own=drawn_figure)
     write_file(target, svg.encode("utf-8"))
     print(f"bond graph {graph.name!r} drawn to {args.out}")
     return EXIT_OK
@@ -591,11 +591,16 @@ def _compare_with_progress(
     return comparison, sections
 
 
+def _manifest_file(campaign: Path) -> Path:
+    """The manifest of ``campaign`` (its folder, or the manifest itself)."""
+    return campaign if campaign.is_file() else campaign / "campaign.toml"
+
+
 def _check_report_dir(out: Path, campaign: Path) -> None:
     """Refuse a report folder before anything is ingested or computed."""
     from validate.campaign.outputs import check_report_dir
 
-    check_report_dir(out, campaigns=[campaign], names=REPORT_FILES)
+    check_report_dir(out, campaigns=[campaign], names=REPORT_FILES, owner=_manifest_file(campaign))
 
 
 def _check_fleet_dirs(out: Path, manifests: Sequence[Any]) -> list[Path]:
@@ -609,7 +614,7 @@ def _check_fleet_dirs(out: Path, manifests: Sequence[Any]) -> list[Path]:
     folders = []
     for manifest in manifests:  # a name ([a-z0-9_-]+) never is one of the overview's files
         folder = out / manifest.name
-        check_report_dir(folder, campaigns=roots, names=REPORT_FILES)
+        check_report_dir(folder, campaigns=roots, names=REPORT_FILES, owner=manifest.path)
         folders.append(folder)
     return folders
 
@@ -623,7 +628,9 @@ def _write_report(
 
     page = render(comparison, sections=sections or None)
     files = {"index.html": page.encode("utf-8"), **results_files(comparison)}
-    folder = prepare_report_dir(out, campaigns=[campaign], names=files)
+    folder = prepare_report_dir(
+        out, campaigns=[campaign], names=files, owner=_manifest_file(campaign)
+    )
     for name, payload in files.items():
         write_file(folder / name, payload)
     return out / "index.html"
@@ -759,7 +766,7 @@ def _report_fleet(args: argparse.Namespace) -> int:
         for k, comparison, sections in results:
             if folder is None:  # marked before the first campaign's report goes into it
                 folder = prepare_report_dir(out, campaigns=roots, names=OVERVIEW_FILES)
-            index = _write_report(comparison, folders[k], roots[k], sections)
+            index = _write_report(comparison, folders[k], manifests[k].path, sections)
             link = f"{manifests[k].name}/{REPORT_FILES[0]}"  # a name is [a-z0-9_-]+
             rows[k] = campaign_row(comparison, link=link)
             codes[k] = _exit_code(comparison)
@@ -797,6 +804,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     import shutil
     from importlib.resources import as_file, files
 
+    from validate.campaign.outputs import check_output_folder
     from validate.errors import CampaignError
 
     out = args.out or _demo_dir()
@@ -804,6 +812,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         msg = f"{out}: exists and is not empty (or not a folder); give --out a new or empty folder"
         raise CampaignError(msg)
     campaign = out / "campaign"
+    check_output_folder(out)  # not inside another campaign's raw/ or store: before the copy
+    _check_report_dir(out / "report", campaign)
     with as_file(files("validate") / "examples" / "xuv500") as source:
         shutil.copytree(
             source, campaign, ignore=shutil.ignore_patterns(".validate"), dirs_exist_ok=True

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from validate.campaign.manifest import MANIFEST_NAME
-from validate.campaign.outputs import check_output_file, write_file
+from validate.campaign.outputs import calibration_file, check_output_file, write_file
 from validate.errors import CampaignError
 from validate.model import QuarterCarParams
 
@@ -34,6 +34,8 @@ __all__ = [
 ]
 
 CALIBRATED_NAME = "calibrated.toml"
+PREVIOUS_NAME = "calibrated.previous.toml"
+"""The ``calibrated.toml`` that a new ``validate calibrate --write`` replaced."""
 MODEL_PARAMETERS_TABLE = "model.parameters"
 """The table of ``calibrated.toml`` holding a bond graph's fitted parameters (as in
 ``campaign.toml``: paste it over ``[model.parameters]``)."""
@@ -359,8 +361,9 @@ def write_calibrated_toml(
     Returns
     -------
     pathlib.Path
-        The file written: a comment header (date, fitted parameters with start, value and
-        95 % interval, cost, convergence, warnings) and a ``[vehicle]`` table with all five
+        The file written (one it replaces is kept as :data:`PREVIOUS_NAME`): a comment
+        header (date, fitted parameters with start, value and 95 % interval, cost,
+        convergence, warnings) and a ``[vehicle]`` table with all five
         quarter-car parameters (the fitted ones replaced) and the wheelbase when the manifest
         gives one, ready to paste over ``[vehicle]`` in ``campaign.toml`` (it comes last);
         before it a ``[calibration]`` table (``parameters``, ``std_log``, ``correlation`` of
@@ -399,9 +402,7 @@ def write_calibrated_toml(
         for key, value in result.model_parameters.items():
             note = "fitted" if key in fitted else "as before"
             lines.append(f"{key} = {_toml_float(value)}  # {note}")
-        path = check_output_file(folder / CALIBRATED_NAME, campaigns=[folder])
-        write_file(path, "\n".join(lines) + "\n")
-        return path
+        return _replace_calibrated(folder, "\n".join(lines) + "\n")
     lines += ["", "[vehicle]"]
     declared = {p.name: p for p in QuarterCarParams.parameters()}
     for key, parameter in declared.items():
@@ -410,6 +411,18 @@ def write_calibrated_toml(
     for key, value in result.vehicle.items():
         if key not in declared:
             lines.append(f"{key} = {_toml_float(value)}")
-    path = check_output_file(folder / CALIBRATED_NAME, campaigns=[folder])
-    write_file(path, "\n".join(lines) + "\n")
+    return _replace_calibrated(folder, "\n".join(lines) + "\n")
+
+
+def _replace_calibrated(folder: Path, text: str) -> Path:
+    """Write ``text`` to ``folder/calibrated.toml``; the file it replaces is kept as
+    :data:`PREVIOUS_NAME` (a manifest may depend on it: ``[uncertainty] from =
+    "calibrated"`` with its ``[vehicle]`` pasted)."""
+    path = check_output_file(folder / CALIBRATED_NAME, campaigns=[folder], own=calibration_file)
+    if path.exists():
+        previous = check_output_file(
+            folder / PREVIOUS_NAME, campaigns=[folder], own=calibration_file
+        )
+        write_file(previous, path.read_bytes())
+    write_file(path, text)
     return path

@@ -260,6 +260,7 @@ def ingested_runs(manifest: Manifest) -> tuple[list[RunTask], list[str]]:
         msg = f"{manifest.root}: nothing ingested yet; run `validate ingest {manifest.root}`"
         raise CampaignError(msg)
     with store.connect() as con:
+        store.check_manifest(con, manifest.path)
         latest = store.latest(con)
     tasks: list[RunTask] = []
     missing: list[str] = []

@@ -305,6 +305,7 @@ def _ingest_locked(
     referenced: set[Path] = set()
     if store.exists:
         with store.connect() as con:
+            store.check_manifest(con, manifest.path)
             latest = store.latest(con)
             referenced = store.referenced_files(con)
     store.remove_orphans(referenced)
@@ -480,6 +481,7 @@ def _commit(
         con.execute("BEGIN IMMEDIATE")
         try:
             store.migrate(con)
+            store.claim_manifest(con, manifest.path)
             con.execute(
                 "INSERT OR IGNORE INTO campaigns (name, title, created_at) VALUES (?,?,?)",
                 (manifest.name, manifest.title, now),

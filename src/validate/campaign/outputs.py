@@ -9,12 +9,18 @@ folders are checked first:
   wrote earlier (it holds :data:`REPORT_MARKER`, or only report folders that do: the overview
   of several campaigns); never a symlink, never inside a campaign's ``raw/`` folder or its
   store ``.validate/``;
-- a single output file (:func:`check_output_file`: ``simulate --out``, ``calibrated.toml``) must
-  not be a symlink, a folder, a campaign's manifest or a file that a manifest names (a raw
-  file, a road profile), nor lie inside ``raw/`` or ``.validate/``.
+- a single output file (:func:`check_output_file`: ``simulate --out``, ``model draw``,
+  ``calibrated.toml``, the results files of ``save``) must not be a symlink, a folder, a
+  campaign's manifest or a file that a manifest names (a raw file, a road profile), nor lie
+  inside ``raw/`` or ``.validate/``; and it replaces an existing file only when that is an
+  output of the same kind (:func:`simulated_histories`, :func:`drawn_figure`,
+  :func:`calibration_file`, :func:`results_file`: told by its first bytes), never another file.
 
-Campaign folders are found by walking up from the output to the nearest ``campaign.toml``,
-so a report written anywhere inside any campaign is checked, not only the one reported.
+Campaign folders are found by walking up from the output: a folder with a ``campaign.toml``,
+another ``*.toml`` that declares ``[[runs]]`` (a manifest may have any name) or a store
+``.validate/``; so an output written anywhere inside any campaign is checked, not only the one
+reported. Inside a campaign whose ``campaign.toml`` does not parse nothing is written (the
+files it names are not known).
 """
 
 from __future__ import annotations
@@ -31,10 +37,15 @@ from validate.errors import OutputError
 __all__ = [
     "PROTECTED_DIRS",
     "REPORT_MARKER",
+    "calibration_file",
     "check_output_file",
+    "check_output_folder",
     "check_report_dir",
+    "drawn_figure",
     "prepare_report_dir",
     "protected_files",
+    "results_file",
+    "simulated_histories",
     "write_file",
 ]
 
@@ -211,7 +222,11 @@ def _only_reports(folder: Path) -> bool:
 
 
 def check_report_dir(
-    out: str | os.PathLike[str], *, campaigns: Iterable[Path] = (), names: Iterable[str] = ()
+    out: str | os.PathLike[str],
+    *,
+    campaigns: Iterable[Path] = (),
+    names: Iterable[str] = (),
+    owner: Path | None = None,
 ) -> Path:
     """Check ``out`` as a report folder without writing anything; return it resolved.
 
@@ -224,14 +239,17 @@ def check_report_dir(
         ``out`` (the campaign being reported).
     names : iterable of str
         File names that will be written into the folder: none may be a symlink or a folder.
+    owner : path, optional
+        The manifest whose report goes into the folder: a folder whose marker names another
+        manifest holds another campaign's report, and is refused.
 
     Raises
     ------
     OutputError
         When ``out`` is a symlink or a file, lies under a file, is a campaign folder or inside
         a campaign's ``raw/`` or ``.validate/``, is not empty and holds neither
-        :data:`REPORT_MARKER` nor only report folders that hold it, or holds a symlink or
-        folder under one of ``names``.
+        :data:`REPORT_MARKER` nor only report folders that hold it, holds a symlink or
+        folder under one of ``names``, or holds the report of a manifest other than ``owner``.
     """
     out = Path(out)
     what = "the report folder"
@@ -262,30 +280,54 @@ def check_report_dir(
                 msg = f"{target}: is {kind}; refused (the report never writes through one)"
                 raise OutputError(msg)
             check(target)
+        other = _marker_owner(resolved / REPORT_MARKER)
+        if owner is not None and other is not None and other != str(owner.resolve()):
+            msg = (
+                f"{out}: holds the report of {other}; give another folder for the report of "
+                f"{owner} (or remove that one)"
+            )
+            raise OutputError(msg)
     return resolved
 
 
+_OWNER = "campaign: "
+"""The line of :data:`REPORT_MARKER` that names the manifest whose report the folder holds."""
+
+
+def _marker_owner(marker: Path) -> str | None:
+    """The manifest a report folder's marker names (None: none, or an older marker)."""
+    for line in _head(marker).decode("utf-8", "replace").splitlines():
+        if line.startswith(_OWNER):
+            return line.removeprefix(_OWNER)
+    return None
+
+
 def prepare_report_dir(
-    out: str | os.PathLike[str], *, campaigns: Iterable[Path] = (), names: Iterable[str] = ()
+    out: str | os.PathLike[str],
+    *,
+    campaigns: Iterable[Path] = (),
+    names: Iterable[str] = (),
+    owner: Path | None = None,
 ) -> Path:
     """:func:`check_report_dir`, then create the folder and mark it as written by ``validate``
-    (:data:`REPORT_MARKER`); return it resolved.
+    (:data:`REPORT_MARKER`, naming ``owner``, the manifest whose report it holds); return it
+    resolved.
 
     Raises
     ------
     OutputError
         As :func:`check_report_dir`, or when the folder cannot be created.
     """
-    resolved = check_report_dir(out, campaigns=campaigns, names=names)
+    resolved = check_report_dir(out, campaigns=campaigns, names=names, owner=owner)
     try:
         resolved.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         msg = f"{out}: cannot create the report folder ({exc.strerror or exc})"
         raise OutputError(msg) from None
-    write_file(
-        resolved / REPORT_MARKER,
-        b"Written by `validate report`; validate may overwrite this folder's report files.\n",
-    )
+    text = "Written by `validate report`; validate may overwrite this folder's report files.\n"
+    if owner is not None:
+        text += f"{_OWNER}{owner.resolve()}\n"
+    write_file(resolved / REPORT_MARKER, text)
     return resolved
 
 
@@ -333,6 +375,71 @@ def check_output_file(
         )
         raise OutputError(msg)
     return resolved
+
+
+def check_output_folder(folder: str | os.PathLike[str]) -> Path:
+    """Check that output files may be put into ``folder`` (made when missing) and return it
+    resolved: not a symlink or a file, not under a file, not a campaign folder nor inside
+    its ``raw/`` or ``.validate/`` (the files themselves: :func:`check_output_file`).
+
+    Raises
+    ------
+    OutputError
+        As said.
+    """
+    folder = Path(folder)
+    what = "the output folder"
+    resolved = _resolve(folder, what)
+    _check_parents(resolved, what)
+    if resolved.exists() and not resolved.is_dir():
+        msg = f"{folder}: {what} exists and is not a folder"
+        raise OutputError(msg)
+    found = _campaigns(resolved)
+    _guard(found, what)(resolved)
+    if any(resolved == c.root for c in found):
+        msg = f"{folder}: {what} is a campaign folder; give a folder of its own"
+        raise OutputError(msg)
+    return resolved
+
+
+def _head(path: Path, size: int = 4096) -> bytes:
+    """The first ``size`` bytes of ``path`` (empty when it cannot be read)."""
+    try:
+        with path.open("rb") as fh:
+            return fh.read(size)
+    except OSError:
+        return b""
+
+
+def simulated_histories(path: Path) -> bool:
+    """time histories of `validate simulate --out` (columns speed_kmh, time, ...)"""
+    if path.suffix.lower() == ".parquet":
+        import pyarrow.parquet as pq
+
+        try:
+            return pq.read_schema(path).names[:2] == ["speed_kmh", "time"]
+        except (OSError, ValueError, TypeError, pq.lib.ArrowException):
+            return False
+    return _head(path).startswith(b"speed_kmh,time,")
+
+
+def drawn_figure(path: Path) -> bool:
+    """an SVG figure drawn by `validate model draw`"""
+    head = _head(path, 1024)
+    return head.startswith(b"<svg ") and b'class="figure"' in head
+
+
+def calibration_file(path: Path) -> bool:
+    """the parameters written by `validate calibrate --write`"""
+    return _head(path).startswith(b"# calibrated.toml: model parameters fitted by `validate")
+
+
+def results_file(path: Path) -> bool:
+    """results.csv or results.json of a comparison"""
+    head = _head(path)
+    if path.suffix.lower() == ".json":
+        return head.startswith(b'{\n  "campaign": ')
+    return head.startswith(b"run_id,")
 
 
 def write_file(path: Path, data: bytes | str) -> None:

@@ -20,7 +20,13 @@ import numpy as np
 import pandas as pd
 
 from validate.axle import AxleDelay
-from validate.campaign.outputs import check_output_file, write_file
+from validate.campaign.outputs import (
+    check_output_file,
+    check_output_folder,
+    results_file,
+    write_file,
+)
+from validate.errors import OutputError
 from validate.events import EventDetection, EventPeaks
 from validate.metric_table import METRICS, Column, ComfortPair, MetricResults
 from validate.metrics import (
@@ -443,13 +449,16 @@ class CampaignComparison:
         OutputError
             When a file may not or cannot be written there.
         """
-        out = Path(folder)
-        out.mkdir(parents=True, exist_ok=True)
-        paths = []
-        for name, payload in results_files(self).items():
-            path = check_output_file(out / name)
+        out = check_output_folder(folder)  # before the folder is made
+        files = results_files(self)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            msg = f"{folder}: cannot create the folder ({exc.strerror or exc})"
+            raise OutputError(msg) from None
+        paths = [check_output_file(out / name, own=results_file) for name in files]
+        for path, payload in zip(paths, files.values(), strict=True):
             write_file(path, payload)
-            paths.append(path)
         return paths
 
     def _repr_html_(self) -> str:

@@ -61,6 +61,7 @@ def campaign_status(campaign_dir: str | os.PathLike[str]) -> list[RunStatus]:
     versions: dict[str, list[VersionRecord]] = {}
     if store.exists:
         with store.connect() as con:
+            store.check_manifest(con, manifest.path)
             for record in store.versions(con):
                 versions.setdefault(record.run_id, []).append(record)
     result = []

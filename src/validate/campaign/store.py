@@ -75,6 +75,9 @@ _CATALOG_TEMP = re.compile(r"\.catalog-\d+\.sqlite(?:-journal|-wal|-shm)?")
 _SIGNAL_TEMP = re.compile(r"\.tmp-\d+-" + SIGNAL_NAME.pattern)
 _CORRUPT = (11, 26)  # SQLITE_CORRUPT, SQLITE_NOTADB
 
+MANIFEST_KEY = "manifest"
+"""The catalog's ``meta`` key naming the manifest file whose store it is (``campaign.toml``)."""
+
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS campaigns (
@@ -440,6 +443,30 @@ class Store:
         if file != f"signals/{run_id}/{name}" or not SIGNAL_NAME.fullmatch(name):
             raise self._damaged(f"run {run_id!r} names the signal file {file[:80]!r}")
         return self.run_folder(run_id) / name
+
+    def check_manifest(self, con: sqlite3.Connection, manifest: Path) -> None:
+        """Refuse the store to a manifest other than the one whose store it is: two manifests
+        in one folder would share it (its runs and versions are by run id), so each would
+        read and change the other's recordings.
+
+        Raises
+        ------
+        StoreError
+            When the catalog names another manifest file (of this folder).
+        """
+        row = con.execute("SELECT value FROM meta WHERE key = ?", (MANIFEST_KEY,)).fetchone()
+        if row is not None and row[0] != manifest.name:
+            msg = (
+                f"{self.dir}: is the store of {self.root / row[0]}, not of {manifest}; a "
+                f"folder holds one campaign's store: give {manifest.name} a folder of its own"
+            )
+            raise StoreError(msg)
+
+    def claim_manifest(self, con: sqlite3.Connection, manifest: Path) -> None:
+        """:meth:`check_manifest`, then record ``manifest`` as the store's (in the ingest's
+        transaction; a store written before this was recorded takes the first to ingest)."""
+        self.check_manifest(con, manifest)
+        con.execute("INSERT OR IGNORE INTO meta VALUES (?, ?)", (MANIFEST_KEY, manifest.name))
 
     def latest(self, con: sqlite3.Connection) -> dict[str, VersionRecord]:
         """The newest version of every run, by run id."""
