@@ -78,3 +78,8 @@ def test_a_5_hz_unix_record_with_gps_speed_through_the_report(tmp_path, capsys):
     assert f"speed channel 'locationSpeed': {invalid} of {t.size} values invalid" in warnings
     html = (out / "index.html").read_text(encoding="utf-8")
     assert "which this rate cannot resolve: the peaks cannot be compared" in html
+    # the peaks cannot be compared, so the run is not a pass, whatever the criteria say
+    assert row["verdict"] == "outside_validity"
+    assert "Outside the record's validity" in html
+    assert "below the model&#39;s wheel-hop frequency" in html
+    assert main(["report", "--quiet", str(campaign), "--out", str(out)]) == 1

@@ -21,6 +21,7 @@ from validate.campaign.manifest import Manifest, RunSpec
 from validate.campaign.record_checks import (
     channel_speed_kmh,
     channel_speed_u_kmh,
+    record_limits,
     record_warnings,
 )
 from validate.campaign.results import (
@@ -65,10 +66,14 @@ def _record_warnings(raw: Signal, manifest: Manifest) -> list[str]:
         )
     if raw.unit != "m/s^2":
         warnings.append(f"channel unit is {raw.unit!r}, not m/s^2")
-    # the compared model's wheel hop (a nonlinear graph has no eigenvalues: the quarter car's,
-    # and without one the rate is not checked)
-    warnings.extend(record_warnings(raw, eigen_model(manifest) or manifest.quarter_car))
+    warnings.extend(record_warnings(raw, _rate_model(manifest)))
     return warnings
+
+
+def _rate_model(manifest: Manifest) -> Any:
+    """The model whose wheel hop a record's rate must resolve: the compared model (a
+    nonlinear graph has no eigenvalues: the quarter car's; without one, None: not checked)."""
+    return eigen_model(manifest) or manifest.quarter_car
 
 
 def detect(raw: Signal, manifest: Manifest, warnings: list[str]) -> tuple[Detected, Event]:
@@ -515,8 +520,11 @@ def compare_run(
         return result(warnings=(*warnings, stop.why))
     extras = model_extras(manifest, aligner, speed, windows, frame, align_step, warnings)
     failures = failed_criteria(metrics.values, manifest.acceptance, metrics.notes)
+    m = windows.measured
+    start = windows.bump_time_s + m.t0  # the compared window in the record's time
+    limits = record_limits(raw, _rate_model(manifest), start, start + (m.npts - 1) / m.fs)
     return result(
-        compared=ComparedRun(windows=windows, metrics=metrics, extras=extras),
+        compared=ComparedRun(windows=windows, metrics=metrics, extras=extras, record_limits=limits),
         warnings=tuple(warnings),
         passed=(not failures) if manifest.acceptance else None,
         failures=failures,

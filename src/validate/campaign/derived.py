@@ -21,11 +21,15 @@ from validate.units import to_si
 __all__ = ["extras", "saturation", "speed", "vertical"]
 
 
-def saturation(channels: dict[str, np.ndarray]) -> dict[str, Any]:
-    """``{"runs", "samples", "channels": {name: flat top}}`` of the channels with a flat top
-    (:func:`validate.io._clipping.flat_top_meta`); empty when none has one."""
+def saturation(channels: dict[str, np.ndarray], times: np.ndarray) -> dict[str, Any]:
+    """``{"runs", "samples", "channels": {name: flat top}}`` of the channels (samples at
+    ``times``, s in the record's time) with a flat top
+    (:func:`validate.io._clipping.flat_top_meta`), each located by ``"times"``: the first
+    and last sample time of each flat top; empty when none has one."""
     found = {name: flat_top_meta(values) for name, values in channels.items()}
     found = {name: top for name, top in found.items() if top}
+    for top in found.values():
+        top["times"] = [[float(times[i]), float(times[j])] for i, j in top.pop("at")]
     if not found:
         return {}
     return {
@@ -87,7 +91,7 @@ def vertical(
     first = axes[0]
     meta = {
         **{k: v for k, v in first.meta.items() if k not in ("column", "track", "saturation")},
-        **extras(saturation({a.name: a.data for a in axes}), speed),
+        **extras(saturation({a.name: a.data for a in axes}, times), speed),
         "axes": [a.name for a in axes],
         "original_unit": "/".join(sorted({str(a.meta.get("original_unit")) for a in axes})),
     }

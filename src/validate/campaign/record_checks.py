@@ -17,7 +17,13 @@ from validate.model import QuarterCarParams, StateSpace, state_space
 from validate.signal import Signal
 from validate.speed_track import SpeedTrack
 
-__all__ = ["channel_speed_kmh", "content_rate", "highest_natural_frequency", "record_warnings"]
+__all__ = [
+    "channel_speed_kmh",
+    "content_rate",
+    "highest_natural_frequency",
+    "record_limits",
+    "record_warnings",
+]
 
 
 def highest_natural_frequency(model: QuarterCarParams | StateSpace) -> float:
@@ -96,6 +102,54 @@ def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace | None) -
             "invalid (negative or missing), skipped"
         )
     return warnings
+
+
+def record_limits(
+    raw: Signal, params: QuarterCarParams | StateSpace | None, start: float, end: float
+) -> tuple[str, ...]:
+    """Why the record cannot give the compared quantity over the compared window ``[start,
+    end]`` (s, the record's time), in words; empty when it can. A run with any is
+    ``outside_validity``, as one whose model assumption fails there.
+
+    - its content rate's Nyquist frequency is below the model's highest natural frequency
+      (:func:`highest_natural_frequency`): the peaks cannot be compared;
+    - samples at the declared input range (``clip_level``) inside the window: its peak is cut;
+    - a flat top at the record's largest magnitude (``saturation``, of the channel or of the
+      axes it was projected from) inside the window, or at a place the metadata does not give
+      (a record stored before flat tops were located): its peak is cut;
+    - its unit is not m/s² (it is not the compared acceleration).
+    """
+    limits = []
+    rate, _ = content_rate(raw)
+    f_max = None if params is None else highest_natural_frequency(params)
+    if f_max is not None and rate / 2.0 < f_max:
+        limits.append(
+            f"the record's Nyquist frequency {rate / 2:.3g} Hz is below the model's wheel-hop "
+            f"frequency {f_max:.3g} Hz: its peaks cannot be compared"
+        )
+    level = raw.meta.get("clip_level")
+    if level and raw.meta.get("clipped_samples"):
+        i0 = max(0, int(np.floor((start - raw.t0) * raw.fs)))
+        i1 = min(raw.npts, int(np.ceil((end - raw.t0) * raw.fs)) + 1)
+        inside = int(np.count_nonzero(np.abs(raw.data[i0:i1]) >= float(level)))
+        if inside:
+            limits.append(
+                f"{inside} samples at the input range inside the compared window: the "
+                "measured peak is cut"
+            )
+    top = raw.meta.get("saturation")
+    if top and not raw.meta.get("clipped_samples"):
+        for name, found in top["channels"].items():
+            times = found.get("times")
+            if times is None or any(a <= end and b >= start for a, b in times):
+                where = "inside the compared window" if times is not None else "(where: not stored)"
+                limits.append(
+                    f"{name!r} saturates at {float(found['level']):.4g} m/s^2 {where}: the "
+                    "measured peak is cut"
+                )
+    if raw.unit != "m/s^2":
+        limits.append(f"the channel is in {raw.unit!r}, not an acceleration in m/s^2")
+    return tuple(limits)
 
 
 def channel_speed_kmh(

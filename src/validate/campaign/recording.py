@@ -371,7 +371,7 @@ def _from_table(
         if name != VERTICAL:
             values = columns[name].data[rows]
             signal = window(name, sampled(values))
-            extra = derived.extras(derived.saturation({name: values}), speed)
+            extra = derived.extras(derived.saturation({name: values}, times), speed)
             signals.append(replace(signal, meta={**signal.meta, **extra}))
     if VERTICAL in wanted and keys.axes is not None:
         axes = [window(a, columns[a].data[rows]) for a in keys.axes]  # the window samples
@@ -441,7 +441,8 @@ def _from_uniform(
     for name in wanted:
         if name != VERTICAL:
             s = _cut(path, by_name[name], keys)
-            extra = derived.extras(derived.saturation({name: np.asarray(s.data)}), speed)
+            saturated = derived.saturation({name: np.asarray(s.data)}, s.time)
+            extra = derived.extras(saturated, speed)
             signals.append(replace(s, meta={**s.meta, **extra}))
     if VERTICAL in wanted and keys.axes is not None:
         axes = [_cut(path, by_name[a], keys) for a in keys.axes]

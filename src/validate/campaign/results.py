@@ -106,7 +106,9 @@ VERDICTS = ("pass", "fail", "outside_validity", "not_compared", "no_criteria")
     no metric could be computed (no event, window outside the record, ...);
 ``outside_validity``
     compared, but an assumption of the model fails inside the compared window (the linear
-    tire pulls the wheel down where a real tire would leave the road): its numbers do not
+    tire pulls the wheel down where a real tire would leave the road), or the record cannot
+    give the compared quantity there (a rate too low for the wheel-hop mode, a peak cut by
+    saturation or clipping, a channel that is not an acceleration): its numbers do not
     validate the model, whatever the criteria say;
 ``pass`` / ``fail``
     against the manifest's ``[acceptance]`` criteria;
@@ -245,6 +247,10 @@ class ComparedRun:
     metrics: MetricResults
     """Stage 4: every family of the metric table and each metric's value."""
     extras: ModelExtras
+    record_limits: tuple[str, ...] = ()
+    """Why the record cannot give the compared quantity over the compared window, in words
+    (:func:`~validate.campaign.record_checks.record_limits`: too low a rate, a cut peak, not
+    an acceleration); the verdict is then ``outside_validity``."""
 
     @property
     def measured(self) -> Signal:
@@ -306,7 +312,7 @@ class RunComparison:
         return run_verdict(
             compared=c is not None,
             passed=self.passed,
-            valid=c is None or not c.extras.assumptions,
+            valid=c is None or not (c.extras.assumptions or c.record_limits),
         )
 
     @property

@@ -7,7 +7,14 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CLIP_FRACTION", "FLAT_TOP_RTOL", "FLAT_TOP_RUN", "clipping_meta", "flat_top_meta"]
+__all__ = [
+    "CLIP_FRACTION",
+    "FLAT_TOP_LISTED",
+    "FLAT_TOP_RTOL",
+    "FLAT_TOP_RUN",
+    "clipping_meta",
+    "flat_top_meta",
+]
 
 CLIP_FRACTION = 0.995
 """Samples whose magnitude reaches this fraction of the input range are counted as clipped."""
@@ -15,6 +22,9 @@ CLIP_FRACTION = 0.995
 FLAT_TOP_RUN = 3
 """Consecutive samples at the record's largest magnitude that make a flat top (saturation):
 a smooth peak sampled at 5x its frequency or more reaches its maximum at one sample."""
+
+FLAT_TOP_LISTED = 1000
+"""At most this many flat tops are located (sample indices) in the metadata."""
 
 FLAT_TOP_RTOL = 1e-6
 """Samples within this fraction of the largest magnitude count as "at" it (the sensor's
@@ -57,9 +67,10 @@ def flat_top_meta(values: np.ndarray, *, min_run: int = FLAT_TOP_RUN) -> dict[st
     Returns
     -------
     dict
-        ``{"level": L, "runs": r, "samples": n}`` when ``r >= 1`` runs of at least
-        ``min_run`` consecutive samples have ``|x| >= L (1 - 1e-6)`` with ``L = max |x|``
-        (``n`` samples in those runs); empty otherwise.
+        ``{"level": L, "runs": r, "samples": n, "at": [[first, last], ...]}`` when ``r >= 1``
+        runs of at least ``min_run`` consecutive samples have ``|x| >= L (1 - 1e-6)`` with
+        ``L = max |x|`` (``n`` samples in those runs; ``at``: the first and last sample index
+        of each, the first :data:`FLAT_TOP_LISTED`); empty otherwise.
 
     Notes
     -----
@@ -82,4 +93,10 @@ def flat_top_meta(values: np.ndarray, *, min_run: int = FLAT_TOP_RUN) -> dict[st
     long = lengths >= min_run
     if not long.any():
         return {}
-    return {"level": level, "runs": int(long.sum()), "samples": int(lengths[long].sum())}
+    at = np.column_stack([starts[long], ends[long] - 1])[:FLAT_TOP_LISTED]
+    return {
+        "level": level,
+        "runs": int(long.sum()),
+        "samples": int(lengths[long].sum()),
+        "at": at.tolist(),
+    }

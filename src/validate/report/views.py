@@ -248,10 +248,13 @@ def shared_texts(
 
 
 def _reasons(run: RunComparison) -> tuple[str, ...]:
-    """Why a run has its verdict: the criteria it fails and the model assumptions that fail in
-    its window; for a run that could not be compared, its warnings (they say why)."""
+    """Why a run has its verdict: the criteria it fails, the model assumptions that fail in
+    its window and what the record cannot give there; for a run that could not be compared,
+    its warnings (they say why)."""
     c = run.compared
-    return (*run.failures, *(c.extras.assumptions if c is not None else run.warnings))
+    if c is None:
+        return (*run.failures, *run.warnings)
+    return (*run.failures, *c.extras.assumptions, *c.record_limits)
 
 
 def campaign_metrics(

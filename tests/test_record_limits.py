@@ -1,0 +1,113 @@
+"""A record that cannot give the compared quantity in the compared window makes the run
+``outside_validity``, never a pass (its own warning says the peaks cannot be compared).
+
+Was: saturation, clipping at the input range and a rate below the wheel-hop mode were
+warnings only; a run whose measured peak was cut passed its peak-error criterion and
+`validate report` exited 0.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from _campaigns import FS, LOW_BUMP_HEIGHT, model_record, write_campaign
+from _files import nvgate_text, write_text
+from validate.campaign import ingest
+from validate.campaign.compare import compare
+from validate.campaign.record_checks import record_limits
+from validate.model import QuarterCarParams
+from validate.signal import Signal
+
+G = 9.80665
+CRITERIA = "\n[acceptance]\npeak_error_max = 0.5\n"
+
+
+@pytest.fixture(scope="module")
+def record() -> np.ndarray:
+    """Passes its criterion when uncut: the quarter car's own response over the low bump."""
+    return model_record(
+        30.0, bump_time=1.5, duration=4.0, rng=np.random.default_rng(5), height=LOW_BUMP_HEIGHT
+    )
+
+
+def _run(root: Path, data: np.ndarray, range_peak: float | None = None):
+    write_campaign(
+        root, [{"id": "v30", "nominal": 30, "data": data}], height=LOW_BUMP_HEIGHT, extra=CRITERIA
+    )
+    if range_peak is not None:  # the analyzer's declared input range (RangePeak is in SI)
+        write_text(root / "raw" / "v30.txt", nvgate_text([data / G], fs=FS, range_peak=range_peak))
+    ingest(root)
+    (run,) = compare(root).runs
+    return run
+
+
+def test_an_uncut_record_passes(tmp_path, record):
+    run = _run(tmp_path / "c", record)
+    assert run.verdict == "pass" and run.compared.record_limits == ()
+
+
+def test_a_flat_top_inside_the_compared_window_is_outside_validity(tmp_path, record):
+    top = float(np.max(np.abs(record)))
+    run = _run(tmp_path / "c", np.clip(record, -0.8 * top, 0.8 * top))
+    assert run.verdict == "outside_validity"
+    (limit,) = run.compared.record_limits
+    assert "saturates at" in limit and "inside the compared window" in limit
+    assert any(w.startswith("saturation: flat tops") for w in run.warnings)
+
+
+def test_a_flat_top_away_from_the_compared_window_leaves_the_run_valid(tmp_path, record):
+    """A sensor that saturated elsewhere in the drive (here 0.3 s into the record, 1.2 s
+    before the bump) says nothing about the compared peak: warned, still compared."""
+    top = float(np.max(np.abs(record)))
+    spiked = record.copy()
+    spiked[600:605] = 3.0 * top
+    run = _run(tmp_path / "c", spiked)
+    assert run.verdict == "pass" and run.compared.record_limits == ()
+    assert any(w.startswith("saturation: flat tops") for w in run.warnings)
+
+
+@pytest.mark.parametrize(("fraction", "verdict"), [(0.9, "outside_validity"), (1.5, "pass")])
+def test_samples_at_the_declared_input_range(tmp_path, record, fraction, verdict):
+    """An NVGate RangePeak below the record's peak: the samples at it are clipped, inside the
+    window; a range above the peak clips nothing."""
+    top = float(np.max(np.abs(record)))
+    clipped = np.clip(record, -0.9 * top, 0.9 * top) if fraction < 1 else record
+    run = _run(tmp_path / "c", clipped, range_peak=fraction * top)
+    assert run.verdict == verdict
+    if verdict == "outside_validity":
+        (limit,) = run.compared.record_limits
+        assert "samples at the input range inside the compared window" in limit
+
+
+def test_the_limits_of_a_stored_signal():
+    """record_limits on signals made here: the rate, a flat top not located (a record stored
+    before flat tops were), and a channel that is not an acceleration."""
+    seed = QuarterCarParams.seed_table_5_1()
+    data = np.sin(np.arange(400) / 7.0)
+    ok = Signal(data=data, fs=200.0, unit="m/s^2")
+    assert record_limits(ok, seed, 0.5, 1.5) == ()
+    slow = Signal(data=data, fs=20.0, unit="m/s^2")  # Nyquist 10 Hz < the wheel hop's 10.4
+    (limit,) = record_limits(slow, seed, 0.5, 1.5)
+    assert "Nyquist frequency 10 Hz is below the model's wheel-hop frequency 10.4 Hz" in limit
+    assert record_limits(slow, None, 0.5, 1.5) == ()  # no model with modes: not checked
+    old = Signal(
+        data=data,
+        fs=200.0,
+        unit="m/s^2",
+        meta={"saturation": {"channels": {"az": {"level": 1.0, "runs": 1, "samples": 4}}}},
+    )
+    (limit,) = record_limits(old, seed, 0.5, 1.5)
+    assert "(where: not stored)" in limit
+    located = Signal(
+        data=data,
+        fs=200.0,
+        unit="m/s^2",
+        meta={"saturation": {"channels": {"az": {"level": 1.0, "times": [[1.9, 1.95]]}}}},
+    )
+    assert record_limits(located, seed, 0.5, 1.5) == ()
+    assert len(record_limits(located, seed, 0.5, 1.92)) == 1
+    (limit,) = record_limits(Signal(data=data, fs=200.0, unit="m/s"), seed, 0.5, 1.5)
+    assert "not an acceleration" in limit
