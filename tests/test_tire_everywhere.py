@@ -63,12 +63,12 @@ def test_every_simulation_of_a_comparison_names_its_tire():
 
 
 def _peak(manifest, speed: float, fs: float, *, unilateral: bool) -> float:
-    """The conditioned peak over the compared window of the quarter car simulated here with
-    the tire asked for (the campaign's chain applied by ``conditioned_peak``)."""
+    """The conditioned peak over the compared window of the campaign's quarter car over its
+    road, simulated here with the tire asked for (the chain applied by ``conditioned_peak``)."""
     duration = manifest.processing["window_post"]
     frame = simulate(
-        QuarterCarParams.seed_table_5_1(),
-        HalfSineBump(height=0.05, length=0.4),
+        manifest.quarter_car,
+        manifest.road_model,
         speed,
         fs=fs,
         duration=duration,
@@ -83,7 +83,8 @@ def _peak(manifest, speed: float, fs: float, *, unilateral: bool) -> float:
 @pytest.fixture(scope="module")
 def lifting(tmp_path_factory):
     """Two passes at 30 km/h over the 5 cm bump, where the linear tire would leave the road,
-    compared with each tire: {tire: Comparison}."""
+    compared with the tires that may leave the road: {tire: (comparison, manifest)} (the
+    linear tire's references and trend: tests/test_compare.py)."""
     base = tmp_path_factory.mktemp("tires")
     runs = [
         {
@@ -94,42 +95,39 @@ def lifting(tmp_path_factory):
         for k, rng in enumerate(np.random.default_rng(s) for s in (4, 5))
     ]
     out = {}
-    for tire in ("linear", "unilateral", "auto"):
+    for tire in ("unilateral", "auto"):
         root = write_campaign(base / tire, runs, extra=REFERENCE + f'\n[model]\ntire = "{tire}"\n')
         ingest(root)
         out[tire] = compare(root), load_manifest(root)
     return out
 
 
-@pytest.mark.parametrize("tire", ["linear", "unilateral", "auto"])
+@pytest.mark.parametrize("tire", ["unilateral", "auto"])
 def test_the_references_and_the_trend_simulate_the_chosen_tire(lifting, tire):
     comparison, manifest = lifting[tire]
-    unilateral = tire != "linear"  # 'auto' leaves the road here, as the runs show
-    assert {r.compared.extras.tire for r in comparison.runs} == {
-        "unilateral" if unilateral else "linear"
-    }
+    # 'auto' leaves the road here too, as its runs show
+    assert {r.compared.extras.tire for r in comparison.runs} == {"unilateral"}
     (reference,) = comparison.references
-    expected = _peak(manifest, 30.0, FS, unilateral=unilateral)
+    expected = _peak(manifest, 30.0, FS, unilateral=True)
     assert reference.model_value == pytest.approx(expected, rel=1e-9)
-    other = _peak(manifest, 30.0, FS, unilateral=not unilateral)
-    assert abs(other - expected) > 0.05 * expected  # the two tires differ here
+    linear = _peak(manifest, 30.0, FS, unilateral=False)
+    assert abs(linear - expected) > 0.05 * expected  # the two tires differ here
     trend = comparison.trend
     for k in (0, len(trend) // 2, len(trend) - 1):
         speed = float(trend["speed_kmh"].iloc[k])
         value = float(trend["quarter_car"].iloc[k])
-        assert value == pytest.approx(_peak(manifest, speed, FS, unilateral=unilateral), rel=1e-9)
+        assert value == pytest.approx(_peak(manifest, speed, FS, unilateral=True), rel=1e-9)
 
 
-@pytest.mark.parametrize("tire", ["linear", "unilateral"])
+@pytest.mark.parametrize("tire", ["unilateral", "auto"])
 def test_the_numerical_uncertainty_is_the_runs_tires(lifting, tire):
     """u_num = |peak at fs − peak at 2 fs| of the run's own model, its tire included."""
     comparison, manifest = lifting[tire]
     (group,) = comparison.groups
     speed = comparison.runs[0].speed_used_kmh
-    unilateral = tire == "unilateral"
     expected = abs(
-        _peak(manifest, speed, FS, unilateral=unilateral)
-        - _peak(manifest, speed, 2 * FS, unilateral=unilateral)
+        _peak(manifest, speed, FS, unilateral=True)
+        - _peak(manifest, speed, 2 * FS, unilateral=True)
     )
     assert group.uncertainty.u_num == pytest.approx(expected, rel=1e-6, abs=1e-12)
 
@@ -214,3 +212,35 @@ def test_a_unilateral_tire_graph_with_repeated_runs_is_compared(tmp_path):
     assert {r.verdict for r in comparison.runs} <= {"pass", "fail"}
     (group,) = comparison.groups
     assert 0.0 <= group.uncertainty.u_num < 0.05
+
+
+def test_the_trend_simulates_the_unilateral_tire_only_where_the_wheel_may_leave(
+    tmp_path, monkeypatch
+):
+    """The trend's unilateral rows: an event-driven run at each speed where the linear tire's
+    force comes near zero, the linear sweep elsewhere (the two are one model while the wheel
+    is on the road): equal to a unilateral simulation at every speed, to the 1e-6 by which the
+    linear sweep's exact discretisation (the road input interpolated between samples) and the
+    event-driven run's integration of the road itself differ."""
+    import validate.campaign.compare as module
+    from validate.campaign.manifest import load_manifest
+
+    run = {"id": "v30", "nominal": 30, "data": np.zeros(4096)}
+    root = write_campaign(tmp_path / "c", [run], height=0.03)  # lifts at higher speeds only
+    manifest = load_manifest(root)
+    grid = np.array([10.0, 25.0, 40.0, 55.0, 70.0])
+    calls: list[int] = []
+    real = module.simulate_sweep
+
+    def spy(params, road, speeds, **kw):
+        if kw.get("unilateral_tire"):
+            calls.append(len(speeds))
+        return real(params, road, speeds, **kw)
+
+    monkeypatch.setattr(module, "simulate_sweep", spy)
+    swept = module._swept_peaks(manifest, manifest.quarter_car, grid, FS, unilateral_tire=True)
+    assert calls and 0 < calls[0] < len(grid)  # some speeds lift, some do not
+    each = [_peak(manifest, float(v), FS, unilateral=True) for v in grid]
+    np.testing.assert_allclose(swept, each, rtol=2e-6)
+    linear = module._swept_peaks(manifest, manifest.quarter_car, grid, FS, unilateral_tire=False)
+    assert not np.allclose(swept, linear, rtol=1e-3)

@@ -625,6 +625,50 @@ def _trend(manifest: Manifest, runs: list[RunComparison]) -> pd.DataFrame:
     return pd.DataFrame(columns)
 
 
+LIFT_MARGIN = 0.05
+"""A linear-tire row whose total tire force comes within this fraction of the static load of
+zero is simulated again with the unilateral tire (:func:`_where_it_leaves_the_road`)."""
+
+
+def _where_it_leaves_the_road(
+    rows: np.ndarray,
+    params: QuarterCarParams,
+    manifest: Manifest,
+    grid: np.ndarray,
+    fs: float,
+    duration: float,
+    output: str,
+) -> np.ndarray:
+    """The unilateral tire's rows of ``output`` from the linear sweep ``rows`` of ``params``:
+    the two tires are the same model until the wheel leaves the road, so only the speeds at which
+    the linear tire's total force comes near zero (within :data:`LIFT_MARGIN` of the static
+    load, which a flight between two samples cannot escape) are simulated with the
+    unilateral tire (an event-driven run each, ~10x a linear one)."""
+    force = simulate_sweep(
+        params,
+        manifest.road_model,
+        grid,
+        fs=fs,
+        duration=duration,
+        output="tire_force",
+        unilateral_tire=False,
+    )
+    load = params.static_tire_load
+    near = np.flatnonzero(np.min(force, axis=1) + load <= LIFT_MARGIN * load)
+    if near.size:
+        rows = rows.copy()
+        rows[near] = simulate_sweep(
+            params,
+            manifest.road_model,
+            grid[near],
+            fs=fs,
+            duration=duration,
+            output=output,
+            unilateral_tire=True,
+        )
+    return rows
+
+
 def _swept_peaks(
     manifest: Manifest,
     params: Any,
@@ -653,8 +697,10 @@ def _swept_peaks(
             output=output,
             sensor=sensor,
             track=track,
-            unilateral_tire=unilateral_tire,
+            unilateral_tire=unilateral_tire and not isinstance(params, QuarterCarParams),
         )
+        if unilateral_tire and isinstance(params, QuarterCarParams):
+            rows = _where_it_leaves_the_road(rows, params, manifest, grid, fs, post, output)
     except ValidateError:
         rows = None
     peaks = []
