@@ -131,7 +131,7 @@ def test_report_jobs_runs_in_worker_processes(tmp_path, records, monkeypatch):
     root = write_campaign(tmp_path / "c", runs, height=LOW_BUMP_HEIGHT)
     out = tmp_path / "out"
     assert main(["report", "--quiet", "--jobs", "2", "--out", str(out), str(root)]) == 0
-    assert pools == [2]
+    assert pools == [1]  # --jobs 2: this process and one worker
     assert _verdicts(out) == {"v30a": "no_criteria", "v30b": "no_criteria"}
 
 
@@ -163,7 +163,8 @@ def test_report_jobs_draws_the_run_sections_in_the_workers(tmp_path, records, mo
     serial, parallel = given
     assert serial is None or all(s is None for s in serial)  # drawn by render itself
     assert parallel is not None and len(parallel) == 3
-    assert all(isinstance(s, str) and 'class="run' in s for s in parallel)
+    drawn = [s for s in parallel if s is not None]  # by the worker; None: this process's runs
+    assert drawn and all(isinstance(s, str) and 'class="run' in s for s in drawn)
     assert pages["2"] == pages["1"]
 
 
@@ -216,7 +217,8 @@ def test_report_jobs_draws_the_sections_of_a_fleet_with_a_calibration(
     assert "calibrated.toml" not in "\n".join(pages["1", "beta"])
     drawn = dict(given[2:])  # --jobs 2: what the workers drew, by campaign
     assert {name: len(sections) for name, sections in drawn.items()} == {"alpha": 2, "beta": 3}
-    assert all(isinstance(s, str) for sections in drawn.values() for s in sections)
+    assert all(s is None or isinstance(s, str) for sections in drawn.values() for s in sections)
+    assert any(isinstance(s, str) for sections in drawn.values() for s in sections)
     for name in ("alpha", "beta"):
         assert pages["2", name] == pages["1", name]
 

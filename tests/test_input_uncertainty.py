@@ -346,8 +346,8 @@ def test_each_peak_is_computed_once_for_all_rows_that_need_it(tmp_path, monkeypa
 
 
 def test_worker_processes_give_the_same_propagation(declared, monkeypatch):
-    """With jobs = 2 the value sets go to worker processes (proved by their pids), each
-    whole in one of them, and the propagation is the same to the last bit."""
+    """With jobs = 2 the value sets go to a worker process and this one (proved by their
+    pids), each whole in one of them, and the propagation is the same to the last bit."""
     import os
 
     import validate.campaign.input_uncertainty as module
@@ -359,19 +359,29 @@ def test_worker_processes_give_the_same_propagation(declared, monkeypatch):
     runs = list(result.runs)
     groups = _speed_groups(runs)
     serial = module.input_uncertainty(manifest, runs, groups)
-    pids: set[int] = set()
-    pool_results = module.pool_results
+    pids: list[set[int]] = []
+    shared_results = module.shared_results
 
-    def with_pids(fn, calls, *, jobs, pool=None):
-        assert fn is module._worker_peaks and jobs == 2 and pool is not None  # one pool
-        for index, (pid, peaks) in pool_results(_peaks_and_pid, calls, jobs=jobs, pool=pool):
-            pids.add(pid)
+    def with_pids(local, fn, calls, *, pool, jobs):
+        assert fn is module._worker_peaks and pool is not None  # one pool for every batch
+        found: set[int] = set()
+        pids.append(found)
+
+        def here(k):
+            found.add(os.getpid())
+            return local(k)
+
+        for index, (pid, peaks) in shared_results(
+            lambda k: (os.getpid(), here(k)), _peaks_and_pid, calls, pool=pool, jobs=jobs
+        ):
+            found.add(pid)
             yield index, peaks
 
-    monkeypatch.setattr(module, "pool_results", with_pids)
+    monkeypatch.setattr(module, "shared_results", with_pids)
     parallel = module.input_uncertainty(manifest, runs, groups, jobs=2)
-    assert pids and os.getpid() not in pids
-    assert len(pids) <= 2  # the same two workers for every batch
+    workers = set().union(*pids) - {os.getpid()}
+    assert pids and len(workers) == 1  # the same worker for every batch
+    assert any(os.getpid() in found for found in pids)  # and this process too
     assert _same(parallel, serial)
 
 
@@ -428,10 +438,10 @@ def test_one_worker_pool_compares_the_runs_and_propagates(declared, tmp_path, mo
 
     monkeypatch.setattr(executors, "ProcessPoolExecutor", Counted)
     parallel = compare(root, jobs=2)
-    assert pools == [2]
+    assert pools == [1]  # jobs = 2: this process and one worker
     assert _same(parallel.input_uncertainty, serial.input_uncertainty)
     pools.clear()
     done = dict((k, c) for k, c, _ in compare_fleet([prepare(root), prepare(other)], jobs=2))
-    assert pools == [2] and sorted(done) == [0, 1]
+    assert pools == [1] and sorted(done) == [0, 1]
     for comparison in done.values():
         assert _same(comparison.input_uncertainty, serial.input_uncertainty)

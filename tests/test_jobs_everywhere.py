@@ -65,4 +65,4 @@ def test_jobs_reaches_a_worker_pool(command, example, tmp_path, monkeypatch):
     argv = _argv(command, example, tmp_path / "out")
     code = main([*argv[:1], "--jobs", "2", *argv[1:]])
     assert code in (0, 1)  # ran (the example's verdicts may fail their criteria)
-    assert pools and all(n == 2 for n in pools)
+    assert pools and all(n == 1 for n in pools)  # --jobs 2: this process and one worker

@@ -517,8 +517,9 @@ def _compare_campaigns(
     comparison, sections)`` as each campaign completes. The progress bar counts the run
     comparisons of every campaign as they complete. ``rendered``: the caller renders the
     reports next, so the report package is imported while the workers compare, and the
-    ``jobs`` workers draw the report section of each run they compared (``sections``, for
-    :func:`validate.report.render`; None for each where this process draws it)."""
+    processes that compare the runs (``jobs``: this one and ``jobs - 1`` workers) draw the
+    report section of each run they compared (``sections``, for :func:`validate.report.render`;
+    None for each that ``render`` draws: with ``jobs=1``, on a cluster, a calibrated batch)."""
     from validate.campaign import ingest
     from validate.campaign.compare import prepare
     from validate.campaign.fleet import compare_fleet
@@ -1101,7 +1102,11 @@ def run() -> NoReturn:
     output, which is flushed here, and the interpreter's teardown of every module it
     imported (numpy, scipy, pandas, numba, matplotlib: ~0.35 s of a ``validate report``,
     measured), which frees nothing the operating system does not free anyway and is skipped
-    (:func:`os._exit`)."""
+    (:func:`os._exit`). The process computes with one BLAS thread, as its workers do
+    (:func:`validate.workers.one_blas_thread`)."""
+    from validate.workers import one_blas_thread
+
+    one_blas_thread()
     code = main()
     atexit._run_exitfuncs()  # first: what a handler prints is flushed below
     for stream in (sys.stdout, sys.stderr):

@@ -33,6 +33,7 @@ __all__ = [
     "RENDER_MODULES",
     "WORKER_MODULES",
     "ByName",
+    "one_blas_thread",
     "preload",
     "single_threaded_children",
     "start_early",
@@ -64,6 +65,17 @@ class ByName:
 
 
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def one_blas_thread() -> None:
+    """Give this process one BLAS/OpenMP thread, as its workers have, unless the environment
+    sets a count (call it before numpy is imported): the command line's own comparisons, and
+    so a report's numbers, are then the workers' to the last bit, whichever process compared
+    a run and whatever the machine's core count (a threaded BLAS sums in another order, which
+    moves the last digits of the free-decay modes fit; the models' matrices are too small for
+    threads to pay)."""
+    for name in THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
 
 
 @contextlib.contextmanager

@@ -26,7 +26,7 @@ from validate._version import __version__
 from validate.campaign.calibrate_result import CALIBRATED_NAME
 from validate.campaign.compare_run import compare_run
 from validate.campaign.compared_model import model_name
-from validate.campaign.executors import dask_results, pool_results, worker_pool
+from validate.campaign.executors import dask_results, shared_results, worker_pool
 from validate.campaign.input_uncertainty import InputUncertainty, input_uncertainty
 from validate.campaign.manifest import Manifest, load_manifest
 from validate.campaign.results import (
@@ -89,8 +89,9 @@ def compare(
     command : str
         The command line, kept for the report.
     jobs : int
-        Compare this many runs at once in worker processes; the results are the same as
-        with ``jobs=1`` (each run's comparison is independent and deterministic).
+        Compare this many runs at once: in this process and ``jobs - 1`` worker processes;
+        the results are the same as with ``jobs=1`` (each run's comparison is independent and
+        deterministic).
     client : distributed.Client, optional
         Compare the runs on this Dask cluster instead (``jobs`` is then not used): same
         results as with ``jobs=1``. The workers must reach the campaign at the same path.
@@ -152,8 +153,9 @@ class CampaignWork:
         """The campaign comparison from ``results``, the runs of each of :meth:`batches` in
         task order (:func:`compare_batches`); the campaign-level work (speed groups, V&V 20,
         references, the trend, the input uncertainty) is done here, in this process, but for
-        the input uncertainty's simulations, which go to ``jobs`` worker processes (those of
-        ``pool`` when given: :func:`~validate.campaign.executors.worker_pool`)."""
+        the input uncertainty's simulations, which this process shares with ``jobs - 1``
+        worker processes (those of ``pool`` when given:
+        :func:`~validate.campaign.executors.worker_pool`)."""
         manifest = self.manifest
         runs = list(results[0])
         calibrated = None
@@ -309,15 +311,11 @@ AfterRun = Callable[[int, RunComparison], Any]
 index, comparison)`` (the report's section of the run, drawn where the run was)."""
 
 
-def _compare_then(then: AfterRun, t: int, *call: Any) -> tuple[RunComparison, Any]:
-    """:func:`_compare_one` of ``call`` and ``then(t, comparison)``, in one worker."""
+def _compare_then(then: AfterRun | None, t: int, *call: Any) -> tuple[RunComparison, Any]:
+    """:func:`_compare_one` of ``call`` and ``then(t, comparison)`` (None without ``then``),
+    in one worker."""
     result = _compare_one(*call)
-    return result, then(t, result)
-
-
-def _call(fn: Callable[..., Any], *args: Any) -> Any:
-    """``fn(*args)``: one worker function for tasks of two kinds."""
-    return fn(*args)
+    return result, None if then is None else then(t, result)
 
 
 def iter_compare(
@@ -332,18 +330,21 @@ def iter_compare(
     each comparison completes.
 
     In this process with ``jobs=1`` (in task order); else every run of every batch is
-    submitted at once, so the workers stay busy across batches (campaigns): to ``jobs``
-    worker processes, or to the Dask cluster of ``client`` (``jobs`` not used). A worker
+    submitted at once, so the workers stay busy across batches (campaigns): to ``jobs - 1``
+    worker processes, which this process joins (it takes the runs from the end that no worker
+    has started: :func:`~validate.campaign.executors.shared_results`), or to the Dask cluster
+    of ``client`` (``jobs`` not used). A worker
     reloads the manifest from its path and uses the batch manifest's ``vehicle`` as its
     quarter car and the parameters of its ``model.graph`` as its bond graph's, so the results
     equal ``jobs=1``.
 
     ``then`` holds for each batch a function (importable by name: a worker unpickles it, with
-    each of that batch's tasks only) or None; it is called in the local worker processes on
-    each comparison of its batch, and its value is ``extra``. ``extra`` is None for a batch
-    without one, and where the runs are compared in this process or on a cluster (the caller
-    does that work itself). ``pool``: the caller's ``jobs`` local workers
-    (:func:`~validate.campaign.executors.worker_pool`; else a pool for this call).
+    each of that batch's tasks only) or None; with ``jobs > 1`` it is called on each
+    comparison of its batch where that was made (in a local worker, or in this process beside
+    them), and its value is ``extra``. ``extra`` is None for a batch without one, and with
+    ``jobs=1`` or a cluster (the caller does that work itself). ``pool``: the caller's
+    ``jobs - 1`` local workers (:func:`~validate.campaign.executors.worker_pool`; else a pool
+    for this call).
 
     Raises
     ------
@@ -356,29 +357,37 @@ def iter_compare(
         msg = f"jobs must be >= 1, found {jobs}"
         raise CampaignError(msg)
     where = [(b, t) for b, (_, tasks) in enumerate(batches) for t in range(len(tasks))]
+
+    def compared(i: int) -> RunComparison:
+        """Task ``i`` compared in this process."""
+        b, t = where[i]
+        manifest, tasks = batches[b]
+        run_id, stored, info = tasks[t]
+        return compare_run(manifest, manifest.run(run_id), load_signal(stored), info)
+
     if client is None and (jobs == 1 or len(where) == 1):
-        for b, t in where:
-            manifest, tasks = batches[b]
-            run_id, stored, info = tasks[t]
-            run = compare_run(manifest, manifest.run(run_id), load_signal(stored), info)
-            yield b, t, run, None
+        for i, (b, t) in enumerate(where):
+            yield b, t, compared(i), None
         return
     calls = [_worker_call(batches[b][0], batches[b][1][t]) for b, t in where]
     if client is not None:
         names = [f"{batches[b][0].path}: run {batches[b][1][t][0]!r}" for b, t in where]
         for i, result in dask_results(client, _compare_one, calls, names=names):
             yield (*where[i], result, None)
-    elif then is None or not any(then):
-        for i, result in pool_results(_compare_one, calls, jobs=jobs, pool=pool):
-            yield (*where[i], result, None)
-    else:
-        after = [then[b] for b, _ in where]
-        calls = [
-            (_compare_one, *call) if f is None else (_compare_then, f, where[i][1], *call)
-            for i, (f, call) in enumerate(zip(after, calls, strict=True))
-        ]
-        for i, done in pool_results(_call, calls, jobs=jobs, pool=pool):
-            result, extra = done if after[i] is not None else (done, None)
+        return
+    after = [None if then is None else then[b] for b, _ in where]
+    calls = [(f, where[i][1], *call) for i, (f, call) in enumerate(zip(after, calls, strict=True))]
+
+    def here(i: int) -> tuple[RunComparison, Any]:
+        """Task ``i`` compared in this process beside the workers, with its ``then`` as a
+        worker does it (so what the workers do for their runs is done for every run)."""
+        run, f = compared(i), after[i]
+        return run, None if f is None else f(where[i][1], run)
+
+    with worker_pool(jobs) if pool is None else contextlib.nullcontext(pool) as workers:
+        for i, (result, extra) in shared_results(
+            here, _compare_then, calls, pool=workers, jobs=jobs
+        ):
             yield (*where[i], result, extra)
 
 

@@ -1,11 +1,14 @@
-"""Where the per-run comparisons run: a local process pool or a Dask cluster.
+"""Where the per-run comparisons run: this process with local worker processes, or a Dask
+cluster.
 
-:func:`pool_results` and :func:`dask_results` take a worker function (importable by name, so
-that a worker process can unpickle it) and one tuple of arguments per task, submit every task
-at once and yield ``(index, result)`` as each task completes: a progress bar moves with the
-work, and a caller can finish a campaign as soon as its own runs are done while the workers go
-on with the next. The serial case (this process, no pickling) stays with the caller, which has
-the objects at hand.
+:func:`shared_results` and :func:`dask_results` take a worker function (importable by name,
+so that a worker process can unpickle it) and one tuple of arguments per task, submit every
+task at once and yield ``(index, result)`` as each task completes: a progress bar moves with
+the work, and a caller can finish a campaign as soon as its own runs are done while the
+workers go on with the next. Locally, ``--jobs N`` is this process and ``N - 1`` workers
+(:func:`worker_pool`): this process has its imports done while the workers start, so it
+computes too (:func:`shared_results`). The serial case (this process alone, no pickling)
+stays with the caller, which has the objects at hand.
 
 Dask (the ``distributed`` package, the optional extra ``validate[dask]``) is imported only in
 :func:`connect` and :func:`dask_results`, i.e. only when a scheduler is asked for: ``validate
@@ -15,15 +18,17 @@ Dask (the ``distributed`` package, the optional extra ``validate[dask]``) is imp
 from __future__ import annotations
 
 import contextlib
+import queue
+import threading
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import Future, ProcessPoolExecutor
 from typing import Any, TypeVar
 
 from validate._version import __version__
 from validate.errors import ClusterError
 from validate.workers import single_threaded_children, worker_context
 
-__all__ = ["RETRIES", "connect", "dask_results", "pool_results", "worker_pool"]
+__all__ = ["RETRIES", "connect", "dask_results", "shared_results", "worker_pool"]
 
 T = TypeVar("T")
 
@@ -37,44 +42,116 @@ that it fails with :class:`ClusterError`."""
 
 @contextlib.contextmanager
 def worker_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
-    """``jobs`` worker processes for several :func:`pool_results` in a row (each worker
-    started once, its imports and caches kept), shut down at the end of the block."""
+    """The ``jobs - 1`` worker processes that compute beside this process
+    (:func:`shared_results`: ``jobs`` processes in all), for several calls in a row (each
+    worker started once, its imports and caches kept), shut down at the end of the block.
+
+    Raises
+    ------
+    ValueError
+        When ``jobs < 2`` (one process is this one alone: no pool).
+    """
+    if jobs < 2:
+        msg = f"a worker pool is for jobs >= 2, found {jobs}"
+        raise ValueError(msg)
     # forked from the fork server (validate.workers), never from this process, which may hold
     # threads (BLAS, pyarrow); spawned where there is no fork server
     context = worker_context()
     with (
         single_threaded_children(),
-        ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool,
+        ProcessPoolExecutor(max_workers=jobs - 1, mp_context=context) as pool,
     ):
         yield pool
 
 
-def pool_results(
+def shared_results(
+    local: Callable[[int], T],
     fn: Callable[..., T],
     calls: Sequence[tuple[Any, ...]],
     *,
+    pool: ProcessPoolExecutor,
     jobs: int,
-    pool: ProcessPoolExecutor | None = None,
 ) -> Iterator[tuple[int, T]]:
-    """``(index, fn(*calls[index]))`` for every call, in order of completion, computed by
-    ``jobs`` worker processes (at most one per call), or by those of ``pool``
-    (:func:`worker_pool`).
+    """``(index, result)`` for every call, in order of completion, computed by the ``jobs -
+    1`` workers of ``pool`` (``fn(*calls[index])``) and by this process (``local(index)``)
+    together.
+
+    The workers take the calls from the front, one at a time (a worker that finishes a call
+    is given the next at once, from the executor's thread; the first ones are given from a
+    thread of their own, since starting a worker waits for the fork server's imports); this
+    process takes them from the back, and yields what the workers finished after each of its
+    own. So this process, whose imports are done, computes from the start while the workers
+    start, and the two meet in the middle with nothing claimed that either would wait for (a
+    pool given every call at once holds the next ones in its queue, out of this process's
+    reach).
 
     Raises
     ------
     Exception
-        The first exception a call raised; the calls not yet started are cancelled.
+        The first exception a call raised; the calls not yet started are not run.
     """
-    if pool is None:
-        with worker_pool(min(jobs, len(calls))) as own:
-            yield from pool_results(fn, calls, jobs=jobs, pool=own)
-        return
-    futures = {pool.submit(fn, *args): index for index, args in enumerate(calls)}
+    done: queue.SimpleQueue[tuple[int, Future[T] | BaseException]] = queue.SimpleQueue()
+    lock = threading.RLock()  # re-entrant: a callback may run at once, in this thread
+    state = {"front": 0, "back": len(calls), "submitted": 0, "stopped": False}
+    futures: list[Future[T]] = []
+
+    def give_next() -> None:
+        with lock:  # the call is the pool's from here on
+            if state["stopped"] or state["front"] >= state["back"]:
+                return
+            index = state["front"]
+            state["front"] += 1
+            state["submitted"] += 1
+        try:  # not holding the lock: the first submit waits for the fork server's preload
+            future = pool.submit(fn, *calls[index])
+        except BaseException as exc:  # a broken or closed pool: said in this process
+            with lock:
+                state["stopped"] = True
+            done.put((-1, exc))
+            return
+        with lock:
+            futures.append(future)
+        future.add_done_callback(lambda f: finished(index, f))
+
+    def finished(index: int, future: Future[T]) -> None:
+        """In the executor's thread: the result to this process, the next call to the
+        worker that is free."""
+        done.put((index, future))
+        give_next()
+
+    def result(item: tuple[int, Future[T] | BaseException]) -> tuple[int, T]:
+        index, future = item
+        if isinstance(future, BaseException):
+            raise future
+        return index, future.result()
+
+    received = 0
     try:
-        for future in as_completed(futures):
-            yield futures[future], future.result()
+        # the workers' first calls from a thread: submitting starts the workers, which waits
+        # for the fork server's imports, while this process computes already
+        def give_first() -> None:
+            for _ in range(max(1, jobs - 1)):
+                give_next()
+
+        threading.Thread(target=give_first, daemon=True).start()
+        while True:
+            while not done.empty():
+                received += 1
+                yield result(done.get())
+            with lock:
+                if state["back"] <= state["front"] or state["stopped"]:
+                    break
+                state["back"] -= 1
+                mine = state["back"]
+            yield mine, local(mine)
+        while received < state["submitted"] or not done.empty():
+            received += 1
+            yield result(done.get())
     except BaseException:
-        for future in futures:
+        with lock:
+            state["stopped"] = True
+            started = list(futures)
+        for future in started:
             future.cancel()
         raise
 

@@ -34,7 +34,7 @@ import numpy as np
 
 from validate.campaign.calibrate_result import CALIBRATED_NAME, CALIBRATION_TABLE
 from validate.campaign.compared_model import model_parameters, with_values
-from validate.campaign.executors import pool_results, worker_pool
+from validate.campaign.executors import shared_results, worker_pool
 from validate.campaign.manifest import Manifest
 from validate.campaign.results import RunComparison
 from validate.campaign.simulated import conditioned_peak, model_id, simulation_duration
@@ -437,8 +437,9 @@ def peak_model(
         The campaign, its compared runs' cases and the uncertain inputs.
     jobs : int
         With ``jobs > 1`` a batch of :data:`PARALLEL_ITEMS` or more value sets is computed by
-        that many worker processes (:mod:`validate.workers`), each value set whole in one of
-        them: the same computations as in this process, so the same peaks.
+        this process and ``jobs - 1`` worker processes (:mod:`validate.workers`,
+        :func:`~validate.campaign.executors.shared_results`), each value set whole in one of
+        them: the same computations as in this process alone, so the same peaks.
     pool : ProcessPoolExecutor, optional
         Those worker processes, kept for every batch (:func:`~validate.campaign.executors.
         worker_pool`); else each batch starts its own.
@@ -482,9 +483,13 @@ def peak_model(
         items = [(key, row, needed) for key, (row, needed) in todo.items()]
         if jobs > 1 and len(items) >= PARALLEL_ITEMS:
             where = portable(manifest)
-            calls = [(where, tuple(cases), tuple(inputs), c) for c in _chunks(items, jobs)]
-            for _, found in pool_results(_worker_peaks, calls, jobs=jobs, pool=pool):
-                peaks.update(found)
+            chunks = _chunks(items, jobs)
+            calls = [(where, tuple(cases), tuple(inputs), c) for c in chunks]
+            with worker_pool(jobs) if pool is None else contextlib.nullcontext(pool) as workers:
+                for _, found in shared_results(
+                    lambda k: compute(chunks[k]), _worker_peaks, calls, pool=workers, jobs=jobs
+                ):
+                    peaks.update(found)
         else:
             peaks.update(compute(items))
         out = np.array([[peaks[key, j, v] for j, v in enumerate(speeds)] for key, speeds in keys])

@@ -265,10 +265,10 @@ def _anchors(run_ids: tuple[str, ...]) -> tuple[str, ...]:
 
 def run_section(run_ids: tuple[str, ...], task: int, run: RunComparison) -> str:
     """The section of run ``task`` of a campaign's nominal comparison, drawn in the process
-    that compared the run (a ``--jobs`` worker: :func:`validate.campaign.compare.
-    iter_compare`'s ``then``). ``run_ids``: the comparison's run ids in task order, from which
-    follow the anchors :func:`render` gives them; :func:`render` puts the section in the page
-    as it would have drawn it."""
+    that compared the run (with ``--jobs``, a worker or the command's own process beside
+    them: :func:`validate.campaign.compare.iter_compare`'s ``then``). ``run_ids``: the
+    comparison's run ids in task order, from which follow the anchors :func:`render` gives
+    them; :func:`render` puts the section in the page as it would have drawn it."""
     return str(render_run(run, _anchors(run_ids)[task], _worker_canvases()))
 
 
