@@ -1,9 +1,11 @@
 """Parallel comparison: a 40-run synthetic campaign compared with --jobs 1 and --jobs 2.
 
-Run ``python benchmarks/bench_parallel.py [--runs 40] [--jobs 2] [--dask]``. Prints both wall
-times, the speed-up, and whether the two results.json files are identical apart from
-created_at: first through the command line, ``validate report --jobs N`` in a new process (the
-imports, the workers' start and the rendering included, as a user waits for them), then
+Run ``python benchmarks/bench_parallel.py [--runs 40] [--jobs 2] [--repeats 3] [--dask]``.
+Prints both wall times, the speed-up, and whether the two results.json files are identical
+apart from created_at: first through the command line, ``validate report --jobs N`` in a new
+process (the imports, the workers' start and the rendering included, as a user waits for
+them; ``--repeats`` times each, alternately, the best of each kept, with each pair's ratio:
+this machine's speed varies by 15 % from minute to minute), then
 ``compare()`` in this process. With ``--dask`` the same comparison runs on a Dask
 ``LocalCluster`` of ``--jobs`` worker processes as well (started, and its workers' import of
 validate done, before the clock starts: a lab's cluster is already running).
@@ -13,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -55,6 +58,9 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=40)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--dask", action="store_true", help="also on a Dask LocalCluster")
+    parser.add_argument(
+        "--repeats", type=int, default=3, help="command-line runs of each, the best kept"
+    )
     args = parser.parse_args()
     rng = np.random.default_rng(40)
     speeds = [20, 30, 40, 50]
@@ -75,24 +81,30 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         root = write_campaign(Path(tmp) / "c", runs)
         ingest(root)
-        cli = {}
-        for jobs in (1, args.jobs):
-            out = Path(tmp) / f"report-{jobs}"
-            command = [sys.executable, "-m", "validate", "report", "--quiet", "--allow-fail"]
-            start = time.perf_counter()
-            subprocess.run(
-                [*command, "--jobs", str(jobs), "--out", str(out), str(root)],
-                check=True,
-                stdout=subprocess.DEVNULL,
-            )
-            elapsed = time.perf_counter() - start
-            payload = json.loads((out / "results.json").read_text())
-            payload.pop("created_at", None)
-            cli[jobs] = (elapsed, payload)
+        cli: dict[int, tuple[float, Any]] = {}
+        pairs = []
+        for _ in range(args.repeats):  # alternately, so that both see the same machine states
+            times = {}
+            for jobs in (1, args.jobs):
+                out = Path(tmp) / f"report-{jobs}"
+                command = [sys.executable, "-m", "validate", "report", "--quiet", "--allow-fail"]
+                start = time.perf_counter()
+                subprocess.run(
+                    [*command, "--jobs", str(jobs), "--out", str(out), str(root)],
+                    check=True,
+                    stdout=subprocess.DEVNULL,
+                )
+                times[jobs] = time.perf_counter() - start
+                payload = json.loads((out / "results.json").read_text())
+                payload.pop("created_at", None)
+                best = cli.get(jobs, (math.inf, None))[0]
+                cli[jobs] = (min(best, times[jobs]), payload)
+            pairs.append(times[1] / times[args.jobs])
         (t1, r1), (tn, rn) = cli[1], cli[args.jobs]
         print(
-            f"{args.runs} runs, validate report: --jobs 1 {t1:.1f} s, --jobs {args.jobs} "
-            f"{tn:.1f} s, speed-up {t1 / tn:.2f}x; results identical: {r1 == rn}"
+            f"{args.runs} runs, validate report (best of {args.repeats}): --jobs 1 {t1:.1f} s, "
+            f"--jobs {args.jobs} {tn:.1f} s, speed-up {t1 / tn:.2f}x (each pair: "
+            f"{', '.join(f'{r:.2f}x' for r in pairs)}); results identical: {r1 == rn}"
         )
         serial, one = _timed(root, jobs=1)
         pool, many = _timed(root, jobs=args.jobs)
