@@ -117,3 +117,27 @@ def test_fast_figures_change_nothing_but_the_figures(comparison: CampaignCompari
     slow = render_run(run, "run-x", Canvases(fast=False))
     assert strip.sub("", fast) == strip.sub("", slow)
     assert fast.count("<svg") == slow.count("<svg") == 4
+
+
+def test_a_run_section_does_not_depend_on_the_runs_drawn_before_it():
+    """Was: a legend drawn once per canvas took its SVG ids from how many legends the canvas
+    had drawn before, so a run's section drawn in another process, after other runs (--jobs:
+    a worker, or the command's own process beside them), differed from the one --jobs 1 drew
+    in the flaky CI run of the page comparison. Now every order gives every section alike."""
+    from _report_fixture import make_comparison
+    from validate.report.canvas import Canvases
+    from validate.report.render import anchor_ids, render_run
+
+    comparison = make_comparison()
+    runs = list(comparison.runs)
+    anchors = dict(zip((r.run_id for r in runs), anchor_ids([r.run_id for r in runs]), strict=True))
+
+    def sections(order):
+        canvases = Canvases(fast=True)
+        return {r.run_id: str(render_run(r, anchors[r.run_id], canvases)) for r in order}
+
+    forward, backward = sections(runs), sections(runs[::-1])
+    assert len(forward) >= 3
+    assert forward == backward
+    alone = {r.run_id: sections([r])[r.run_id] for r in runs}
+    assert alone == forward

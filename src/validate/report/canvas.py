@@ -11,6 +11,7 @@ each distinct legend once into SVG that later figures reuse as it is.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import re
 from collections.abc import Callable, Iterator
 from typing import Any
@@ -120,7 +121,9 @@ class Canvas:
         where = None if ax is None else self.axes.index(ax)
         key = repr((where, labels, [_style(h) for h in handles], sorted(kwargs.items())))
         if key not in self._legends:
-            salt = f"legend{len(self._legends)}"
+            # ids from the legend itself, not from the order this canvas met its legends in:
+            # a run's section is the same whichever process drew it, after whichever runs
+            salt = "legend-" + hashlib.sha256(key.encode("utf-8")).hexdigest()[:12]
             self._legends[key] = _legend_svg(self.fig, ax, handles, labels, kwargs, salt)
         token = f"validate-legend-{len(self._pending)}"
         self._pending[token] = self._legends[key]
