@@ -83,8 +83,9 @@ def _peak(manifest, speed: float, fs: float, *, unilateral: bool) -> float:
 @pytest.fixture(scope="module")
 def lifting(tmp_path_factory):
     """Two passes at 30 km/h over the 5 cm bump, where the linear tire would leave the road,
-    compared with the tires that may leave the road: {tire: (comparison, manifest)} (the
-    linear tire's references and trend: tests/test_compare.py)."""
+    compared with the unilateral tire: (comparison, manifest) ('auto' simulates the same rows:
+    test_auto_simulates_the_unilateral_tire_away_from_the_runs; the linear tire's references
+    and trend: tests/test_compare.py)."""
     base = tmp_path_factory.mktemp("tires")
     runs = [
         {
@@ -94,18 +95,13 @@ def lifting(tmp_path_factory):
         }
         for k, rng in enumerate(np.random.default_rng(s) for s in (4, 5))
     ]
-    out = {}
-    for tire in ("unilateral", "auto"):
-        root = write_campaign(base / tire, runs, extra=REFERENCE + f'\n[model]\ntire = "{tire}"\n')
-        ingest(root)
-        out[tire] = compare(root), load_manifest(root)
-    return out
+    root = write_campaign(base / "c", runs, extra=REFERENCE + '\n[model]\ntire = "unilateral"\n')
+    ingest(root)
+    return compare(root), load_manifest(root)
 
 
-@pytest.mark.parametrize("tire", ["unilateral", "auto"])
-def test_the_references_and_the_trend_simulate_the_chosen_tire(lifting, tire):
-    comparison, manifest = lifting[tire]
-    # 'auto' leaves the road here too, as its runs show
+def test_the_references_and_the_trend_simulate_the_chosen_tire(lifting):
+    comparison, manifest = lifting
     assert {r.compared.extras.tire for r in comparison.runs} == {"unilateral"}
     (reference,) = comparison.references
     expected = _peak(manifest, 30.0, FS, unilateral=True)
@@ -119,10 +115,9 @@ def test_the_references_and_the_trend_simulate_the_chosen_tire(lifting, tire):
         assert value == pytest.approx(_peak(manifest, speed, FS, unilateral=True), rel=1e-9)
 
 
-@pytest.mark.parametrize("tire", ["unilateral", "auto"])
-def test_the_numerical_uncertainty_is_the_runs_tires(lifting, tire):
+def test_the_numerical_uncertainty_is_the_runs_tires(lifting):
     """u_num = |peak at fs − peak at 2 fs| of the run's own model, its tire included."""
-    comparison, manifest = lifting[tire]
+    comparison, manifest = lifting
     (group,) = comparison.groups
     speed = comparison.runs[0].speed_used_kmh
     expected = abs(
@@ -244,3 +239,18 @@ def test_the_trend_simulates_the_unilateral_tire_only_where_the_wheel_may_leave(
     np.testing.assert_allclose(swept, each, rtol=2e-6)
     linear = module._swept_peaks(manifest, manifest.quarter_car, grid, FS, unilateral_tire=False)
     assert not np.allclose(swept, linear, rtol=1e-3)
+
+
+@pytest.mark.parametrize(
+    ("tire", "away"), [("linear", False), ("unilateral", True), ("auto", True)]
+)
+def test_auto_simulates_the_unilateral_tire_away_from_the_runs(tmp_path, tire, away):
+    """Away from a run (the trend, the references) 'auto' simulates the unilateral tire, as
+    'unilateral' does: auto keeps the linear tire only where it stays on the road over the
+    compared window, and there the two are one model (the trend test above shows it)."""
+    from validate.campaign.compare import _may_leave_road
+    from validate.campaign.manifest import load_manifest
+
+    run = {"id": "v30", "nominal": 30, "data": np.zeros(4096)}
+    root = write_campaign(tmp_path / "c", [run], extra=f'\n[model]\ntire = "{tire}"\n')
+    assert _may_leave_road(load_manifest(root)) is away
