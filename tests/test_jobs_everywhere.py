@@ -26,10 +26,15 @@ def _commands_with_jobs() -> set[str]:
 
 @pytest.fixture(scope="module")
 def example(tmp_path_factory) -> Path:
-    """The bundled example campaign (it declares input uncertainty), copied and ingested."""
+    """The bundled example campaign (it declares input uncertainty), copied with two of its
+    runs (a worker pool is used as with eight), and ingested."""
     root = tmp_path_factory.mktemp("example") / "campaign"
     with as_file(files("validate") / "examples" / "xuv500") as source:
         shutil.copytree(source, root, ignore=shutil.ignore_patterns(".validate"))
+    manifest = root / "campaign.toml"
+    head, *runs = manifest.read_text(encoding="utf-8").split("\n[[runs]]")
+    assert len(runs) == 8
+    manifest.write_text("\n[[runs]]".join([head, *runs[:2]]), encoding="utf-8")
     assert main(["ingest", "--quiet", str(root)]) == 0
     return root
 
