@@ -252,19 +252,7 @@ def check_report_dir(
         folder under one of ``names``, or holds the report of a manifest other than ``owner``.
     """
     out = Path(out)
-    what = "the report folder"
-    resolved = _resolve(out, what)
-    _check_parents(resolved, what)
-    if resolved.exists() and not resolved.is_dir():
-        msg = f"{out}: {what} exists and is not a folder"
-        raise OutputError(msg)
-    found = _campaigns(resolved, campaigns)
-    check = _guard(found, what)
-    check(resolved)
-    for campaign in found:
-        if resolved == campaign.root:
-            msg = f"{out}: {what} is the campaign folder itself; give a folder of its own"
-            raise OutputError(msg)
+    resolved, check = _output_folder(out, "the report folder", campaigns)
     if resolved.is_dir():
         entries = [p.name for p in resolved.iterdir()]
         if entries and REPORT_MARKER not in entries and not _only_reports(resolved):
@@ -387,19 +375,27 @@ def check_output_folder(folder: str | os.PathLike[str]) -> Path:
     OutputError
         As said.
     """
-    folder = Path(folder)
-    what = "the output folder"
+    return _output_folder(Path(folder), "the output folder", ())[0]
+
+
+def _output_folder(
+    folder: Path, what: str, campaigns: Iterable[Path]
+) -> tuple[Path, Callable[[Path], None]]:
+    """``folder`` resolved, checked as a place for outputs (not a symlink or a file, not
+    under a file, not a campaign folder, not inside a protected one), and the check of the
+    files to go into it (:func:`_guard`)."""
     resolved = _resolve(folder, what)
     _check_parents(resolved, what)
     if resolved.exists() and not resolved.is_dir():
         msg = f"{folder}: {what} exists and is not a folder"
         raise OutputError(msg)
-    found = _campaigns(resolved)
-    _guard(found, what)(resolved)
+    found = _campaigns(resolved, campaigns)
+    check = _guard(found, what)
+    check(resolved)
     if any(resolved == c.root for c in found):
-        msg = f"{folder}: {what} is a campaign folder; give a folder of its own"
+        msg = f"{folder}: {what} is the campaign folder itself; give a folder of its own"
         raise OutputError(msg)
-    return resolved
+    return resolved, check
 
 
 def _head(path: Path, size: int = 4096) -> bytes:
