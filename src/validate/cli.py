@@ -893,7 +893,7 @@ def _cmd_uncertainty(args: argparse.Namespace) -> int:
 
 
 def _jobs_argument(p: argparse.ArgumentParser, *, help: str, default: int = 1) -> None:
-    """``--jobs/-j N``: how many runs are compared at once in worker processes."""
+    """``--jobs/-j N``: how many runs are compared at once (this process and N - 1 workers)."""
     p.add_argument("--jobs", "-j", type=_positive_int, default=default, metavar="N", help=help)
 
 
@@ -995,7 +995,7 @@ def _parser() -> argparse.ArgumentParser:
         help="report folder (default reports/<campaign name>/); with several campaigns the "
         "overview folder (default reports/): DIR/index.html and DIR/<campaign name>/",
     )
-    _jobs_argument(p, help="compare N runs at once in worker processes (same results)")
+    _jobs_argument(p, help="compare N runs at once: this process and N-1 workers (same results)")
     p.add_argument(
         "--scheduler",
         metavar="ADDRESS",
@@ -1059,7 +1059,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("campaign", metavar="CAMPAIGN_DIR", type=Path)
     p.add_argument("--json", action="store_true", help="one JSON document for scripts")
-    _jobs_argument(p, help="compare N runs at once in worker processes (same results)")
+    _jobs_argument(p, help="compare N runs at once: this process and N-1 workers (same results)")
     p.set_defaults(func=_cmd_uncertainty)
     return parser
 
