@@ -111,3 +111,6 @@ def test_the_limits_of_a_stored_signal():
     assert len(record_limits(located, seed, 0.5, 1.92)) == 1
     (limit,) = record_limits(Signal(data=data, fs=200.0, unit="m/s"), seed, 0.5, 1.5)
     assert "not an acceleration" in limit
+    # a bond graph may compare a displacement with a displacement channel
+    shifted = Signal(data=data, fs=200.0, unit="m")
+    assert record_limits(shifted, seed, 0.5, 1.5, acceleration=False) == ()

@@ -522,7 +522,13 @@ def compare_run(
     failures = failed_criteria(metrics.values, manifest.acceptance, metrics.notes)
     m = windows.measured
     start = windows.bump_time_s + m.t0  # the compared window in the record's time
-    limits = record_limits(raw, _rate_model(manifest), start, start + (m.npts - 1) / m.fs)
+    limits = record_limits(
+        raw,
+        _rate_model(manifest),
+        start,
+        start + (m.npts - 1) / m.fs,
+        acceleration=manifest.model.graph is None,  # the quarter car's sprung acceleration
+    )
     return result(
         compared=ComparedRun(windows=windows, metrics=metrics, extras=extras, record_limits=limits),
         warnings=tuple(warnings),

@@ -105,7 +105,12 @@ def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace | None) -
 
 
 def record_limits(
-    raw: Signal, params: QuarterCarParams | StateSpace | None, start: float, end: float
+    raw: Signal,
+    params: QuarterCarParams | StateSpace | None,
+    start: float,
+    end: float,
+    *,
+    acceleration: bool = True,
 ) -> tuple[str, ...]:
     """Why the record cannot give the compared quantity over the compared window ``[start,
     end]`` (s, the record's time), in words; empty when it can. A run with any is
@@ -117,7 +122,9 @@ def record_limits(
     - a flat top at the record's largest magnitude (``saturation``, of the channel or of the
       axes it was projected from) inside the window, or at a place the metadata does not give
       (a record stored before flat tops were located): its peak is cut;
-    - its unit is not m/s² (it is not the compared acceleration).
+    - its unit is not m/s² where the compared output is an acceleration (``acceleration``:
+      the quarter car's; a bond graph may compare another quantity, whose unit the record
+      warnings name).
     """
     limits = []
     rate, _ = content_rate(raw)
@@ -147,7 +154,7 @@ def record_limits(
                     f"{name!r} saturates at {float(found['level']):.4g} m/s^2 {where}: the "
                     "measured peak is cut"
                 )
-    if raw.unit != "m/s^2":
+    if acceleration and raw.unit != "m/s^2":
         limits.append(f"the channel is in {raw.unit!r}, not an acceleration in m/s^2")
     return tuple(limits)
 

@@ -108,7 +108,7 @@ VERDICTS = ("pass", "fail", "outside_validity", "not_compared", "no_criteria")
     compared, but an assumption of the model fails inside the compared window (the linear
     tire pulls the wheel down where a real tire would leave the road), or the record cannot
     give the compared quantity there (a rate too low for the wheel-hop mode, a peak cut by
-    saturation or clipping, a channel that is not an acceleration): its numbers do not
+    saturation or clipping, a channel not in m/s² for the quarter car): its numbers do not
     validate the model, whatever the criteria say;
 ``pass`` / ``fail``
     against the manifest's ``[acceptance]`` criteria;
