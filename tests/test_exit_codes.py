@@ -240,7 +240,10 @@ def linear_report(tmp_path_factory, lifting_record):
 
 
 def _lifting_campaign(root: Path, record, model: str = "") -> Path:
-    extra = "\n[acceptance]\npeak_error_max = 0.5\n" + (f"\n[model]\n{model}\n" if model else "")
+    extra = (  # a 1 s window holds the lift-off (at 0.1 s) and keeps the tire's runs short
+        "\n[acceptance]\npeak_error_max = 0.5\n\n[processing]\nwindow_post = 1.0\n"
+        + (f"\n[model]\n{model}\n" if model else "")
+    )
     return write_campaign(root, [{"id": "v30", "nominal": 30, "data": record}], extra=extra)
 
 

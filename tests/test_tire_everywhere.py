@@ -26,6 +26,9 @@ SIMULATIONS = ("simulate", "simulate_sweep", "simulated_signal")
 
 CAMPAIGN = Path(__file__).resolve().parents[1] / "src" / "validate" / "campaign"
 
+SHORT = "\n[processing]\nwindow_post = 1.0\n"
+"""A compared window of 1 s: it holds the lift-off, and the event-driven runs stay short."""
+
 REFERENCE = """
 [[reference]]
 source = "like"
@@ -95,7 +98,8 @@ def lifting(tmp_path_factory):
         }
         for k, rng in enumerate(np.random.default_rng(s) for s in (4, 5))
     ]
-    root = write_campaign(base / "c", runs, extra=REFERENCE + '\n[model]\ntire = "unilateral"\n')
+    model = '\n[model]\ntire = "unilateral"\n' + SHORT
+    root = write_campaign(base / "c", runs, extra=REFERENCE + model)
     ingest(root)
     return compare(root), load_manifest(root)
 
@@ -164,7 +168,7 @@ def test_every_built_in_bond_graph_has_its_tires_checked():
 
 
 def _graph_campaign(root: Path, runs: list[dict], model: str) -> Path:
-    write_campaign(root, runs, extra=model + "\n[acceptance]\npeak_error_max = 0.5\n")
+    write_campaign(root, runs, extra=model + "\n[acceptance]\npeak_error_max = 0.5\n" + SHORT)
     text = (root / "campaign.toml").read_text(encoding="utf-8")
     head, tail = text.split("[vehicle]", 1)
     text = head + "[vehicle]\nwheelbase = 2.85\n" + tail[tail.index("\n[road]") :]
