@@ -16,29 +16,6 @@ import pytest
 
 from _files import nvgate_text, uff58_dict, write_text, write_uff
 
-SLOWEST_FIRST = (
-    "test_exit_codes.py",
-    "test_ingest.py",
-    "test_input_uncertainty.py",
-    "test_tire_everywhere.py",
-    "test_jobs_everywhere.py",
-    "test_demo.py",
-    "test_limits.py",
-    "test_store_lock.py",
-    "test_iso18571_tugraz.py",
-    "test_compare.py",
-    "test_calibrate.py",
-)
-"""The modules with the longest runs (``pytest --durations=0``, summed by module), run first
-and in this order, each whole (its module fixtures set up once): the workers then finish with
-short tests, together, instead of one waiting for the other's 10 s test at the end."""
-
-
-def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    rank = {name: k for k, name in enumerate(SLOWEST_FIRST)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable
-
-
 MANIFEST_HEAD = """\
 [campaign]
 name = "test-campaign"
