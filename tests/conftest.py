@@ -75,3 +75,23 @@ def make_campaign(root: Path, runs: str = RUNS) -> Path:
 @pytest.fixture
 def campaign(tmp_path: Path) -> Path:
     return make_campaign(tmp_path / "campaign")
+
+
+@pytest.fixture
+def pool_sizes(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """The worker count of every process pool that validate opens during the test, in order
+    (its executors' ``ProcessPoolExecutor`` replaced by one that records it)."""
+    import concurrent.futures
+
+    import validate.campaign.executors as executors
+
+    sizes: list[int] = []
+    real = concurrent.futures.ProcessPoolExecutor
+
+    class Recorded(real):  # type: ignore[misc, valid-type]
+        def __init__(self, max_workers=None, **kwargs):
+            sizes.append(max_workers)
+            super().__init__(max_workers=max_workers, **kwargs)
+
+    monkeypatch.setattr(executors, "ProcessPoolExecutor", Recorded)
+    return sizes

@@ -181,16 +181,10 @@ def test_the_quarter_cars_tire_carries_the_whole_weight_at_rest(graph):
     (the wheel's own weight, SE8, included)."""
     from validate.model.quarter_car import quarter_car_graph
 
-    params = QuarterCarParams(
-        sprung_mass=410.0,
-        unsprung_mass=52.0,
-        suspension_stiffness=21000.0,
-        suspension_damping=900.0,
-        tire_stiffness=180000.0,
-    )
+    params = OTHER_QUARTER
     g = quarter_car_graph(params, unilateral=graph.endswith("unilateral"))
-    assert g.equilibrium().efforts["C11"] == pytest.approx((410.0 + 52.0) * 9.80665, rel=1e-12)
-    assert params.static_tire_load == pytest.approx((410.0 + 52.0) * 9.80665, rel=1e-15)
+    assert g.equilibrium().efforts["C11"] == pytest.approx((455.0 + 45.0) * 9.80665, rel=1e-12)
+    assert params.static_tire_load == pytest.approx((455.0 + 45.0) * 9.80665, rel=1e-15)
 
 
 def test_the_full_cars_tires_carry_the_corner_weights_at_rest():

@@ -111,21 +111,9 @@ def test_jobs_must_be_positive(tmp_path, records, jobs, capsys):
     assert not (root / ".validate").exists()
 
 
-def test_report_jobs_runs_in_worker_processes(tmp_path, records, monkeypatch):
+def test_report_jobs_runs_in_worker_processes(tmp_path, records, pool_sizes):
     """Was: `--jobs` never reached compare(); the runs went serially."""
-    import concurrent.futures
-
-    import validate.campaign.executors as executors_module
-
-    pools: list[int] = []
-    real = concurrent.futures.ProcessPoolExecutor
-
-    class Spy(real):  # type: ignore[misc, valid-type]
-        def __init__(self, max_workers=None, **kwargs):
-            pools.append(max_workers)
-            super().__init__(max_workers=max_workers, **kwargs)
-
-    monkeypatch.setattr(executors_module, "ProcessPoolExecutor", Spy)
+    pools = pool_sizes
     good, _ = records
     runs = [{"id": f"v30{k}", "nominal": 30, "data": good} for k in "ab"]
     root = write_campaign(tmp_path / "c", runs, height=LOW_BUMP_HEIGHT)

@@ -410,14 +410,13 @@ def _same(a, b) -> bool:
     return a == b
 
 
-def test_one_worker_pool_compares_the_runs_and_propagates(declared, tmp_path, monkeypatch):
+def test_one_worker_pool_compares_the_runs_and_propagates(declared, tmp_path, pool_sizes):
     """Was: the input uncertainty opened a pool of its own while the comparison's was alive
     (during a fleet, 4 processes on 2 cores, 2 of them idle). Now one pool of `jobs` workers
     per command does both, in compare() and across the campaigns of a fleet; the
     results are those of jobs = 1."""
     import shutil
 
-    import validate.campaign.executors as executors
     from validate.campaign.compare import prepare
     from validate.campaign.fleet import compare_fleet
 
@@ -428,15 +427,7 @@ def test_one_worker_pool_compares_the_runs_and_propagates(declared, tmp_path, mo
     (other / "campaign.toml").write_text(
         text.replace('name = "synthetic"', 'name = "other"'), encoding="utf-8"
     )
-    pools: list[int] = []
-    real = executors.ProcessPoolExecutor
-
-    class Counted(real):  # type: ignore[misc, valid-type]
-        def __init__(self, *args, **kwargs):
-            pools.append(kwargs["max_workers"])
-            super().__init__(*args, **kwargs)
-
-    monkeypatch.setattr(executors, "ProcessPoolExecutor", Counted)
+    pools = pool_sizes
     parallel = compare(root, jobs=2)
     assert pools == [1]  # jobs = 2: this process and one worker
     assert _same(parallel.input_uncertainty, serial.input_uncertainty)

@@ -53,20 +53,8 @@ def test_every_command_with_jobs_is_covered():
 
 
 @pytest.mark.parametrize("command", sorted({"report", "demo", "calibrate", "uncertainty"}))
-def test_jobs_reaches_a_worker_pool(command, example, tmp_path, monkeypatch):
-    import concurrent.futures
-
-    import validate.campaign.executors as executors
-
-    pools: list[int] = []
-    real = concurrent.futures.ProcessPoolExecutor
-
-    class Spy(real):  # type: ignore[misc, valid-type]
-        def __init__(self, max_workers=None, **kwargs):
-            pools.append(max_workers)
-            super().__init__(max_workers=max_workers, **kwargs)
-
-    monkeypatch.setattr(executors, "ProcessPoolExecutor", Spy)
+def test_jobs_reaches_a_worker_pool(command, example, tmp_path, pool_sizes):
+    pools = pool_sizes
     argv = _argv(command, example, tmp_path / "out")
     code = main([*argv[:1], "--jobs", "2", *argv[1:]])
     assert code in (0, 1)  # ran (the example's verdicts may fail their criteria)
