@@ -706,7 +706,7 @@ def _swept_peaks(
             output=output,
             sensor=sensor,
             track=track,
-            unilateral_tire=unilateral_tire and not isinstance(params, QuarterCarParams),
+            unilateral_tire=False,  # the unilateral rows below, where the wheel may leave
         )
         if unilateral_tire and isinstance(params, QuarterCarParams):
             rows = _where_it_leaves_the_road(rows, params, manifest, grid, fs, post, output)

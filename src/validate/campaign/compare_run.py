@@ -57,7 +57,7 @@ class _NotCompared(Exception):
         self.why = why
 
 
-def _record_warnings(raw: Signal, manifest: Manifest) -> list[str]:
+def _record_warnings(raw: Signal, rate_model: Any) -> list[str]:
     warnings = []
     if raw.meta.get("clipped_samples"):
         warnings.append(
@@ -66,7 +66,7 @@ def _record_warnings(raw: Signal, manifest: Manifest) -> list[str]:
         )
     if raw.unit != "m/s^2":
         warnings.append(f"channel unit is {raw.unit!r}, not m/s^2")
-    warnings.extend(record_warnings(raw, _rate_model(manifest)))
+    warnings.extend(record_warnings(raw, rate_model))
     return warnings
 
 
@@ -474,7 +474,8 @@ def compare_run(
     Never raises for a run that cannot be compared (no event, window outside the record):
     the result then holds the stages it passed and a warning that says why.
     """
-    warnings = _record_warnings(raw, manifest)
+    rate_model = _rate_model(manifest)  # once: a graph's state space is built for it
+    warnings = _record_warnings(raw, rate_model)
     weighting = manifest.processing["comfort_weighting"]
     if run.axis and run.axis not in WEIGHTING_AXES[weighting]:
         warnings.append(
@@ -520,11 +521,10 @@ def compare_run(
         return result(warnings=(*warnings, stop.why))
     extras = model_extras(manifest, aligner, speed, windows, frame, align_step, warnings)
     failures = failed_criteria(metrics.values, manifest.acceptance, metrics.notes)
-    m = windows.measured
     start = windows.bump_time_s + m.t0  # the compared window in the record's time
     limits = record_limits(
         raw,
-        _rate_model(manifest),
+        rate_model,
         start,
         start + (m.npts - 1) / m.fs,
         acceleration=manifest.model.graph is None,  # the quarter car's sprung acceleration

@@ -25,6 +25,7 @@ from validate.model import (
     state_space,
     tire_lift_off,
     tire_lift_off_at,
+    worst_tire,
 )
 
 __all__ = [
@@ -135,17 +136,17 @@ def lift_off(manifest: Manifest, frame: Any, warnings: list[str] | None = None) 
                 f'{TIRE_OUTPUT} = "effort:C..." (or {TIRE_OUTPUT}_<corner>) of its tire'
             )
         return LiftOff(intervals=(), peak_force=0.0, time_of_peak=0.0, static_load=0.0)
-    each = [
-        replace(
-            tire_lift_off_at(frame, _static_load(graph, e.name), name),
-            corner=name.removeprefix(TIRE_OUTPUT).lstrip("_"),
-        )
-        for name, e in tires
-    ]
-    if len(each) == 1:
-        return each[0]
-    worst = min(each, key=lambda r: r.margin)
-    return replace(worst, corners=tuple(each))
+    return worst_tire(
+        [
+            tire_lift_off_at(
+                frame,
+                _static_load(graph, e.name),
+                name,
+                corner=name.removeprefix(TIRE_OUTPUT).lstrip("_"),
+            )
+            for name, e in tires
+        ]
+    )
 
 
 @functools.lru_cache(maxsize=16)

@@ -130,7 +130,7 @@ def shared_results(
         # the workers' first calls from a thread: submitting starts the workers, which waits
         # for the fork server's imports, while this process computes already
         def give_first() -> None:
-            for _ in range(max(1, jobs - 1)):
+            for _ in range(jobs - 1):
                 give_next()
 
         threading.Thread(target=give_first, daemon=True).start()

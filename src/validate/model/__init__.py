@@ -22,7 +22,13 @@ reaches the bump; all outputs are dynamic (zero at the static equilibrium).
 
 from __future__ import annotations
 
-from validate.model.contact import LiftOff, simulate_unilateral, tire_lift_off, tire_lift_off_at
+from validate.model.contact import (
+    LiftOff,
+    simulate_unilateral,
+    tire_lift_off,
+    tire_lift_off_at,
+    worst_tire,
+)
 from validate.model.full_car import CORNERS
 from validate.model.params import (
     SEED_ANTI_ROLL_AS_PRINTED,
@@ -70,4 +76,5 @@ __all__ = [
     "static_equilibrium",
     "tire_lift_off",
     "tire_lift_off_at",
+    "worst_tire",
 ]

@@ -8,7 +8,8 @@ that regime, and :func:`simulate_unilateral` integrates the quarter car with a n
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -136,14 +137,26 @@ def _one(t: np.ndarray, f: np.ndarray, load: float, corner: str) -> LiftOff:
     )
 
 
-def tire_lift_off_at(df: pd.DataFrame, static_load: float, column: str = "tire_force") -> LiftOff:
+def tire_lift_off_at(
+    df: pd.DataFrame, static_load: float, column: str = "tire_force", *, corner: str = ""
+) -> LiftOff:
     """:func:`tire_lift_off` of one tire whose static load is known (a bond graph's, from its
-    equilibrium): ``df[column]`` is the dynamic tire force (compression positive)."""
+    equilibrium): ``df[column]`` is the dynamic tire force (compression positive); ``corner``
+    names the tire."""
     if column not in df:
         msg = f"the DataFrame has no {column!r} column for the tire contact check"
         raise ModelError(msg)
     t = np.asarray(df.index, dtype=float)
-    return _one(t, df[column].to_numpy(), float(static_load), "")
+    return _one(t, df[column].to_numpy(), float(static_load), corner)
+
+
+def worst_tire(each: Sequence[LiftOff]) -> LiftOff:
+    """Of several tires' results, the one with the least margin to lift-off, all of them in
+    its ``corners`` (one tire: its own result)."""
+    if len(each) == 1:
+        return each[0]
+    worst = min(each, key=lambda r: r.margin)
+    return replace(worst, corners=tuple(each))
 
 
 def tire_lift_off(df: pd.DataFrame, params: QuarterCarParams | FullCarParams) -> LiftOff:
@@ -187,16 +200,7 @@ def tire_lift_off(df: pd.DataFrame, params: QuarterCarParams | FullCarParams) ->
     if missing:
         msg = f"the DataFrame lacks {', '.join(missing)}; pass a full-car simulate() result"
         raise ModelError(msg)
-    each = tuple(_one(t, df[f"tire_force_{c}"].to_numpy(), loads[c], c) for c in loads)
-    worst = min(each, key=lambda r: r.margin)
-    return LiftOff(
-        intervals=worst.intervals,
-        peak_force=worst.peak_force,
-        time_of_peak=worst.time_of_peak,
-        static_load=worst.static_load,
-        corner=worst.corner,
-        corners=each,
-    )
+    return worst_tire([_one(t, df[f"tire_force_{c}"].to_numpy(), loads[c], c) for c in loads])
 
 
 def _unilateral_columns(df: pd.DataFrame, params: QuarterCarParams) -> pd.DataFrame:
