@@ -31,6 +31,7 @@ import os
 import tomllib
 from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import Any
 
 from validate.errors import OutputError
 
@@ -69,40 +70,46 @@ class _Campaign:
     """Its ``campaign.toml`` when that does not parse (what it names is then unknown)."""
 
 
-def _declares_runs(path: Path) -> bool:
-    """Whether the TOML file ``path`` parses and holds ``[[runs]]`` (a campaign manifest)."""
+def _toml(path: Path) -> dict[str, Any] | None:
+    """The TOML document at ``path``; None when it cannot be read or parsed."""
     try:
-        doc = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
+        return tomllib.loads(path.read_bytes().decode("utf-8-sig"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
-        return False
-    runs = doc.get("runs")
+        return None
+
+
+def _declares_runs(doc: dict[str, Any] | None) -> bool:
+    """Whether a TOML document holds ``[[runs]]`` (a campaign manifest)."""
+    runs = None if doc is None else doc.get("runs")
     return isinstance(runs, list) and any(isinstance(r, dict) for r in runs)
 
 
-def _manifests(folder: Path) -> list[Path]:
-    """The manifests in ``folder``: ``campaign.toml``, and any other ``*.toml`` there that
-    declares ``[[runs]]`` (a manifest may have any name)."""
-    found = []
+def _manifests(folder: Path) -> dict[Path, dict[str, Any] | None]:
+    """The manifests in ``folder``, each read once (None: it does not parse):
+    ``campaign.toml``, and any other ``*.toml`` there that declares ``[[runs]]`` (a manifest
+    may have any name)."""
+    found: dict[Path, dict[str, Any] | None] = {}
     with contextlib.suppress(OSError):
         if (folder / _MANIFEST).is_file():
-            found.append(folder / _MANIFEST)
+            found[folder / _MANIFEST] = _toml(folder / _MANIFEST)
         for path in sorted(folder.glob("*.toml")):
-            if path.name != _MANIFEST and path.is_file() and _declares_runs(path):
-                found.append(path)
+            if path.name != _MANIFEST and path.is_file():
+                doc = _toml(path)
+                if _declares_runs(doc):
+                    found[path] = doc
     return found
 
 
-def _is_campaign(folder: Path) -> bool:
-    """A folder with a manifest, or with a store (``.validate/``, made by an ingest)."""
+def _has_store(folder: Path) -> bool:
+    """A folder with a store (``.validate/``, made by an ingest) is a campaign's."""
     with contextlib.suppress(OSError):
-        if (folder / ".validate").is_dir():
-            return True
-    return bool(_manifests(folder))
+        return (folder / ".validate").is_dir()
+    return False
 
 
 def _campaigns(path: Path, extra: Iterable[Path] = ()) -> list[_Campaign]:
-    """The campaigns holding ``path`` (walking up), plus ``extra`` (campaign folders or
-    manifest files)."""
+    """The campaigns holding ``path`` (walking up: a folder with a manifest or a store), plus
+    ``extra`` (campaign folders or manifest files)."""
     given: dict[Path, list[Path]] = {}
     for item in extra:
         resolved = Path(item).resolve()
@@ -110,40 +117,42 @@ def _campaigns(path: Path, extra: Iterable[Path] = ()) -> list[_Campaign]:
             given.setdefault(resolved.parent, []).append(resolved)
         else:
             given.setdefault(resolved, [])
+    found = [_campaign(root, _manifests(root), named) for root, named in given.items()]
     for parent in (path, *path.parents):
-        if parent not in given and _is_campaign(parent):
-            given[parent] = []
-    return [_campaign(root, named) for root, named in given.items()]
+        if parent not in given:
+            manifests = _manifests(parent)
+            if manifests or _has_store(parent):
+                found.append(_campaign(parent, manifests, []))
+    return found
 
 
-def _campaign(root: Path, named: list[Path]) -> _Campaign:
-    manifests = list(dict.fromkeys([*_manifests(root), *named]))
+def _campaign(
+    root: Path, manifests: dict[Path, dict[str, Any] | None], named: list[Path]
+) -> _Campaign:
+    """The campaign at ``root`` from its ``manifests`` (:func:`_manifests`) and the manifest
+    files given by name."""
+    docs = {**manifests, **{m: _toml(m) for m in named if m not in manifests}}
     files: set[Path] = set()
     broken = None
-    for manifest in manifests:
-        found = _named_files(root, manifest)
-        if found is None:
-            files.add(manifest.resolve())
+    for manifest, doc in docs.items():
+        files.add(manifest.resolve())
+        if doc is None:
             if manifest.name == _MANIFEST or manifest in named:
                 broken = manifest
         else:
-            files |= found
+            files |= _named_files(root, doc)
     return _Campaign(root=root, files=frozenset(files), broken=broken)
 
 
 def protected_files(root: Path) -> set[Path]:
     """The resolved files of the campaign at ``root`` that no output may replace: its
     manifests (:func:`_manifests`), every ``[[runs]] file`` and ``[road] file`` they name."""
-    return set(_campaign(root.resolve(), []).files)
+    resolved = root.resolve()
+    return set(_campaign(resolved, _manifests(resolved), []).files)
 
 
-def _named_files(root: Path, manifest: Path) -> set[Path] | None:
-    """``manifest`` and the files it names (resolved); None when it does not parse."""
-    try:
-        doc = tomllib.loads(manifest.read_bytes().decode("utf-8-sig"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
-        return None
-    files = {manifest.resolve()}
+def _named_files(root: Path, doc: dict[str, Any]) -> set[Path]:
+    """The files a manifest document names (resolved against ``root``)."""
     named: list[object] = []
     runs = doc.get("runs")
     if isinstance(runs, list):
@@ -151,6 +160,7 @@ def _named_files(root: Path, manifest: Path) -> set[Path] | None:
     road = doc.get("road")
     if isinstance(road, dict):
         named.append(road.get("file"))
+    files = set()
     for name in named:
         if isinstance(name, str) and name and "\x00" not in name:
             with contextlib.suppress(OSError, RuntimeError, ValueError):
