@@ -14,6 +14,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+import validate.report.bondgraph_layout as bgl
 from validate.bondgraph import load_bond_graph
 from validate.report.bondgraph_figure import bond_graph_figure
 from validate.report.bondgraph_layout import (
@@ -190,12 +191,36 @@ def test_layout_api():
     assert np.hypot(*(pos[3] - pos[0])) > 2 * steps.max()  # a path is drawn stretched out
 
 
+def _leaf_is_clear(
+    pos: np.ndarray, half: np.ndarray, leaf: int, anchor: int, bonds: np.ndarray
+) -> bool:
+    """Whether ``leaf`` at its position overlaps no box and crosses no bond, nor its bond a box
+    (the layout's test of one turn direction, as first written)."""
+    others = np.ones(len(pos), dtype=bool)
+    others[leaf] = False
+    over = np.abs(pos - pos[leaf]) < half + half[leaf] + 2 * bgl._MARGIN
+    if np.any(over.all(axis=1) & others):
+        return False
+    foreign = (bonds[:, 0] != leaf) & (bonds[:, 1] != leaf)
+    box = bgl._hits(
+        pos[bonds[foreign, 0]],
+        pos[bonds[foreign, 1]],
+        pos[leaf : leaf + 1],
+        half[leaf : leaf + 1] + bgl._BOND_MARGIN,
+    )
+    if box.any():
+        return False
+    own = bgl._hits(pos[anchor : anchor + 1], pos[leaf : leaf + 1], pos, half + bgl._BOND_MARGIN)[0]
+    own[[leaf, anchor]] = False
+    return not own.any()
+
+
 def _turn_one_direction_at_a_time(pos, half, leaf, anchor, bonds):
     """The leaf turn as first written: each 5° direction placed and tested in turn with
     ``_leaf_is_clear`` (the oracle of the vectorised ``_turn_leaf``)."""
     import math
 
-    from validate.report.bondgraph_layout import _leaf_is_clear, _reach
+    from validate.report.bondgraph_layout import _reach
 
     start = pos[leaf].copy()
     heading = math.atan2(*(start - pos[anchor])[::-1])

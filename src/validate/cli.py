@@ -548,7 +548,7 @@ def _compare_campaigns(
             for work in works:  # a section per run of each nominal comparison (first batch)
                 ids = tuple(task[0] for task in work.tasks)
                 then += [ByName("validate.report.render", "run_section", (ids,))]
-                then += [None] * (len(work.batches()) - 1)
+                then += [None] * (work.calibrated is not None)  # its calibrated batch
         yield from compare_fleet(
             works,
             jobs=jobs,

@@ -256,7 +256,8 @@ def simulate_sweep(
     modal recursion runs over a (speeds × samples) array at once, and after the bump the
     decay of every mode is one matrix product for all speeds. The unilateral tire switches
     model where the wheel leaves and regains the road, at times that depend on the speed: its
-    rows are one :func:`~validate.model.contact.simulate_unilateral` each.
+    graph's rows are one event-driven run each, as :func:`~validate.model.contact.
+    simulate_unilateral` runs it.
     """
     n = check_run(fs, duration)
     speeds = speeds_ms(speeds_kmh)
@@ -266,14 +267,11 @@ def simulate_sweep(
     else:
         _no_vehicle_options(sensor=sensor, unilateral_tire=unilateral_tire)
         model = params
-    if isinstance(params, QuarterCarParams) and unilateral_tire:
-        out = np.empty((speeds.size, n))
-        for k, v in enumerate(np.atleast_1d(np.asarray(speeds_kmh, dtype=float))):
-            frame = simulate_unilateral(params, road, float(v), fs=fs, duration=duration)
-            if output not in frame:
-                names = ", ".join(map(str, frame.columns))
-                msg = f"unknown output {output!r}; the quarter car has {names}"
-                raise ModelError(msg)
-            out[k] = frame[output].to_numpy()
-        return out
+    if isinstance(params, QuarterCarParams) and unilateral_tire and output == "tire_deflection":
+        # the graph's C deflection is not the tire's compression while airborne: from the
+        # force, as simulate_unilateral derives it
+        force = sweep_dynamic(
+            model, road, speeds, fs=float(fs), n=n, output="tire_force", track=track
+        )
+        return force / params.tire_stiffness
     return sweep_dynamic(model, road, speeds, fs=float(fs), n=n, output=output, track=track)

@@ -315,10 +315,10 @@ def _leaf_angles(taken: list[float], count: int) -> list[float]:
     return angles
 
 
-def _reach(half: np.ndarray, node: int, leaf: int, u: np.ndarray) -> float:
-    """Distance between the centres of ``node`` and its ``leaf`` in direction ``u``."""
-    clear = clearance(half[node], u) + clearance(half[leaf], u)
-    return float(clear) + _BOND + 2 * BOND_CLEAR
+def _reach(half: np.ndarray, node: Any, leaf: Any, u: np.ndarray) -> Any:
+    """Distance between the centres of ``node`` and its ``leaf`` in direction ``u`` (indices
+    or index arrays, ``u`` one direction per pair; broadcasting)."""
+    return clearance(half[node], u) + clearance(half[leaf], u) + _BOND + 2 * BOND_CLEAR
 
 
 def _place_leaves(
@@ -420,42 +420,19 @@ def crossings(
     return [(int(node), int(k)) for k, node in zip(*np.nonzero(hit), strict=True)]
 
 
-def _leaf_is_clear(
-    pos: np.ndarray, half: np.ndarray, leaf: int, anchor: int, bonds: np.ndarray
-) -> bool:
-    """Whether ``leaf`` at its position overlaps no box and crosses no bond, nor its bond a box."""
-    others = np.ones(len(pos), dtype=bool)
-    others[leaf] = False
-    over = np.abs(pos - pos[leaf]) < half + half[leaf] + 2 * _MARGIN
-    if np.any(over.all(axis=1) & others):
-        return False
-    foreign = (bonds[:, 0] != leaf) & (bonds[:, 1] != leaf)
-    box = _hits(
-        pos[bonds[foreign, 0]],
-        pos[bonds[foreign, 1]],
-        pos[leaf : leaf + 1],
-        half[leaf : leaf + 1] + _BOND_MARGIN,
-    )
-    if box.any():
-        return False
-    own = _hits(pos[anchor : anchor + 1], pos[leaf : leaf + 1], pos, half + _BOND_MARGIN)[0]
-    own[[leaf, anchor]] = False
-    return not own.any()
-
-
 def _turn_leaf(
     pos: np.ndarray, half: np.ndarray, leaf: int, anchor: int, bonds: np.ndarray
 ) -> bool:
     """Turn ``leaf`` about its anchor to the nearest clear direction (5° steps, each turn
     first anticlockwise, then clockwise), in place; False (and unmoved) when no direction is
-    clear. The 72 directions are tested at once, each as :func:`_leaf_is_clear` tests one."""
+    clear. The 72 directions are tested at once (the tests check it against one at a time)."""
     start = pos[anchor]
     heading = math.atan2(*(pos[leaf] - start)[::-1])
     angles = [
         heading + sign * math.radians(5.0 * step) for step in range(1, 37) for sign in (1, -1)
     ]
     u = np.array([[math.cos(a), math.sin(a)] for a in angles])
-    reach = clearance(half[anchor], u) + clearance(half[leaf], u) + _BOND + 2 * BOND_CLEAR
+    reach = _reach(half, anchor, leaf, u)
     at = start + reach[:, None] * u  # (72, 2) candidate centres of the leaf
     others = np.ones(len(pos), dtype=bool)
     others[[leaf]] = False
@@ -542,7 +519,7 @@ def _separate(
         # back to a leaf's bond length: a push turns the leaf (an anchor is no leaf)
         d = pos[leaves] - pos[anchors]
         u = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)[:, None]
-        reach = clearance(half[anchors], u) + clearance(half[leaves], u) + _BOND + 2 * BOND_CLEAR
+        reach = _reach(half, anchors, leaves, u)
         pos[leaves] = pos[anchors] + reach[:, None] * u
 
 
