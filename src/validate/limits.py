@@ -52,6 +52,7 @@ __all__ = [
     "check_sample_rate",
     "check_samples",
     "check_start_time",
+    "short_repr",
 ]
 
 
@@ -233,7 +234,7 @@ def check_range(
         ``error("<where>: <what> must be ... , found <value>")``.
     """
     if isinstance(value, bool | str | bytes):
-        msg = f"{_prefix(where)}{what} must be a number, found {_short(value)}"
+        msg = f"{_prefix(where)}{what} must be a number, found {short_repr(value)}"
         raise error(msg)
     try:
         number = float(value)
@@ -244,7 +245,7 @@ def check_range(
         )
         raise error(msg) from None
     except (TypeError, ValueError):
-        msg = f"{_prefix(where)}{what} must be a number, found {_short(value)}"
+        msg = f"{_prefix(where)}{what} must be a number, found {short_repr(value)}"
         raise error(msg) from None
     if not math.isfinite(number):
         msg = f"{_prefix(where)}{what} must be finite, found {number!r}"
@@ -370,6 +371,7 @@ def check_fits_file(
     return values
 
 
-def _short(value: Any) -> str:
+def short_repr(value: Any) -> str:
+    """``repr(value)``, cut to 60 characters for messages."""
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."

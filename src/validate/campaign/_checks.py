@@ -8,7 +8,7 @@ from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import Any
 
 from validate.errors import ManifestError, ValidateError
-from validate.limits import Range
+from validate.limits import Range, short_repr
 
 __all__ = ["build", "check_keys", "fail", "inside", "number", "string", "table"]
 
@@ -56,7 +56,7 @@ def number(
     """A finite number (> 0 when ``positive``, or >= 0 with ``allow_zero``) whose magnitude
     lies in ``limit`` (one of :mod:`validate.limits`; 0 is accepted with ``allow_zero``)."""
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise fail(path, where, f"{key} must be a number, found {_short(value)}")
+        raise fail(path, where, f"{key} must be a number, found {short_repr(value)}")
     try:
         value = float(value)
     except OverflowError:  # a TOML integer beyond the float range
@@ -77,14 +77,8 @@ def number(
 def string(path: Path, where: str, key: str, value: Any) -> str:
     """A string."""
     if not isinstance(value, str):
-        raise fail(path, where, f"{key} must be a string, found {_short(value)}")
+        raise fail(path, where, f"{key} must be a string, found {short_repr(value)}")
     return value
-
-
-def _short(value: Any) -> str:
-    """``repr(value)``, cut to 60 characters for messages."""
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def inside(path: Path, root: Path, where: str, file: str) -> Path:

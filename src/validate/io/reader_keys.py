@@ -17,7 +17,7 @@ from typing import Any, NoReturn
 
 from validate.errors import FormatError
 from validate.io.timestamps import time_format
-from validate.limits import MAX_DURATION_S, SAMPLE_RATE_HZ
+from validate.limits import MAX_DURATION_S, SAMPLE_RATE_HZ, short_repr
 from validate.units import to_si
 
 __all__ = [
@@ -167,7 +167,7 @@ def _refuse(problem: str) -> NoReturn:
 def _number(key: str, value: Any) -> float:
     """``value`` as a finite float (not a bool; an integer beyond the float range refused)."""
     if isinstance(value, bool) or not isinstance(value, int | float):
-        _refuse(f"{key} must be a number, found {_short(value)}")
+        _refuse(f"{key} must be a number, found {short_repr(value)}")
     try:
         number = float(value)
     except OverflowError:  # a Python or TOML integer beyond the float range
@@ -175,12 +175,6 @@ def _number(key: str, value: Any) -> float:
     if not math.isfinite(number):
         _refuse(f"{key} must be finite, found {number!r}")
     return number
-
-
-def _short(value: Any) -> str:
-    """``repr(value)``, cut to 60 characters for messages."""
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def reader_keys(**keys: Any) -> ReaderKeys:
@@ -208,18 +202,16 @@ def reader_keys(**keys: Any) -> ReaderKeys:
         if not isinstance(units, Mapping) or not all(
             isinstance(k, str) and isinstance(v, str) for k, v in units.items()
         ):
-            _refuse(
-                f'units must map column names to units, e.g. {{"gFx": "g"}}, found {_short(units)}'
-            )
+            found = short_repr(units)
+            _refuse(f'units must map column names to units, e.g. {{"gFx": "g"}}, found {found}')
         kwargs["units"] = tuple(units.items())
     axes = kwargs.pop("axes", None)
     if axes is not None:
         if isinstance(axes, str) or not isinstance(axes, Sequence):
-            _refuse(
-                f'axes must be three channel names, e.g. ["ax", "ay", "az"], found {_short(axes)}'
-            )
+            found = short_repr(axes)
+            _refuse(f'axes must be three channel names, e.g. ["ax", "ay", "az"], found {found}')
         if not all(isinstance(a, str) for a in axes):
-            _refuse(f"axes must be three channel names (strings), found {_short(list(axes))}")
+            _refuse(f"axes must be three channel names (strings), found {short_repr(list(axes))}")
         kwargs["axes"] = tuple(axes)
     for key in ("resample", "max_gap", "start", "end"):
         value = kwargs.get(key)
@@ -228,7 +220,7 @@ def reader_keys(**keys: Any) -> ReaderKeys:
     for key in ("unit", "time_column", "time_format", "speed_channel", "speed_unit"):
         value = kwargs.get(key)
         if value is not None and not isinstance(value, str):
-            _refuse(f"{key} must be a string, found {_short(value)}")
+            _refuse(f"{key} must be a string, found {short_repr(value)}")
     if kwargs.get("max_gap") is None:
         kwargs.pop("max_gap", None)
     return ReaderKeys(**kwargs)
