@@ -40,6 +40,14 @@ def _verdicts(out: Path) -> dict[str, str]:
     from_csv = dict(zip(table["run_id"], table["verdict"], strict=True))
     assert from_csv == from_json
     assert set(from_csv.values()) <= set(VERDICTS)
+    # the passed column follows the verdict in both files: never True outside the validity
+    # (was: True where the criteria's numbers held and the verdict was outside_validity)
+    follows = {"pass": True, "fail": False}
+    assert [r["passed"] for r in doc["runs"]] == [follows.get(r["verdict"]) for r in doc["runs"]]
+    csv_passed = {"True": True, "False": False, "": None}
+    assert [csv_passed[str(p)] for p in table["passed"]] == [
+        follows.get(v) for v in table["verdict"]
+    ]
     return from_csv
 
 

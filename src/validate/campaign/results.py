@@ -96,8 +96,10 @@ RESULT_COLUMNS: tuple[str, ...] = tuple(c.column for c in RESULT_TABLE)
 ``measured_peak``, ``simulated_peak``, ``peak_error_rel`` (signed, (S − M)/M), ``iso18571``,
 ``iso18571_grade``, ``sprague_geers_c``, ``russell_c``, ``lag_s`` (alignment lag relative to
 the detected onset, s), ``bump_time_s`` (where in the raw record the bump is met, s),
-``a_w_measured``, ``a_w_simulated``, ``passed`` (True/False, empty without criteria or when not
-compared), ``verdict`` (one of :data:`VERDICTS`) and ``warnings`` (``"; "`` separated)."""
+``a_w_measured``, ``a_w_simulated``, ``passed`` (True when the verdict is ``pass``, False when
+it is ``fail``, empty otherwise: without criteria, when not compared, and outside the model's
+validity, where the criteria's numbers validate nothing), ``verdict`` (one of
+:data:`VERDICTS`) and ``warnings`` (``"; "`` separated)."""
 
 VERDICTS = ("pass", "fail", "outside_validity", "not_compared", "no_criteria")
 """A run's verdict, the one logic behind ``results.csv``/``.json``, the summary and the exit code:
@@ -302,6 +304,9 @@ class RunComparison:
     compared: ComparedRun | None = None
     warnings: tuple[str, ...] = ()
     passed: bool | None = None
+    """Whether the run meets the acceptance criteria (None: no criteria, or not compared).
+    Its numbers may still validate nothing: :attr:`verdict` says whether the run passed (the
+    table's ``passed`` column follows the verdict)."""
     failures: tuple[str, ...] = ()
     """The acceptance criteria this run fails, in words."""
 
@@ -349,7 +354,7 @@ def result_row(run: RunComparison) -> dict[str, Any]:
         "lag_s": c.alignment.lag_s if c else None,
         "bump_time_s": c.windows.bump_time_s if c else None,
         "full_car_peak": c.extras.full_car_peak if c else None,
-        "passed": run.passed,
+        "passed": {"pass": True, "fail": False}.get(run.verdict),
         "verdict": run.verdict,
         "warnings": "; ".join(run.warnings),
     }
