@@ -139,3 +139,94 @@ def test_parsing_leaves_the_stamps_as_written_and_names_the_first_bad_one(stamps
     for i in good:
         wanted = sum(int(v) * w for v, w in zip(stamps[i].split(":")[::-1], (1, 60), strict=False))
         assert parsed.seconds[i] == wanted
+
+
+_COMPILED_PATTERNS = ["%H:%M:%S:%f", "%H:%M:%S.%f", "%H%M%S", "%M:%S.%f", "%S.%f", "%H:%M"]
+
+
+@st.composite
+def _stamp_column(draw):
+    """A column of one layout, as a logger writes it, with out-of-range values and (sometimes)
+    one stamp whose layout breaks: a letter in a digit place, another literal, a shorter one."""
+    pattern = draw(st.sampled_from(_COMPILED_PATTERNS))
+    digits = draw(st.integers(1, 9))
+    fields = {"H": (0, 25), "M": (0, 61), "S": (0, 63), "f": (0, 10**digits - 1)}
+    n = draw(st.integers(1, 40))
+    rows = []
+    for _ in range(n):
+        text = pattern
+        for code, (lo, hi) in fields.items():
+            value = draw(st.integers(lo, hi))
+            text = text.replace(f"%{code}", str(value).zfill(digits if code == "f" else 2))
+        rows.append(text)
+    if draw(st.booleans()):
+        k = draw(st.integers(0, n - 1))
+        at = draw(st.integers(0, len(rows[k]) - 1))
+        rows[k] = rows[k][:at] + draw(st.sampled_from(["x", ";", "."])) + rows[k][at + 1 :]
+    return pattern, digits, rows
+
+
+@given(_stamp_column(), st.booleans())
+@settings(max_examples=150, deadline=None)
+def test_the_compiled_clock_parser_gives_the_vectorised_ones_bits(column, wrap):
+    """A long column of times of day goes through the compiled loop
+    (:mod:`validate.io._fast_clock`); it must give the vectorised path's seconds to the bit, NaN
+    at the same rows, the same first bad row, and fall back where a layout differs."""
+    import validate.io.timestamps as timestamps
+
+    pattern, digits, rows = column
+    if wrap:  # a midnight in the middle: the caller unwraps; both paths must agree before it
+        rows = rows[len(rows) // 2 :] + rows[: len(rows) // 2]
+    fmt = time_format(pattern)
+    saved = timestamps.FAST_ROWS
+    try:
+        timestamps.FAST_ROWS = 10**9  # the vectorised path
+        slow = parse_clock(rows, fmt)
+        timestamps.FAST_ROWS = 1  # the compiled one
+        fast = parse_clock(rows, fmt)
+    finally:
+        timestamps.FAST_ROWS = saved
+    assert fast.bad == slow.bad
+    assert np.array_equal(np.isnan(fast.seconds), np.isnan(slow.seconds))
+    assert fast.seconds.tobytes() == slow.seconds.tobytes()  # the same bits (NaN included)
+    if slow.bad is None and ("%f" not in pattern or digits <= 6):  # strptime: 6 at most
+        for row, seconds in zip(rows, fast.seconds, strict=True):
+            try:  # Python's strptime knows no leap second (60, 61)
+                expected = _since_midnight(row, pattern)
+            except ValueError:
+                continue
+            assert abs(seconds - expected) <= 1e-9
+
+
+def test_the_compiled_clock_parser_over_several_threads():
+    """A column long enough to be cut into pieces (one per thread): the first bad row and a
+    broken layout are found in any piece."""
+    import validate.io.timestamps as timestamps
+    from validate.io._fast_clock import FAST_ROWS
+
+    n = 2 * FAST_ROWS
+    ticks = 68_425 * 10_000 + np.arange(n) * 50  # 19:00:25.0000, every 5 ms
+    h, rest = np.divmod(ticks, 36_000_000)
+    m, rest = np.divmod(rest, 600_000)
+    sec, frac = np.divmod(rest, 10_000)
+    rows = [f"{a:02d}:{b:02d}:{c:02d}:{d:04d}" for a, b, c, d in zip(h, m, sec, frac, strict=True)]
+    late, later = n - 10, n - 5  # both in the last piece
+    cases = {
+        "good": rows,
+        "minute 61": [*rows[:late], "19:61:00:0000", *rows[late + 1 :]],
+        "two bad": [*rows[:late], "19:61:00:0000", *rows[late + 1 : later], "25:00:00:0000"],
+        "layout": [*rows[:late], "19:00:00.0000", *rows[late + 1 :]],
+    }
+    for name, column in cases.items():
+        saved = timestamps.FAST_ROWS
+        try:
+            timestamps.FAST_ROWS = 10**9
+            slow = parse_clock(column, CLOCK)
+        finally:
+            timestamps.FAST_ROWS = saved
+        fast = parse_clock(column, CLOCK)
+        assert fast.bad == slow.bad, name
+        assert fast.seconds.tobytes() == slow.seconds.tobytes(), name
+    assert parse_clock(cases["two bad"], CLOCK).bad == late
+    assert parse_clock(cases["layout"], CLOCK).bad == late
+    np.testing.assert_allclose(parse_clock(rows, CLOCK).seconds, ticks / 1e4, rtol=0, atol=1e-9)

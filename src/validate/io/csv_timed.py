@@ -213,8 +213,8 @@ def _column(
     data = values
     if conversion.scale != 1.0:
         finite = np.isfinite(values)
-        if finite.all():
-            data = convert_to_si(values, conversion.scale, 0.0, where)
+        if finite.all():  # in place: the column is this read's own, freshly parsed
+            data = convert_to_si(values, conversion.scale, 0.0, where, inplace=True)
         else:
             data[finite] = convert_to_si(values[finite], conversion.scale, 0.0, where)
     return TimedColumn(

@@ -20,6 +20,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from validate.errors import FormatError
+from validate.io._fast_clock import FAST_ROWS, FIELDS, clock_seconds
 from validate.limits import MAX_ABS_START_S
 
 __all__ = [
@@ -206,10 +207,18 @@ def _as_arrow(texts: Any) -> Any:
     return arr
 
 
-def _fixed_width(arr: Any, fmt: TimeFormat) -> dict[str, np.ndarray] | None:
-    """The directive fields as arrays (``f`` as its digits, plus its width under
-    ``"f_width"``) when every stamp has the layout of the first one: same length, the
-    literals at the same places, digits elsewhere. None when they do not (mixed widths)."""
+@dataclass(frozen=True, kw_only=True, eq=False)
+class _Layout:
+    """Stamps that all have the length of the first: their bytes, one row each, and where the
+    first one's directives lie."""
+
+    data: np.ndarray  # (n, width) uint8
+    spans: dict[str, tuple[int, int]]
+
+
+def _layout(arr: Any, fmt: TimeFormat) -> _Layout | None:
+    """The stamps' bytes when every stamp is as long as the first, which the pattern matches
+    (ASCII); None otherwise (mixed widths: the regular expression's way)."""
     n = len(arr)
     if n == 0 or arr.null_count:
         return None
@@ -226,7 +235,16 @@ def _fixed_width(arr: Any, fmt: TimeFormat) -> dict[str, np.ndarray] | None:
     if match is None or not first.isascii():
         return None
     data = np.frombuffer(buffers[2], dtype=np.uint8)[offsets[0] : offsets[-1]].reshape(n, width)
-    spans = [match.span(code) for code in fmt.directives]
+    return _Layout(data=data, spans={code: match.span(code) for code in fmt.directives})
+
+
+def _fixed_width(layout: _Layout, fmt: TimeFormat) -> dict[str, np.ndarray] | None:
+    """The directive fields as arrays (``f`` as its digits, plus its width under
+    ``"f_width"``) when every stamp has the layout of the first one: the literals at the same
+    places, digits elsewhere. None when they do not."""
+    data = layout.data
+    width = data.shape[1]
+    spans = [layout.spans[code] for code in fmt.directives]
     digit = np.zeros(width, dtype=bool)
     for a, b in spans:
         digit[a:b] = True
@@ -248,9 +266,19 @@ def _fixed_width(arr: Any, fmt: TimeFormat) -> dict[str, np.ndarray] | None:
             value += row
         fields[code] = value
     if "f" in fmt.directives:
-        a, b = spans[fmt.directives.index("f")]
+        a, b = layout.spans["f"]
         fields["f_width"] = np.asarray(b - a)  # one width for all: a scalar broadcast
     return fields
+
+
+def _compiled(layout: _Layout, fmt: TimeFormat) -> ClockTimes | None:
+    """:func:`parse_clock` of a column of one layout by the compiled loop
+    (:mod:`validate.io._fast_clock`: the same arithmetic in one pass); None when the stamps'
+    layouts differ."""
+    n, width = layout.data.shape
+    ranges = {code: _FIELDS[code][1:] for code in fmt.directives}
+    found = clock_seconds(layout.data.reshape(-1), n, width, layout.spans, ranges)
+    return None if found is None else ClockTimes(seconds=found[0], bad=found[1])
 
 
 def _by_regex(arr: Any, fmt: TimeFormat) -> tuple[dict[str, np.ndarray], np.ndarray]:
@@ -350,7 +378,14 @@ def parse_clock(texts: Any, fmt: TimeFormat) -> ClockTimes:
         raise FormatError(msg)
     arr = _as_arrow(texts)
     n = len(arr)
-    fields = _fixed_width(arr, fmt)
+    layout = _layout(arr, fmt)
+    fields = None
+    if layout is not None and n >= FAST_ROWS and set(fmt.directives) <= set(FIELDS):
+        compiled = _compiled(layout, fmt)
+        if compiled is not None:
+            return compiled
+    elif layout is not None:
+        fields = _fixed_width(layout, fmt)
     if fields is not None:
         ok = np.ones(n, dtype=bool)
     else:
