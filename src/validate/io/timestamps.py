@@ -371,7 +371,9 @@ def parse_clock(texts: Any, fmt: TimeFormat) -> ClockTimes:
     strptime reads ``0160`` as 0.016 s, and so does this), up to nine. ``%y`` is 1969-2068
     as in POSIX. Stamps of one fixed layout (every row the length of the first, its literal
     characters at the same places: the usual logger output) are parsed from the bytes of the
-    Arrow string buffer directly; others by a regular expression over the Arrow array.
+    Arrow string buffer directly (a column of :data:`~validate.io._fast_clock.FAST_ROWS` or
+    more times of day by a compiled loop, :mod:`validate.io._fast_clock`, to the same bits);
+    others by a regular expression over the Arrow array.
     """
     if fmt.kind != "pattern":  # pragma: no cover - the callers dispatch on the kind
         msg = f"time_format {fmt.text!r} is numeric, not a pattern"
