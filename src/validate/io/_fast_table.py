@@ -377,7 +377,8 @@ def parse_table(
         chars = np.empty(int(offsets[-1]), dtype=np.uint8)
         gather(buf, tstart, offsets, chars)
     else:
-        offsets = np.arange(n + 1, dtype=np.int64) * width
+        offsets = np.arange(n + 1, dtype=np.int64)
+        offsets *= width  # in place: no second array of n + 1
     text = pa.Array.from_buffers(
         pa.large_string(), n, [None, pa.py_buffer(offsets), pa.py_buffer(chars)]
     )
