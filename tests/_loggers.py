@@ -96,11 +96,13 @@ def write_phone_csv(
     tilt: tuple[float, float] = (12.0, 38.0),
     bumps: tuple[float, ...] = (6.0, 22.0, 35.0),
     seed: int = 5,
+    slid: tuple[float, float] | None = None,
 ) -> dict[str, np.ndarray]:
     """A phone's accelerometer log: ``;`` separators, decimal commas, clock times with four
     sub-second digits starting 10 s before midnight, ~200 Hz irregular steps, a sensor tilted
     so that gravity is split between x and z, braking and turning, ±2 g clipping, values in g
-    with no unit in the header (``time;gFx;gFy;gFz``).
+    with no unit in the header (``time;gFx;gFy;gFz``). With ``slid = (when, degrees)`` the
+    phone turns in its holder at ``when`` (s) by ``degrees`` about the car's length.
 
     Returns the truth: ``t`` (s from the first stamp, as written: 0.1 ms), ``vertical``
     (m/s²), ``R`` (the tilt) and ``sensor`` (the values written, g).
@@ -112,6 +114,9 @@ def write_phone_csv(
     along, across = manoeuvres(t)
     R = rotation(*tilt)
     sensor = (R @ np.stack([along, across, G + vertical])).T / G
+    if slid is not None:
+        after = t >= slid[0]
+        sensor[after] = sensor[after] @ (R @ rotation(slid[1], 0.0) @ R.T).T
     sensor += rng.normal(0.0, 0.002, sensor.shape)
     sensor = np.clip(np.round(sensor, 4), -2.0, 2.0)
     lines = ["time;gFx;gFy;gFz"]

@@ -41,6 +41,7 @@ def test_the_direction_is_robust_to_braking_and_turning(ax, ay, share, seed):
     t, xyz, _, up, busy = _drive((ax, ay), share, rng)
     estimate = gravity_direction(t, *xyz)
     assert _angle(estimate.direction, up) < 0.5
+    assert estimate.moved is None  # braking and turning never look like a moved mount
     plain = xyz.mean(axis=1)
     if busy > 0.2:  # the plain mean is tilted by the manoeuvres (atan(3.6 busy / g) > 4°)
         assert _angle(plain / np.linalg.norm(plain), up) > 2.0
@@ -63,3 +64,34 @@ def test_bad_axes():
         gravity_direction([0, 1, 2], [1, 2, 3], [1, 2], [1, 2, 3])
     with pytest.raises(ProcessingError, match="no gravity"):
         gravity_direction([0.0, 0.5, 1.0], [0, 0, 0], [0, 0, 0], [0, 0, 0])
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.floats(30.0, 150.0),
+    st.floats(0.1, 0.4),
+    st.booleans(),
+    st.sampled_from([0.0, 0.1, 0.2]),
+    st.integers(0, 2**32 - 1),
+)
+def test_a_mount_that_moved_is_found_where_it_moved(turn, share, early, manoeuvres, seed):
+    """A phone that slid in its holder: for a share of the record (at its start or its end)
+    the sensor is turned by ``turn`` degrees. Was: one gravity direction for the whole record,
+    and a vertical wrong by up to 1 - cos(turn) there, with nothing said."""
+    rng = np.random.default_rng(seed)
+    t, xyz, _, up, _ = _drive((20.0, -35.0), manoeuvres, rng)
+    moved = (t < share * t[-1]) if early else (t > (1 - share) * t[-1])
+    axis = np.cross(up, [0.0, 1.0, 0.0])  # turned about an axis across gravity: by `turn`
+    k = axis / np.linalg.norm(axis)
+    cross = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    a = np.radians(turn)
+    turned = np.eye(3) + np.sin(a) * cross + (1 - np.cos(a)) * cross @ cross  # Rodrigues
+    xyz[:, moved] = turned @ xyz[:, moved]
+    estimate = gravity_direction(t, *xyz)
+    assert estimate.moved is not None
+    first, last = estimate.moved
+    truth = t[moved]
+    assert first <= truth[-1] and last >= truth[0]  # the stretch named holds moved samples
+    if manoeuvres == 0.0:  # braking and turning blur where (their blocks point elsewhere too)
+        assert estimate.moved_deg == pytest.approx(turn, abs=3.0)
+        assert abs(first - truth[0]) <= 1.0 and abs(last - truth[-1]) <= 1.0

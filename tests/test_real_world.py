@@ -165,6 +165,29 @@ def test_a_gap_is_refused_naming_it_and_a_window_that_avoids_it_ingests(tmp_path
     assert _stored(campaign, "gap")[0].version == 2
 
 
+def test_a_phone_that_slid_in_its_holder_is_refused_naming_where(tmp_path, capsys):
+    """Was: one gravity direction for the whole log, and a vertical wrong by 1 - cos(40°) =
+    23 % after the slide, with nothing said. Now the reader names the stretch whose axes
+    point elsewhere, and a window on one side of it ingests."""
+    campaign = _campaign(tmp_path / "c", PHONE_RUN)
+    truth = write_phone_csv(campaign / "raw" / "phone.csv", slid=(26.0, 40.0))
+    assert main(["ingest", "--quiet", str(campaign)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "phone.csv: the sensor's mount is not fixed" in err
+    start, end = (float(v) for v in err.split("from ")[1].split(" s (")[0].split(" to "))
+    before, after = (start, end) == (0.0, 25.0), 25.0 <= start <= 26.0 and end >= 39.0
+    assert before or after  # the blocks on one side of the slide
+    assert not (campaign / ".validate" / "catalog.sqlite").exists()
+    (campaign / "campaign.toml").write_text(
+        MANIFEST_HEAD + PHONE_RUN + "end = 25.5\n", encoding="utf-8"
+    )
+    assert main(["ingest", "--quiet", str(campaign)]) == 0
+    _, stored = _stored(campaign, "phone")
+    t = stored.t0 - stored.t0 + np.arange(stored.npts) / stored.fs
+    expected = np.interp(t, truth["t"], truth["vertical"])
+    assert np.corrcoef(_band(stored.data, stored.fs), _band(expected, stored.fs))[0, 1] > 0.99
+
+
 def test_a_timestamp_column_that_is_not_first_and_units_per_column(tmp_path):
     t = np.arange(0, 2.0, 0.01)
     path = tmp_path / "log.csv"

@@ -20,6 +20,8 @@ from validate.processing import check_array
 
 __all__ = [
     "BLOCK_S",
+    "MOUNT_TOLERANCE",
+    "MOVED_BLOCKS",
     "GravityEstimate",
     "gravity_direction",
     "project",
@@ -29,7 +31,28 @@ __all__ = [
 BLOCK_S = 1.0
 """Length of the blocks whose mean specific force votes for the gravity direction (s)."""
 
+MOUNT_TOLERANCE = 0.05
+"""A block whose mean specific force along the estimated up direction differs from the median
+block's by more than this share points elsewhere: the mount moved. Turned by ``a``, a block
+gives ``g cos a`` (``±`` what the car does horizontally times ``sin a``), where braking and
+turning leave the mount's own blocks at ``g`` and a road's grade of 10 % moves them by 0.5 %:
+found from about 25° on a road that shakes the car by 1 m/s² (``1 - cos 25° = 9 %``)."""
+
+MOVED_BLOCKS = 3
+"""Consecutive blocks off the mount's direction that make a moved mount: a bump, or a clipped
+peak, shifts the mean of a block or two; a sensor that turned stays turned."""
+
 _ITERATIONS = 200
+
+
+def _stretches(off: np.ndarray, least: int) -> np.ndarray:
+    """Indices of the True entries of ``off`` that lie in runs of ``least`` or more."""
+    edges = np.diff(np.concatenate([[0], off.astype(np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    long = stops - starts >= least
+    if not long.any():
+        return np.zeros(0, dtype=np.intp)
+    return np.concatenate([np.arange(a, b) for a, b in zip(starts[long], stops[long], strict=True)])
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -50,6 +73,13 @@ class GravityEstimate:
         driving, larger where the car braked and turned often.
     block_s : float
         Block length (s).
+    moved : tuple of float, or None
+        Where the mount is not the record's (:data:`MOUNT_TOLERANCE`): the first and last
+        time (s, in the times given) of the blocks whose axes point elsewhere, in runs of
+        :data:`MOVED_BLOCKS` or more, when those are 5 % of the blocks or more; None for a
+        fixed mount.
+    moved_deg : float
+        Median angle of those blocks' directions from ``u`` (degrees; 0 when none).
     """
 
     direction: tuple[float, float, float]
@@ -57,6 +87,8 @@ class GravityEstimate:
     blocks: int
     spread_deg: float
     block_s: float
+    moved: tuple[float, float] | None = None
+    moved_deg: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready, for the processing history."""
@@ -67,6 +99,8 @@ class GravityEstimate:
             "blocks": self.blocks,
             "spread_deg": self.spread_deg,
             "block_s": self.block_s,
+            "moved": None if self.moved is None else list(self.moved),
+            "moved_deg": self.moved_deg,
         }
 
 
@@ -139,6 +173,13 @@ def gravity_direction(
     the record would be tilted by the average manoeuvre. The mount is assumed fixed for the
     record (a phone that slides in its holder needs one record per position), and the road
     level on average (a long climb tilts ``û`` by its grade).
+
+    That assumption is checked: whatever the car does horizontally, a block's mean specific
+    force along the true up direction is ``g`` (braking and turning add a force across it),
+    whereas a block recorded with the sensor turned by ``a`` gives ``g cos a`` plus ``sin a``
+    times the horizontal force. Blocks whose ``f̄_b · û`` differs from the median block's by
+    more than :data:`MOUNT_TOLERANCE` are where the mount moved (``moved``; the median is
+    the record's own mount while that holds most blocks, as for ``û`` itself).
     """
     xyz = _axes(ax, ay, az)
     times = check_array(t, "time stamps", min_size=1)
@@ -156,8 +197,11 @@ def gravity_direction(
     sums = np.stack([np.add.reduceat(axis, starts) for axis in xyz], axis=1)
     keep = counts >= max(1.0, 0.5 * float(np.median(counts[counts > 0])))
     means = sums[keep] / counts[keep, None]
+    first = starts[keep]
+    last = np.append(starts[1:], times.size)[keep] - 1
     norms = np.linalg.norm(means, axis=1)
-    means, norms = means[norms > 0], norms[norms > 0]
+    nonzero = norms > 0
+    means, norms, first, last = means[nonzero], norms[nonzero], first[nonzero], last[nonzero]
     if norms.size == 0:
         msg = "gravity direction: the axes average to zero; no gravity in the record"
         raise ProcessingError(msg)
@@ -165,12 +209,22 @@ def gravity_direction(
     u = _weiszfeld(directions)
     angles = np.degrees(np.arccos(np.clip(directions @ u, -1.0, 1.0)))
     tilt = np.degrees(np.arccos(np.clip(u, -1.0, 1.0)))
+    along = means @ u
+    # along the true up direction every block of the record's own mount gives g, whatever
+    # the car does horizontally; a block of a moved mount g cos(a) +- sin(a) a_horizontal
+    reference = float(np.median(along))
+    away = _stretches(np.abs(along - reference) > MOUNT_TOLERANCE * reference, MOVED_BLOCKS)
+    moved = None
+    if away.size >= 0.05 * norms.size:
+        moved = (float(times[first[away[0]]]), float(times[last[away[-1]]]))
     return GravityEstimate(
         direction=(float(u[0]), float(u[1]), float(u[2])),
         tilt_deg=(float(tilt[0]), float(tilt[1]), float(tilt[2])),
         blocks=int(norms.size),
         spread_deg=float(np.median(angles)),
         block_s=float(block_s),
+        moved=moved,
+        moved_deg=float(np.median(angles[away])) if moved is not None else 0.0,
     )
 
 

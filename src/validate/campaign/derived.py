@@ -77,16 +77,36 @@ def vertical(
     times: np.ndarray,
     sampled: Callable[[np.ndarray], np.ndarray],
     speed: SpeedTrack | None,
+    *,
+    origin: float,
 ) -> Signal:
     """The channel ``vertical`` from the three axes' window samples (``axes``: samples at
     ``times``, possibly irregular; ``sampled`` puts a series on the output grid, whose rate,
-    start and history the first axis carries)."""
+    start and history the first axis carries); ``origin`` is the record's first time, from
+    which ``start`` and ``end`` count.
+
+    Raises
+    ------
+    FormatError
+        When the axes are not accelerations, or the sensor's mount moved within the samples
+        (:attr:`~validate.orientation.GravityEstimate.moved`: the projection would be wrong
+        there), naming where and suggesting a window.
+    """
     units = sorted({a.unit for a in axes})
     if units != ["m/s^2"]:
         msg = f"{path}: axes must be accelerations (m/s^2 after conversion), found {units}"
         raise FormatError(msg)
     x, y, z = (a.data for a in axes)
     estimate = gravity_direction(times, x, y, z)
+    if estimate.moved is not None:
+        a, b = (t - origin for t in estimate.moved)
+        msg = (
+            f"{path}: the sensor's mount is not fixed: from {a:.1f} to {b:.1f} s (from the first "
+            f"sample) its axes point {estimate.moved_deg:.0f} degrees away from the gravity "
+            "direction of the rest, so no one projection gives the vertical; give the run a "
+            "window (start, end) in which the sensor did not move"
+        )
+        raise FormatError(msg)
     vertical, g = remove_gravity(sampled(project(x, y, z, estimate)))
     first = axes[0]
     meta = {

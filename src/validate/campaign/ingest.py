@@ -36,7 +36,7 @@ from validate.campaign.store import (
     read_back,
     write_signal,
 )
-from validate.errors import CampaignError, IngestError, StoreError, ValidateError
+from validate.errors import CampaignError, FormatError, IngestError, StoreError, ValidateError
 from validate.io import FORMATS, read, sniff
 from validate.io.raw_bytes import MAX_SNAPSHOT_BYTES, snapshot
 from validate.signal import Signal
@@ -391,9 +391,12 @@ def _read_hashed(run: RunSpec, latest: VersionRecord | None) -> _Read:
             msg = f"{run.path}: not a known export format (run {run.id!r}); set format = ..."
             read(run.path)  # raises the reader's own, more precise reason
             raise IngestError(msg)
-        recording = read_recording(
-            run.path, run.reader, format=fmt, select=run.channel, reader=read
-        )
+        try:
+            recording = read_recording(
+                run.path, run.reader, format=fmt, select=run.channel, reader=read
+            )
+        except FormatError as exc:  # several runs may read one file, each its own window
+            raise type(exc)(f"{exc} (run {run.id!r})") from None
         if snap is not None:
             sha = snap.sha256()
         read_again = snap is None or snap.otherwise

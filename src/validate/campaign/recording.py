@@ -375,7 +375,9 @@ def _from_table(
             signals.append(replace(signal, meta={**signal.meta, **extra}))
     if VERTICAL in wanted and keys.axes is not None:
         axes = [window(a, columns[a].data[rows]) for a in keys.axes]  # the window samples
-        signals.append(derived.vertical(path, axes, times, sampled, speed))
+        signals.append(
+            derived.vertical(path, axes, times, sampled, speed, origin=float(table.time[0]))
+        )
     return Recording(
         path=path,
         format=fmt,
@@ -454,7 +456,8 @@ def _from_uniform(
                     f"{first.name!r} ({first.npts} at {first.fs:g} Hz) are not sampled alike"
                 )
                 raise FormatError(msg)
-        signals.append(derived.vertical(path, axes, first.time, lambda x: x, speed))
+        origin = read_signals[0].t0
+        signals.append(derived.vertical(path, axes, first.time, lambda x: x, speed, origin=origin))
     return Recording(
         path=path,
         format=fmt,

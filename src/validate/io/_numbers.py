@@ -43,7 +43,8 @@ def convert_to_si(
     """``values * scale + offset``, refusing a result that is not finite.
 
     With ``inplace`` (the caller owns a writable ``values``, e.g. a freshly parsed column)
-    the conversion overwrites ``values`` instead of allocating a second array.
+    the conversion overwrites ``values`` instead of allocating a second array, unless the
+    result would be out of range (then ``values`` is left as it was).
 
     Raises
     ------
@@ -51,7 +52,11 @@ def convert_to_si(
         ``"<where>: sample i (v) is out of range after the conversion to SI ..."`` when a
         finite value overflows (a huge value, or a tiny ``Coef_A``).
     """
-    inplace = inplace and values.flags.writeable
+    inplace = inplace and values.flags.writeable and values.size > 0
+    if inplace:  # a result out of range is converted afresh, so the message shows the sample
+        with np.errstate(over="ignore", invalid="ignore"):
+            peak = max(abs(float(values.max())), abs(float(values.min()))) * abs(scale)
+            inplace = math.isfinite(peak + abs(offset))
     with np.errstate(over="ignore", invalid="ignore"):
         out = np.multiply(values, scale, out=values if inplace else None)
         if offset != 0.0:
