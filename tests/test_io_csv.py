@@ -42,6 +42,31 @@ def test_separators_and_units(tmp_path, rows, sep, comma):
     assert fl.unit == fr.unit == "m/s^2"
 
 
+@pytest.mark.parametrize(("sep", "comma"), [(",", False), (";", True), ("\t", False)])
+@pytest.mark.parametrize("big", [False, True])
+def test_a_separator_at_the_end_of_every_line(tmp_path, rows, sep, comma, big, monkeypatch):
+    """Many exports end every line, the header's included, with the separator. Was: refused
+    (``'' is not a number``, or ``expected 3 values, found 2`` with tabs). The empty column
+    is no channel; a value in it is an error naming its line. ``big``: the compiled path."""
+    import validate.io._common as common
+
+    if big:
+        monkeypatch.setattr(common, "FAST_ABOVE_BYTES", 0)
+    header = sep.join(["time [s]", "acc FL [m/s^2]", "acc FR (g)"]) + sep
+    path = _csv(tmp_path / "r.csv", header, rows, sep=sep, decimal_comma=comma)
+    text = path.read_text(encoding="utf-8").splitlines()
+    path.write_text("\n".join([text[0], *(line + sep for line in text[1:])]) + "\n")
+    fl, fr = validate.read(path)
+    assert (fl.name, fr.name) == ("acc FL", "acc FR")
+    np.testing.assert_allclose(fl.data, rows[:, 1], atol=1e-9)
+    np.testing.assert_allclose(fr.data, rows[:, 2] * G, atol=1e-8)
+    lines = path.read_text().splitlines()
+    lines[7] += "1" + ("," if comma else ".") + "5"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(FormatError, match=r"r\.csv: line 8: a value in column 4, which the header"):
+        validate.read(path)
+
+
 def test_unit_from_the_caller(tmp_path, rows):
     path = _csv(tmp_path / "r.csv", "t,acc", rows[:, :2])
     with pytest.raises(FormatError, match=r"r\.csv: line 1: column 2 \('acc'\) has no unit"):

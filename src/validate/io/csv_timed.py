@@ -6,6 +6,7 @@ a run's reader keys (window, gaps, resampling) to the table.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 from collections.abc import Mapping
@@ -115,9 +116,11 @@ def read_table(
         if index == it:
             msg = f"{path}: line 1: units names the time column {name!r}; set time_format"
             raise FormatError(msg)
+    unnamed = _trailing_unnamed(cells)
     missing = frozenset(
         column_index(path, "a column with missing values", n, cells, names) for n in missing_ok
     )
+    missing |= unnamed
     decimal_comma = sep != "," and _first_data_has_comma(path, sep, it if not fmt.numeric else -1)
     values, text = load_table(
         path,
@@ -131,12 +134,20 @@ def read_table(
     if values.shape[0] < 2:
         msg = f"{path}: needs at least two data rows, found {values.shape[0]}"
         raise FormatError(msg)
+    for j in sorted(unnamed):
+        filled = np.flatnonzero(~np.isnan(values[:, j]))
+        if filled.size:
+            msg = (
+                f"{path}: line {int(filled[0]) + 2}: a value in column {j + 1}, which the "
+                "header leaves unnamed"
+            )
+            raise FormatError(msg)
     time, origin, meta = _time(path, fmt, values[:, it], text, it)
     meta["time_column"] = names[it]
     columns = [
         _column(path, j, names[j], header_units[j], given, unit, values[:, j])
         for j in range(len(cells))
-        if j != it
+        if j != it and j not in unnamed
     ]
     meta.update(separator=sep, decimal_comma=decimal_comma)
     return TimedTable(
@@ -181,6 +192,13 @@ def _time(
     origin = float(seconds[0])
     meta.update(first_stamp=str(text[0].as_py()), midnight_wraps=wraps)
     return seconds - origin, origin, meta
+
+
+def _trailing_unnamed(cells: list[str]) -> frozenset[int]:
+    """The empty cells that end the header: a separator after the last name (``time;az;``),
+    as many exports write on every line. Their columns must be empty in every data line."""
+    count = len(cells) - len(list(itertools.dropwhile(lambda c: not c, reversed(cells))))
+    return frozenset(range(len(cells) - count, len(cells)))
 
 
 def _column(
