@@ -88,7 +88,10 @@ def test_a_run_that_cannot_be_compared_exits_1(tmp_path, records, acceptance, ca
     verdicts = _verdicts(out)
     assert verdicts["quiet"] == "not_compared"
     assert verdicts["v30"] == ("pass" if acceptance else "no_criteria")
-    assert "1 not_compared" in capsys.readouterr().out
+    summary = capsys.readouterr().out
+    assert "1 not_compared" in summary
+    quiet = next(line for line in summary.splitlines() if line.startswith("quiet "))
+    assert "nan" not in quiet and quiet.split()[-2:] == ["-", "not_compared"]  # was: nan
     html = (out / "index.html").read_text(encoding="utf-8")
     assert "not_compared" in html
 

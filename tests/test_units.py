@@ -27,6 +27,13 @@ def test_gravity_and_scaled_units():
     assert quantity_of("N") == "force"
 
 
+def test_speeds_of_gps_loggers():
+    """A GPS logger writes km/h, kph or mph. Was: mph "not a speed"."""
+    assert to_si("km/h").scale == to_si("kph").scale == pytest.approx(1000.0 / 3600.0)
+    assert to_si("mph").scale == pytest.approx(1609.344 / 3600.0, rel=1e-15)  # the mile
+    assert {to_si(u).quantity for u in ("km/h", "kph", "mph", "MPH", "m/s")} == {"velocity"}
+
+
 def test_unknown_unit_kept_as_written():
     conversion = to_si("furlong/fortnight")
     assert (conversion.si, conversion.scale, conversion.quantity) == (

@@ -654,7 +654,7 @@ def _summary(comparison: Any) -> None:
                 num(row.simulated_peak, ".3f"),
                 num(None if row.peak_error_rel is None else 100 * row.peak_error_rel, "+.1f"),
                 num(row.iso18571, ".3f"),
-                row.iso18571_grade or "-",
+                grade if isinstance(grade := row.iso18571_grade, str) and grade else "-",
                 verdict,
             ]
         )

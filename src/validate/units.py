@@ -26,6 +26,8 @@ _UNITS: dict[str, tuple[str, float, str]] = {
     "m/s": ("m/s", 1.0, "velocity"),
     "mm/s": ("m/s", 1e-3, "velocity"),
     "km/h": ("m/s", 1.0 / 3.6, "velocity"),
+    "kph": ("m/s", 1.0 / 3.6, "velocity"),
+    "mph": ("m/s", 0.44704, "velocity"),  # the international mile, 1609.344 m, an hour
     "m": ("m", 1.0, "displacement"),
     "mm": ("m", 1e-3, "displacement"),
     "um": ("m", 1e-6, "displacement"),

@@ -221,9 +221,9 @@ def _column(
     source = "header" if header_unit else ("units" if listed is not None else "caller")
     if not channel_unit and listed is None:  # units = { count = "" }: no unit, knowingly
         msg = (
-            f"{path}: line 1: column {j + 1} ({name!r}) has no unit; write it as "
-            f"'{name} [m/s^2]' or give the unit to the reader (unit, or units = {{ {name} "
-            '= "g" }})'
+            f"{path}: line 1: column {j + 1} ({name!r}) has no unit; write it in the header "
+            f"as '{name} [g]' (or m/s^2, km/h, ...) or give it to the reader: unit, units = "
+            f'{{ {name} = "g" }}, or speed_unit for the speed channel'
         )
         raise FormatError(msg)
     conversion = to_si(channel_unit)
