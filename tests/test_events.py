@@ -11,6 +11,7 @@ from validate.events import (
     detect_signal_events,
     event_peaks,
     interpolate_peak,
+    passes,
     peaks_of_events,
 )
 from validate.signal import Signal
@@ -74,6 +75,23 @@ def test_two_passages_far_apart():
     det = detect_events(x, FS)
     assert len(det.events) == 2
     assert [len(e.hits) for e in det.events] == [2, 2]
+
+
+def test_an_events_ringing_tail_is_no_pass_of_its_own():
+    """Was: `validate report` warned "2 events found" for one pass whose ringing the detector
+    cut off as a second event, while `validate events` listed one pass. Both now count
+    passes: an event starting less than PASS_MERGE_S after the previous one ends is its tail."""
+    from validate.events import PASS_MERGE_S, Event
+
+    def event(onset, end):
+        return Event(onset=onset, end=end, peak_time=onset, peak=1.0, window=(onset, end), hits=())
+
+    bump, tail, next_pass = event(10.0, 12.6), event(12.6, 13.0), event(20.0, 21.0)
+    assert passes([bump, tail, next_pass]) == [(bump, tail), (next_pass,)]
+    late = event(12.6 + PASS_MERGE_S, 13.0 + PASS_MERGE_S)
+    assert passes([bump, late]) == [(bump,), (late,)]
+    x = recording(1, hits=((3.0, 5.0), (3.4, 3.0), (8.0, 4.0), (8.4, 2.5)))
+    assert len(passes(detect_events(x, FS).events)) == 2
 
 
 @pytest.mark.parametrize("seed", range(6))

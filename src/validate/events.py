@@ -12,6 +12,7 @@ Split from :mod:`validate.processing` (which it uses) to keep modules small.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,6 +29,7 @@ from validate.spectra import fourier_magnitude
 
 __all__ = [
     "DETECTION_LIMITS",
+    "PASS_MERGE_S",
     "Event",
     "EventDetection",
     "EventPeaks",
@@ -37,6 +39,7 @@ __all__ = [
     "envelope",
     "event_peaks",
     "interpolate_peak",
+    "passes",
     "peaks_of_events",
 ]
 
@@ -202,6 +205,23 @@ def interpolate_peak(y: np.ndarray, i: int) -> tuple[float, float]:
         return 0.0, b
     d = min(0.5, max(-0.5, 0.5 * (a - c) / den))
     return d, b - 0.25 * (a - c) * d
+
+
+PASS_MERGE_S = 1.0
+"""An event that starts less than this (s) after the previous one ends is that pass's tail
+(the body still ringing): both belong to one pass over the bump."""
+
+
+def passes(events: Sequence[Event]) -> list[tuple[Event, ...]]:
+    """The events (in time order) grouped into passes over the bump: an event that starts
+    less than :data:`PASS_MERGE_S` after the previous one ends joins its pass."""
+    groups: list[list[Event]] = []
+    for event in events:
+        if groups and event.onset - groups[-1][-1].end < PASS_MERGE_S:
+            groups[-1].append(event)
+        else:
+            groups.append([event])
+    return [tuple(g) for g in groups]
 
 
 def detect_events(

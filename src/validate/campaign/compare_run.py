@@ -37,7 +37,7 @@ from validate.campaign.simulated import condition, simulated_signal, simulation_
 from validate.campaign.speed import full_car_speed, rear_axle_delay
 from validate.comfort import WEIGHTING_AXES
 from validate.errors import ProcessingError, ValidateError
-from validate.events import Event, detect_events, event_peaks
+from validate.events import Event, detect_events, event_peaks, passes
 from validate.metric_table import MetricInput, MetricResults, evaluate_metrics, failed_criteria
 from validate.metrics import Alignment, align
 from validate.modes import model_modes
@@ -98,8 +98,9 @@ def detect(raw: Signal, manifest: Manifest, warnings: list[str]) -> tuple[Detect
             f"{detection.threshold:.3g} m/s^2, noise floor "
             f"{detection.noise_floor:.3g} m/s^2): nothing compared"
         )
-    if len(detection.events) > 1:
-        warnings.append(f"{len(detection.events)} events found, the largest is compared")
+    found = len(passes(detection.events))  # an event's ringing tail is no pass of its own
+    if found > 1:
+        warnings.append(f"{found} passes over the bump found, the largest is compared")
     event = max(detection.events, key=lambda e: e.peak)
     if detection.noise_floor > 0 and event.peak / detection.noise_floor < SNR_MIN:
         warnings.append(

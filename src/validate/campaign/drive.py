@@ -18,17 +18,13 @@ from validate.campaign.run_keys import VERTICAL
 from validate.campaign.sections import DEFAULT_CHAIN
 from validate.chain import apply_chain
 from validate.errors import CampaignError
-from validate.events import detect_events, event_peaks
+from validate.events import detect_events, event_peaks, passes
 from validate.signal import Signal
 
 __all__ = ["DriveEvent", "DriveEvents", "drive_events", "pick_channel"]
 
 NYQUIST_FRACTION = 0.4
 """A default low-pass above this fraction of the sampling rate is lowered to it."""
-
-MERGE_S = 1.0
-"""An event that starts less than this after the previous one ends is that pass's tail (the
-body still ringing): the two are listed as one pass."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -138,15 +134,11 @@ def drive_events(recording: Recording, channel: str | None = None) -> DriveEvent
     chain = _chain(signal.fs)
     conditioned = apply_chain(signal, chain)
     found = detect_events(conditioned.data, conditioned.fs, t0=conditioned.t0)
-    passes: list[list[Any]] = []
-    for event in found.events:
-        if passes and event.onset - passes[-1][1] < MERGE_S:
-            passes[-1][1], passes[-1][3] = event.end, event.window[1]
-        else:
-            passes.append([event.onset, event.end, event.window[0], event.window[1]])
     events = []
     origin = recording.origin
-    for k, (onset, end, start, stop) in enumerate(passes, start=1):
+    for k, group in enumerate(passes(found.events), start=1):
+        onset, end = group[0].onset, group[-1].end
+        start, stop = group[0].window[0], group[-1].window[1]
         peaks = event_peaks(
             conditioned.data, conditioned.fs, t0=conditioned.t0, window=(start, stop), onset=onset
         )
