@@ -342,6 +342,16 @@ def test_inspect_takes_the_reader_keys_as_flags(tmp_path, capsys):
     assert err.count("\n") == 1 and "uneven time step" in err and "--resample FS" in err
     assert main(["inspect", str(path), "--time-format", "%H:%b"]) == 2
     assert "directive %b is not supported" in capsys.readouterr().err
+    # a flag's value refused names the file and the flags as typed (was: the manifest's keys)
+    for bad, said in [
+        (["--start", "8", "--end", "4"], "--end (4 s) must be after --start (8 s)"),
+        (["--resample", "0"], "--resample must be > 0"),
+        (["--max-gap", "-1"], "--max-gap must be > 0"),
+        (["--speed-unit", "m/s"], "--speed-unit needs --speed-channel"),
+    ]:
+        assert main(["inspect", str(path), *bad]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"phone.csv: {said}" in err
 
 
 @pytest.mark.parametrize(
