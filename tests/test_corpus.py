@@ -155,7 +155,7 @@ def _nvgate_head(points: int = 3) -> bytes:
         (
             "csv",
             lambda: b"time [s],a [g]\n0,1\n0.001," + b"9" * TEN_MB + b"\n",
-            r"line 3: '9{20,}' is not a finite sample",
+            r"line 3, column 2 \('a'\): '9{20,}' is not a finite sample",
         ),
         (
             "uff",

@@ -102,9 +102,12 @@ def test_time_not_increasing(tmp_path, rows):
 @pytest.mark.parametrize(
     ("text", "expect"),
     [
-        ("time [s],a [g]\n0,1\n0.001,x\n0.002,3\n", "line 3: 'x' is not a number"),
+        ("time [s],a [g]\n0,1\n0.001,x\n0.002,3\n", "line 3, column 2 ('a'): 'x' is not a number"),
         ("time [s],a [g]\n0,1\n0.001,2,5\n0.002,3\n", "line 3: expected 2 values, found 3"),
-        ("time [s],a [g]\n0,1\n0.001,nan\n0.002,3\n", "line 3: 'nan' is not a finite sample"),
+        (
+            "time [s],a [g]\n0,1\n0.001,nan\n0.002,3\n",
+            "line 3, column 2 ('a'): 'nan' is not a finite sample",
+        ),
         ("time [s],a [g]\n0,1\n", "needs at least two data rows"),
     ],
 )

@@ -332,7 +332,7 @@ def test_read_takes_the_reader_keys_of_a_run(phone):
         ({"units": ["g"]}, r"units must map column names to units"),
         ({**PHONE_KEYS, "channel": "gFw"}, r"no channel 'gFw' \(it holds 'gFx', 'gFy', 'gFz', "),
         ({"time_format": "%H:%M:%S:%f", "unit": "g"}, r"line \d+: uneven time step .*resample"),
-        ({"unit": "g"}, r"line 2: '23:59:50:0000' is not a number"),  # set time_format
+        ({"unit": "g"}, r"line 2, column 1 \('time'\): '23:59:50:0000' is not a number"),
     ],
 )
 def test_read_refuses_bad_keys_naming_the_file(phone, keys, problem):

@@ -203,7 +203,7 @@ def nvgate_cases() -> None:
         d + "mixed_separator_semicolon.txt",
         b"".join(lines),
         "FormatError",
-        rf"line {row + 8}: '[-0-9.;]+' is not a number",
+        rf"line {row + 8}, column 1: '[-0-9.;]+' is not a number",
     )
     lines = comma.splitlines(keepends=True)
     lines[row - 1] = lines[row - 1].replace(b",", b".")
@@ -567,33 +567,34 @@ def csv_cases() -> None:
         d + "mixed_decimal.csv",
         b"".join(lines),
         "FormatError",
-        rf"line {line}: '[-0-9.]+' has a decimal point; the file uses decimal commas",
+        rf"line {line}, column 1 \('time'\): '[-0-9.]+' has a decimal point; the file uses "
+        "decimal commas",
     )
     value = f"{WAVE[row - 1]:.6f}".encode()
     bad(
         d + "nul_in_number.csv",
         base.replace(value, value[:3] + b"\x00" + value[3:]),
         "FormatError",
-        rf"line {line}: .* is not a number",
+        rf"line {line}, column 2 \('acc FL'\): .* is not a number",
     )
     bad(
         d + "ff_in_number.csv",
         base.replace(value, value[:3] + b"\xff" + value[3:]),
         "FormatError",
-        rf"line {line}: .* is not a number",
+        rf"line {line}, column 2 \('acc FL'\): .* is not a number",
     )
     bad(
         d + "bom_in_number.csv",
         base.replace(value, b"\xef\xbb\xbf" + value),
         "FormatError",
-        rf"line {line}: .* is not a number",
+        rf"line {line}, column 2 \('acc FL'\): .* is not a number",
     )
     lines = base.splitlines(keepends=True)
     bad(
         d + "header_repeated.csv",
         b"".join([*lines[:20], lines[0], *lines[20:]]),
         "FormatError",
-        r"line 21: 'time \[s\]' is not a number",
+        r"line 21, column 1 \('time'\): 'time \[s\]' is not a number",
     )
     bad(
         d + "utf16.csv",
@@ -633,7 +634,7 @@ def csv_cases() -> None:
         d + "nan_sample.csv",
         base.replace(value, b"nan"),
         "FormatError",
-        rf"line {line}: 'nan' is not a finite sample",
+        rf"line {line}, column 2 \('acc FL'\): 'nan' is not a finite sample",
     )
 
     t = "tolerated/"

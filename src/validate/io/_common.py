@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from typing import Any, Literal, TypedDict
 
 import numpy as np
@@ -49,9 +49,18 @@ def _diagnose(
     allow_short: bool,
     text_column: int | None = None,
     missing_ok: frozenset[int] = frozenset(),
+    names: Sequence[str] = (),
 ) -> str:
     """Find the first data line that does not hold ``ncols`` finite numbers (text in
-    ``text_column``, a missing value allowed in ``missing_ok``); describe it."""
+    ``text_column``, a missing value allowed in ``missing_ok``); describe it, naming the cell's
+    column in a table of several (with its name from ``names``, the header's)."""
+
+    def cell(j: int) -> str:
+        if ncols < 2:
+            return ""
+        name = f" ({names[j][:40]!r})" if j < len(names) else ""
+        return f", column {j + 1}{name}"
+
     for number, line in _iter_lines(path, skip):
         text = line.strip()
         if not text:
@@ -68,15 +77,15 @@ def _diagnose(
                 continue
             if decimal_comma and "." in token:
                 return (
-                    f"line {number}: {token.strip()[:40]!r} has a decimal point; the file "
-                    "uses decimal commas"
+                    f"line {number}{cell(j)}: {token.strip()[:40]!r} has a decimal point; the "
+                    "file uses decimal commas"
                 )
             try:
                 value = parse_number(token, decimal_comma=decimal_comma)
             except ValueError:
-                return f"line {number}: {token.strip()[:40]!r} is not a number"
+                return f"line {number}{cell(j)}: {token.strip()[:40]!r} is not a number"
             if not math.isfinite(value) and not (j in missing_ok and math.isnan(value)):
-                return f"line {number}: {token.strip()[:40]!r} is not a finite sample"
+                return f"line {number}{cell(j)}: {token.strip()[:40]!r} is not a finite sample"
     return _NOTHING_FOUND
 
 
@@ -228,8 +237,10 @@ def load_table(
     chunked: bool | None = None,
     missing_ok: frozenset[int] = frozenset(),
     text_column: int | None = None,
+    names: Sequence[str] = (),
 ) -> tuple[np.ndarray, Any]:
-    """:func:`load_numeric_table` with one column of text (clock times) besides the numbers.
+    """:func:`load_numeric_table` with one column of text (clock times) besides the numbers;
+    ``names`` (the header's) name a bad cell's column in the error.
 
     Returns
     -------
@@ -309,6 +320,7 @@ def load_table(
             allow_short=allow_short,
             text_column=text_column,
             missing_ok=missing_ok,
+            names=names,
         )
         msg = f"{path}: {where}"
         raise FormatError(msg)

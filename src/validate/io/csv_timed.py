@@ -130,6 +130,7 @@ def read_table(
         decimal_comma=decimal_comma,
         missing_ok=missing,
         text_column=None if fmt.numeric else it,
+        names=names,
     )
     if values.shape[0] < 2:
         msg = f"{path}: needs at least two data rows, found {values.shape[0]}"
