@@ -112,9 +112,15 @@ def test_numeric_formats(values):
     np.testing.assert_array_equal(numeric_seconds(arr, time_format("unix")), arr)
 
 
-def test_unix_milliseconds_are_named():
+def test_unix_milliseconds_are_named(tmp_path):
     with pytest.raises(FormatError, match=r"row 1: Unix time 1\.49264e\+12 s .*milliseconds"):
         numeric_seconds(np.array([1492638964.5, 1492638964500.0]), time_format("unix"))
+    import validate
+
+    path = tmp_path / "ms.csv"  # the reader names the file's line (was: "row 0")
+    path.write_text("time,az [g]\n1492638964500,0.1\n1492638964510,0.2\n1492638964520,0.1\n")
+    with pytest.raises(FormatError, match=r"ms\.csv: column 1 \(time\): line 2: Unix time"):
+        validate.read(path, time_format="unix")
 
 
 @pytest.mark.parametrize(

@@ -173,7 +173,7 @@ def _time(
         seconds = convert_to_si(numbers, scale, 0.0, where)
         if fmt.kind == "unix":
             try:
-                numeric_seconds(seconds, fmt)
+                numeric_seconds(seconds, fmt, first_line=2)
             except FormatError as exc:
                 raise FormatError(f"{where}: {exc}") from None
         if fmt.kind != "unix":

@@ -133,7 +133,7 @@ def time_format(text: str) -> TimeFormat:
     return TimeFormat(text=text, kind="pattern", directives=tuple(directives))
 
 
-def numeric_seconds(values: np.ndarray, fmt: TimeFormat) -> np.ndarray:
+def numeric_seconds(values: np.ndarray, fmt: TimeFormat, *, first_line: int = 0) -> np.ndarray:
     """Seconds from a numeric time column: ``s`` as is, ``ms`` divided by 1000, ``unix``
     (seconds since 1970) as is.
 
@@ -141,7 +141,8 @@ def numeric_seconds(values: np.ndarray, fmt: TimeFormat) -> np.ndarray:
     ------
     FormatError
         For Unix time outside 0 .. :data:`validate.limits.MAX_ABS_START_S` (``1.49e12`` is
-        milliseconds: use ``time_format = "ms"``); the message gives the row.
+        milliseconds: use ``time_format = "ms"``); the message gives the row, or the file's
+        line when ``first_line`` (that of the first value) is given.
     """
     if fmt.kind == "ms":
         return values / 1000.0
@@ -150,8 +151,9 @@ def numeric_seconds(values: np.ndarray, fmt: TimeFormat) -> np.ndarray:
         if bad.size:
             row = int(bad[0])
             hint = " (milliseconds? use time_format = 'ms')" if values[row] > 1e11 else ""
+            place = f"line {first_line + row}" if first_line else f"row {row}"
             msg = (
-                f"row {row}: Unix time {values[row]:.6g} s is outside 0 .. "
+                f"{place}: Unix time {values[row]:.6g} s is outside 0 .. "
                 f"{MAX_ABS_START_S:g} s{hint}"
             )
             raise FormatError(msg)
