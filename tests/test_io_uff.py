@@ -183,3 +183,11 @@ def test_sniffer_never_raises():
     rng = np.random.default_rng(5)
     for size in (0, 1, 7, 100, 4096):
         assert uff.sniff(bytes(rng.integers(0, 256, size, dtype=np.uint8))) in (True, False)
+
+
+def test_format_uff_forced_on_another_file_says_so(tmp_path):
+    """Was: "the file ends inside dataset 1 (no closing -1): it is truncated" for a CSV."""
+    path = tmp_path / "log.csv"
+    path.write_text("time [s],az [m/s^2]\n0.0,0.1\n0.001,0.2\n", encoding="utf-8")
+    with pytest.raises(FormatError, match=r"log\.csv: not a UFF file: it does not begin with"):
+        validate.read(path, format="uff")

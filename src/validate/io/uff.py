@@ -390,6 +390,11 @@ def _datasets(path: Path) -> Iterator[_Dataset]:
     if raw_size(path) == 0:
         msg = f"{path}: the file is empty"
         raise FormatError(msg)
+    with open_binary(path) as fh:
+        head = fh.read(4096)
+    if not sniff(head):  # format = "uff" forced on another file
+        msg = f"{path}: not a UFF file: it does not begin with a -1 line and a dataset number"
+        raise FormatError(msg)
     try:
         import pyuff  # here, not at the top: sniffing (validate status) needs no parser
 
