@@ -318,6 +318,35 @@ def test_a_report_folder_holds_one_campaigns_report(tmp_path, record, capsys):
     assert main(["report", "--quiet", "--allow-fail", "--out", str(out), str(a)]) == 0  # its own
 
 
+def test_an_overview_and_a_campaigns_report_never_share_a_folder(tmp_path, record, capsys):
+    """Was: `report A B --out X` over X holding C's report replaced its page and left C's
+    results.csv beside the overview; `report C --out F` over an overview left the overview's
+    campaigns.csv and report folders beside C's page. Now both are refused, as is an overview
+    over one of other campaigns (whose report folders would be left behind); the same
+    campaigns, or more, may rewrite theirs."""
+    runs = [{"id": "v30", "nominal": 30, "data": record}]
+    a, b, c = (write_campaign(tmp_path / n, runs, height=LOW_BUMP_HEIGHT) for n in "abc")
+    for root in (a, b, c):
+        manifest = root / "campaign.toml"
+        manifest.write_text(manifest.read_text().replace('"synthetic"', f'"{root.name}"'))
+    report = ["report", "--quiet", "--allow-fail", "--out"]
+    single, fleet = tmp_path / "single", tmp_path / "fleet"
+    assert main([*report, str(single), str(c)]) == 0
+    before = {p.name: p.read_bytes() for p in single.iterdir()}
+    assert main([*report, str(single), str(a), str(b)]) == 2
+    _one_line_error(capsys, "holds the report of", "for the overview")
+    assert {p.name: p.read_bytes() for p in single.iterdir()} == before
+    assert main([*report, str(fleet), str(a), str(b)]) == 0
+    capsys.readouterr()
+    before = {p.name: p.read_bytes() for p in fleet.iterdir() if p.is_file()}
+    assert main([*report, str(fleet), str(c)]) == 2
+    _one_line_error(capsys, "holds the overview of 2 campaigns")
+    assert main([*report, str(fleet), str(a), str(c)]) == 2
+    _one_line_error(capsys, "holds the overview of", "b/campaign.toml")
+    assert {p.name: p.read_bytes() for p in fleet.iterdir() if p.is_file()} == before
+    assert main([*report, str(fleet), str(a), str(b), str(c)]) == 0  # one more: its own
+
+
 def test_demo_out_is_checked_before_anything_is_copied(root, capsys):
     """Was: `demo --out CAMPAIGN/raw/demo` copied and ingested the example there, then failed."""
     for out in (root / "raw" / "demo", root / ".validate" / "demo"):

@@ -626,7 +626,9 @@ def _check_fleet_dirs(out: Path, manifests: Sequence[Any]) -> list[Path]:
     from validate.report.overview import OVERVIEW_FILES
 
     roots = [m.root for m in manifests]
-    check_report_dir(out, campaigns=roots, names=OVERVIEW_FILES)
+    check_report_dir(
+        out, campaigns=roots, names=OVERVIEW_FILES, overview_of=[m.path for m in manifests]
+    )
     folders = []
     for manifest in manifests:  # a name ([a-z0-9_-]+) never is one of the overview's files
         folder = out / manifest.name
@@ -781,7 +783,12 @@ def _report_fleet(args: argparse.Namespace) -> int:
     with contextlib.closing(results):
         for k, comparison, sections in results:
             if folder is None:  # marked before the first campaign's report goes into it
-                folder = prepare_report_dir(out, campaigns=roots, names=OVERVIEW_FILES)
+                folder = prepare_report_dir(
+                    out,
+                    campaigns=roots,
+                    names=OVERVIEW_FILES,
+                    overview_of=[m.path for m in manifests],
+                )
             index = _write_report(comparison, folders[k], manifests[k].path, sections)
             link = f"{manifests[k].name}/{REPORT_FILES[0]}"  # a name is [a-z0-9_-]+
             rows[k] = campaign_row(comparison, link=link)

@@ -29,7 +29,7 @@ import contextlib
 import dataclasses
 import os
 import tomllib
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -237,6 +237,7 @@ def check_report_dir(
     campaigns: Iterable[Path] = (),
     names: Iterable[str] = (),
     owner: Path | None = None,
+    overview_of: Sequence[Path] | None = None,
 ) -> Path:
     """Check ``out`` as a report folder without writing anything; return it resolved.
 
@@ -251,7 +252,11 @@ def check_report_dir(
         File names that will be written into the folder: none may be a symlink or a folder.
     owner : path, optional
         The manifest whose report goes into the folder: a folder whose marker names another
-        manifest holds another campaign's report, and is refused.
+        manifest holds another campaign's report, and is refused, as is an overview's folder.
+    overview_of : sequence of paths, optional
+        The manifests whose overview goes into the folder (``validate report A B``): a folder
+        that holds one campaign's report, or the overview of a campaign not among these
+        (whose report folder would be left behind), is refused.
 
     Raises
     ------
@@ -259,7 +264,8 @@ def check_report_dir(
         When ``out`` is a symlink or a file, lies under a file, is a campaign folder or inside
         a campaign's ``raw/`` or ``.validate/``, is not empty and holds neither
         :data:`REPORT_MARKER` nor only report folders that hold it, holds a symlink or
-        folder under one of ``names``, or holds the report of a manifest other than ``owner``.
+        folder under one of ``names``, or holds a report that is not ``owner``'s (or an
+        overview of more than ``overview_of``).
     """
     out = Path(out)
     resolved, check = _output_folder(out, "the report folder", campaigns)
@@ -278,25 +284,65 @@ def check_report_dir(
                 msg = f"{target}: is {kind}; refused (the report never writes through one)"
                 raise OutputError(msg)
             check(target)
-        other = _marker_owner(resolved / REPORT_MARKER)
-        if owner is not None and other is not None and other != str(owner.resolve()):
+        _check_owner(out, _marker_owners(resolved / REPORT_MARKER), owner, overview_of)
+    return resolved
+
+
+def _check_owner(
+    out: Path,
+    found: tuple[str, set[str]] | None,
+    owner: Path | None,
+    overview_of: Sequence[Path] | None,
+) -> None:
+    """Refuse a folder whose marker names another report than the one to be written."""
+    if found is None:  # no report yet, or a marker older than the owner lines
+        return
+    kind, held = found
+    if owner is not None:
+        mine = str(owner.resolve())
+        if kind == _OVERVIEW:
             msg = (
-                f"{out}: holds the report of {other}; give another folder for the report of "
-                f"{owner} (or remove that one)"
+                f"{out}: holds the overview of {len(held)} campaigns; give another folder for "
+                f"the report of {owner} (or remove that one)"
             )
             raise OutputError(msg)
-    return resolved
+        if held != {mine}:
+            msg = (
+                f"{out}: holds the report of {min(held)}; give another folder for the report "
+                f"of {owner} (or remove that one)"
+            )
+            raise OutputError(msg)
+    if overview_of is not None:
+        mine_all = {str(p.resolve()) for p in overview_of}
+        if kind != _OVERVIEW:
+            msg = (
+                f"{out}: holds the report of {min(held)}; give another folder for the overview "
+                "(or remove that one)"
+            )
+            raise OutputError(msg)
+        if not held <= mine_all:
+            msg = (
+                f"{out}: holds the overview of {min(held - mine_all)}, which is not among these "
+                "campaigns (its report would be left behind); give another folder"
+            )
+            raise OutputError(msg)
 
 
 _OWNER = "campaign: "
 """The line of :data:`REPORT_MARKER` that names the manifest whose report the folder holds."""
 
+_OVERVIEW = "overview: "
+"""The lines of :data:`REPORT_MARKER` that name the manifests whose overview it holds."""
 
-def _marker_owner(marker: Path) -> str | None:
-    """The manifest a report folder's marker names (None: none, or an older marker)."""
-    for line in _head(marker).decode("utf-8", "replace").splitlines():
-        if line.startswith(_OWNER):
-            return line.removeprefix(_OWNER)
+
+def _marker_owners(marker: Path) -> tuple[str, set[str]] | None:
+    """What a report folder's marker names: ``(_OWNER, {manifest})`` or ``(_OVERVIEW,
+    {manifests})``; None for none (or a marker older than these lines)."""
+    lines = _head(marker).decode("utf-8", "replace").splitlines()
+    for kind in (_OWNER, _OVERVIEW):
+        held = {line.removeprefix(kind) for line in lines if line.startswith(kind)}
+        if held:
+            return kind, held
     return None
 
 
@@ -306,17 +352,20 @@ def prepare_report_dir(
     campaigns: Iterable[Path] = (),
     names: Iterable[str] = (),
     owner: Path | None = None,
+    overview_of: Sequence[Path] | None = None,
 ) -> Path:
     """:func:`check_report_dir`, then create the folder and mark it as written by ``validate``
-    (:data:`REPORT_MARKER`, naming ``owner``, the manifest whose report it holds); return it
-    resolved.
+    (:data:`REPORT_MARKER`, naming ``owner``, the manifest whose report it holds, or the
+    manifests ``overview_of`` whose overview it holds); return it resolved.
 
     Raises
     ------
     OutputError
         As :func:`check_report_dir`, or when the folder cannot be created.
     """
-    resolved = check_report_dir(out, campaigns=campaigns, names=names, owner=owner)
+    resolved = check_report_dir(
+        out, campaigns=campaigns, names=names, owner=owner, overview_of=overview_of
+    )
     try:
         resolved.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -325,6 +374,8 @@ def prepare_report_dir(
     text = "Written by `validate report`; validate may overwrite this folder's report files.\n"
     if owner is not None:
         text += f"{_OWNER}{owner.resolve()}\n"
+    for manifest in overview_of or ():
+        text += f"{_OVERVIEW}{manifest.resolve()}\n"
     write_file(resolved / REPORT_MARKER, text)
     return resolved
 
