@@ -116,6 +116,28 @@ def test_fleet_on_a_cluster_equals_serial_with_an_overview(client, tmp_path, rec
     assert (out / REPORT_MARKER).is_file()
 
 
+def test_relative_campaign_paths_reach_workers_in_another_folder(
+    client, tmp_path, record, monkeypatch
+):
+    """Was: `report c/alpha --scheduler ...` sent the relative path to the workers, which ran
+    elsewhere: exit 2, "no campaign manifest here". The files a worker reads go absolute."""
+    root = _campaign(tmp_path / "c", "relative", record, acceptance="peak_error_max = 0.5")
+    elsewhere = tmp_path / "worker-home"
+    elsewhere.mkdir()
+    homes = client.run(os.getcwd)
+    client.run(os.chdir, str(elsewhere))
+    try:
+        monkeypatch.chdir(tmp_path)
+        argv = ["report", "--quiet", "--scheduler", client.scheduler.address, "--out", "o", "c"]
+        assert main(argv) == 0
+    finally:
+        for worker, home in homes.items():
+            client.run(os.chdir, home, workers=[worker])
+    serial = results_files(compare(root, jobs=1))["results.json"]
+    written = (tmp_path / "o" / "results.json").read_bytes()
+    assert _without_timestamp(written) == _without_timestamp(serial)
+
+
 def _kill_first_task(marker: Path):
     """A worker plugin that kills the worker process starting the first task, once (the marker
     file remembers; the class is local, so the workers get it by value)."""

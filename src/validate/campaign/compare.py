@@ -302,8 +302,15 @@ def _compare_one(
 
 
 def _worker_call(manifest: Manifest, task: RunTask) -> tuple[Any, ...]:
-    """The arguments of :func:`_compare_one` for ``task`` compared with ``manifest``."""
-    return (*portable(manifest), *task)
+    """The arguments of :func:`_compare_one` for ``task`` compared with ``manifest``, with the
+    files the worker reads (the manifest, the stored signal) as absolute paths: a Dask
+    worker runs in a working directory of its own."""
+    path, vehicle, graph = portable(manifest)
+    run_id, stored, info = task
+    stored = dataclasses.replace(
+        stored, campaign=stored.campaign.resolve(), file=stored.file.resolve()
+    )
+    return (str(Path(path).resolve()), vehicle, graph, run_id, stored, info)
 
 
 AfterRun = Callable[[int, RunComparison], Any]
