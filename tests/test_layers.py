@@ -16,8 +16,9 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "validate"
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("cli", "__main__"),
     ("report",),
-    # workers: the fork server of --jobs, fork_server: its last preload (standard library only)
-    ("campaign", "workers", "fork_server"),
+    # workers: the fork server of --jobs; fork_server_first, fork_server: its first and last
+    # preloads (standard library only)
+    ("campaign", "workers", "fork_server_first", "fork_server"),
     (
         "metric_table",
         "metrics",

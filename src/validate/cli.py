@@ -554,8 +554,8 @@ def _compare_campaigns(
         if bar is not None:
             stack.callback(bar.close)
         then: list[Any] | None = None
-        if rendered and (jobs > 1 or client is not None):
-            _import_meanwhile("validate.report")  # while this process waits for the workers
+        if rendered and client is not None:
+            _import_meanwhile("validate.report")  # while this process waits for the cluster
         if rendered and jobs > 1 and client is None:
             from validate.workers import ByName
 
@@ -1126,11 +1126,29 @@ def run() -> NoReturn:
     measured), which frees nothing the operating system does not free anyway and is skipped
     (:func:`os._exit`). The process computes with one BLAS thread, as its workers do
     (:func:`validate.workers.one_blas_thread`)."""
-    from validate.workers import one_blas_thread
+    import multiprocessing
+
+    from validate.workers import interrupted, notice_interrupts, one_blas_thread
 
     one_blas_thread()
-    code = main()
-    atexit._run_exitfuncs()  # first: what a handler prints is flushed below
+    notice_interrupts()
+    try:
+        code = main()
+    except BaseException:
+        # before the command began (its own handler says which), or an interrupt that an
+        # import turned into an ImportError ("initialization failed")
+        if not interrupted():
+            raise
+        print("validate: interrupted", file=sys.stderr)
+        code = 130
+    if interrupted():  # no worker left for the exit handlers to wait for
+        for child in multiprocessing.active_children():
+            child.kill()
+            child.join(timeout=2.0)
+    try:
+        atexit._run_exitfuncs()  # first: what a handler prints is flushed below
+    except KeyboardInterrupt:  # Ctrl-C while the work is ending is an interrupt all the same
+        code = 130
     for stream in (sys.stdout, sys.stderr):
         with contextlib.suppress(OSError, ValueError):  # closed early (`| head`): code chosen
             stream.flush()
@@ -1140,6 +1158,8 @@ def run() -> NoReturn:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code (0 ok, 1 a run failed or was not compared,
     2 bad input, 130 interrupted, 141 standard output closed early)."""
+    from validate.workers import check_interrupt, interrupted
+
     argv = list(sys.argv[1:] if argv is None else argv)
     args = _parser().parse_args(argv)
     args.argv = argv
@@ -1159,6 +1179,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             try:
                 code = int(args.func(args))
                 sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+                check_interrupt()  # a Ctrl-C that compiled code swallowed is one all the same
             except ValidateError:
                 caught.clear()  # the one error line says what went wrong: no warnings first
                 raise
@@ -1181,3 +1202,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, sys.stdout.fileno())
         return EXIT_PIPE
+    except Exception:
+        if not interrupted():  # else an interrupt that an import made an ImportError
+            raise
+        print(f"validate {args.command}: interrupted", file=sys.stderr)
+        return 130

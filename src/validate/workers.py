@@ -24,15 +24,22 @@ import importlib
 import multiprocessing
 import multiprocessing.forkserver
 import os
+import signal
+import threading
 from collections.abc import Iterator
 from multiprocessing.context import BaseContext
+from types import FrameType
 from typing import Any
 
 __all__ = [
+    "FIRST_MODULE",
     "FREEZE_MODULE",
     "RENDER_MODULES",
     "WORKER_MODULES",
     "ByName",
+    "check_interrupt",
+    "interrupted",
+    "notice_interrupts",
     "one_blas_thread",
     "preload",
     "single_threaded_children",
@@ -45,6 +52,10 @@ WORKER_MODULES = ("validate.campaign.compare",)
 
 RENDER_MODULES = ("validate.report.render",)
 """What a worker needs besides, when it draws the report sections of the runs it compared."""
+
+FIRST_MODULE = "validate.fork_server_first"
+"""Imported first by the fork server: it and its workers ignore Ctrl-C, which the command that
+started them handles (:mod:`validate.fork_server_first`)."""
 
 FREEZE_MODULE = "validate.fork_server"
 """Imported last by the fork server: freezes what the server imported (:mod:`validate.
@@ -62,6 +73,46 @@ class ByName:
 
     def __call__(self, *more: Any) -> Any:
         return getattr(importlib.import_module(self.module), self.name)(*self.args, *more)
+
+
+_INTERRUPTED = threading.Event()
+
+
+_COMPILER_PACKAGES = ("numba", "llvmlite")
+"""Where an interrupt waits for the next :func:`check_interrupt`: KeyboardInterrupt raised in
+numba's code (which loads and links kernels through LLVM, and gets called back by it through
+ctypes) was seen dropped by ctypes (a report that ran on to its end and exited 0) and, once,
+to leave LLVM's state broken (``free(): double free`` at exit)."""
+
+
+def notice_interrupts() -> None:
+    """Ctrl-C raises KeyboardInterrupt, as Python's own handler does, except inside numba or
+    llvmlite (:data:`_COMPILER_PACKAGES`): there it is remembered and raised by the next
+    :func:`check_interrupt`, between runs or when the command ends. For the command line's
+    process (its workers ignore Ctrl-C: :data:`FIRST_MODULE`)."""
+    signal.signal(signal.SIGINT, _interrupt)
+
+
+def _interrupt(_signum: int, frame: FrameType | None) -> None:
+    _INTERRUPTED.set()
+    while frame is not None:
+        parts = frame.f_code.co_filename.replace("\\", "/").split("/")
+        if any(package in parts for package in _COMPILER_PACKAGES):
+            return  # raised at the next check_interrupt
+        frame = frame.f_back
+    raise KeyboardInterrupt
+
+
+def interrupted() -> bool:
+    """Ctrl-C was pressed (:func:`notice_interrupts`)."""
+    return _INTERRUPTED.is_set()
+
+
+def check_interrupt() -> None:
+    """Raise KeyboardInterrupt when Ctrl-C was pressed (:func:`notice_interrupts`), whatever
+    became of the first one: called between runs, and when a command ends."""
+    if _INTERRUPTED.is_set():
+        raise KeyboardInterrupt
 
 
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
@@ -96,11 +147,12 @@ def single_threaded_children() -> Iterator[None]:
 
 
 def preload(*, render: bool = False, extra: tuple[str, ...] = ()) -> list[str]:
-    """What the fork server imports before it forks a worker: :data:`WORKER_MODULES`, with
-    ``render`` :data:`RENDER_MODULES`, then ``extra`` (a Dask worker's ``distributed``), and
-    last :data:`FREEZE_MODULE`. Only the process that starts the server sets it (the server
-    runs once per process): every start goes here."""
-    return [*WORKER_MODULES, *(RENDER_MODULES if render else ()), *extra, FREEZE_MODULE]
+    """What the fork server imports before it forks a worker: first :data:`FIRST_MODULE`, then
+    :data:`WORKER_MODULES`, with ``render`` :data:`RENDER_MODULES`, then ``extra`` (a Dask
+    worker's ``distributed``), and last :data:`FREEZE_MODULE`. Only the process that starts
+    the server sets it (the server runs once per process): every start goes here."""
+    modules = [*WORKER_MODULES, *(RENDER_MODULES if render else ()), *extra]
+    return [FIRST_MODULE, *modules, FREEZE_MODULE]
 
 
 def worker_context(*, render: bool = False) -> BaseContext:

@@ -47,6 +47,7 @@ from validate.metrics import PeakError, corridor, validation_uncertainty
 from validate.model import QuarterCarParams
 from validate.model.simulation import Track, simulate, simulate_sweep
 from validate.signal import Signal
+from validate.workers import check_interrupt
 
 __all__ = [
     "TREND_POINTS",
@@ -374,6 +375,7 @@ def iter_compare(
 
     if client is None and (jobs == 1 or len(where) == 1):
         for i, (b, t) in enumerate(where):
+            check_interrupt()
             yield b, t, compared(i), None
         return
     calls = [_worker_call(batches[b][0], batches[b][1][t]) for b, t in where]

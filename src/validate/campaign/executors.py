@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import queue
+import signal
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -26,7 +27,7 @@ from typing import Any, TypeVar
 
 from validate._version import __version__
 from validate.errors import ClusterError
-from validate.workers import single_threaded_children, worker_context
+from validate.workers import check_interrupt, single_threaded_children, worker_context
 
 __all__ = ["RETRIES", "connect", "dask_results", "shared_results", "worker_pool"]
 
@@ -57,11 +58,47 @@ def worker_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
     # forked from the fork server (validate.workers), never from this process, which may hold
     # threads (BLAS, pyarrow); spawned where there is no fork server
     context = worker_context()
-    with (
-        single_threaded_children(),
-        ProcessPoolExecutor(max_workers=jobs - 1, mp_context=context) as pool,
-    ):
+    with single_threaded_children():
+        pool = ProcessPoolExecutor(
+            max_workers=jobs - 1, mp_context=context, initializer=_leave_interrupts_to_the_caller
+        )
+    try:
         yield pool
+    except BaseException:
+        _stop(pool)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _leave_interrupts_to_the_caller() -> None:
+    """A worker ignores Ctrl-C (SIGINT, which the terminal sends to the whole process group):
+    the command that started it stops it (:func:`_stop`), and the worker prints no
+    traceback of its own."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """End the workers now: the command was interrupted or failed, and their runs are not
+    wanted. Waiting for them instead could wait for ever: an interrupt that lands while the
+    pool's own thread hands work over can leave that thread waiting for a result that never
+    comes (seen: 1 Ctrl-C in 14 hung ``report --jobs 2``)."""
+    # the pool's own table of its workers, which a submit in another thread may still add to
+    # until the shutdown (a worker started then, missed, kept the command waiting at exit)
+    processes = getattr(pool, "_processes", None) or {}
+    manager = getattr(pool, "_executor_manager_thread", None)
+    previous = threading.excepthook
+
+    def quiet(args: Any) -> None:  # the pool's thread may trip over the pipes closed below
+        if args.thread is not manager:
+            previous(args)
+
+    threading.excepthook = quiet
+    pool.shutdown(wait=False, cancel_futures=True)  # wait=True was seen to hang here too
+    workers = list(processes.values())
+    for worker in workers:
+        worker.terminate()
+    for worker in workers:
+        worker.join(timeout=5.0)
 
 
 def shared_results(
@@ -135,6 +172,7 @@ def shared_results(
 
         threading.Thread(target=give_first, daemon=True).start()
         while True:
+            check_interrupt()
             while not done.empty():
                 received += 1
                 yield result(done.get())

@@ -1,0 +1,81 @@
+"""Ctrl-C in `validate report --jobs 2`: exit 130, one line, and no process left behind.
+
+Was: a worker (or the fork server, during its imports) printed a traceback of its own, 1
+interrupt in 14 hung the command for good in the pool's shutdown, and one that landed while
+numba loaded a cached kernel (a ctypes callback, which drops the exception) let the report run
+to its end and exit 0."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from _campaigns import LOW_BUMP_HEIGHT, model_record, write_campaign
+
+pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="process groups and SIGINT")
+
+
+def _group(pgid: int) -> list[str]:
+    """The processes of the group ``pgid`` (ps), one line each."""
+    out = subprocess.run(["ps", "-o", "pid=,stat=,args=", "-g", str(pgid)], capture_output=True)
+    return [line for line in out.stdout.decode().splitlines() if line.strip()]
+
+
+def _workers_started(pgid: int) -> bool:
+    return any("forkserver" in line or "multiprocessing" in line for line in _group(pgid))
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    """24 runs, ingested: far more work than the time to the interrupt."""
+    from validate.campaign import ingest
+
+    rng = np.random.default_rng(3)
+    runs = [
+        {"id": f"v{k}", "nominal": 30, "data": model_record(30.0, bump_time=1.6, duration=4.0,
+                                                            rng=rng, height=LOW_BUMP_HEIGHT)}
+        for k in range(24)
+    ]  # fmt: skip
+    root = write_campaign(tmp_path_factory.mktemp("interrupt") / "c", runs, height=LOW_BUMP_HEIGHT)
+    ingest(root)
+    return root
+
+
+@pytest.mark.parametrize("when", ["during the imports", "while the workers compare"])
+def test_ctrl_c_stops_everything_with_exit_130(tmp_path, campaign, when):
+    root = campaign
+    command = [sys.executable, "-m", "validate", "report", "--quiet", "--jobs", "2"]
+    proc = subprocess.Popen(
+        [*command, "--out", str(tmp_path / "out"), str(root)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,  # a group of its own, as a terminal's foreground job
+    )
+    deadline = time.monotonic() + 60
+    if when == "during the imports":
+        while not _workers_started(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        time.sleep(0.3)  # the fork server imports for a second or two
+    else:
+        while time.monotonic() < deadline:
+            children = [line for line in _group(proc.pid) if "forkserver" in line]
+            if len(children) >= 2:  # the server and a worker forked from it
+                break
+            time.sleep(0.05)
+        time.sleep(0.2)
+    assert proc.poll() is None, "the command ended before it could be interrupted"
+    os.killpg(proc.pid, signal.SIGINT)  # once: one that numba's callbacks swallow counts
+    _, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == 130
+    assert stderr.decode().splitlines() == ["validate report: interrupted"]
+    for _ in range(100):  # the fork server leaves once its imports are done
+        if not _group(proc.pid):
+            break
+        time.sleep(0.1)
+    assert _group(proc.pid) == []
