@@ -215,8 +215,10 @@ def test_duplicate_names_are_refused(tmp_path, record, capsys):
     assert main(["report", "--quiet", "--out", str(out), str(one), str(two)]) == 2
     err = capsys.readouterr().err
     assert f"{two / 'campaign.toml'}: campaign name 'same' is also that of {one}" in err
-    assert main(["report", "--quiet", "--out", str(out), str(one), str(one)]) == 2
-    assert "given twice" in capsys.readouterr().err
+    for again in (one, one / "campaign.toml", tmp_path / "one" / ".." / "one"):
+        assert main(["report", "--quiet", "--out", str(out), str(one), str(again)]) == 2
+        err = capsys.readouterr().err  # was: "give each campaign a name of its own"
+        assert "is given twice; give it once" in err and "name of its own" not in err
     assert not out.exists() and not (one / ".validate").exists()
 
 
@@ -235,6 +237,42 @@ def test_jobs_with_a_scheduler_and_an_unreachable_scheduler(tmp_path, record, ca
     assert "tcp://127.0.0.1:1: cannot connect to the Dask scheduler" in err
     assert len(err.strip().splitlines()) == 1
     assert not (root / ".validate").exists()  # nothing ingested
+
+
+def test_a_scheduler_address_where_another_service_answers(tmp_path, record, capsys):
+    """Was: after ~65 s a traceback ending in "Unable to allocate 3.01 EiB" (an HTTP reply
+    read as a Dask message) and exit 1, as if a run had failed. Now one line, exit 2."""
+    import socket
+    import threading
+
+    import dask
+    import distributed  # noqa: F401  (its config defaults first, as above)
+
+    server = socket.create_server(("127.0.0.1", 0))
+    port = server.getsockname()[1]
+
+    def answer() -> None:
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            with conn:
+                conn.recv(65536)
+                conn.sendall(b"HTTP/1.0 400 Bad Request\r\n\r\n<html>bad</html>\r\n" * 4)
+
+    threading.Thread(target=answer, daemon=True).start()
+    root = _campaign(tmp_path / "c", "c", record)
+    try:
+        with dask.config.set({"distributed.comm.timeouts.connect": "5s"}):
+            argv = ["--out", str(tmp_path / "o"), "--scheduler", f"tcp://127.0.0.1:{port}"]
+            assert main(["report", "--quiet", *argv, str(root)]) == 2
+    finally:
+        server.close()
+    err = capsys.readouterr().err
+    assert f"127.0.0.1:{port}: cannot connect to the Dask scheduler" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not (root / ".validate").exists()
 
 
 def test_without_distributed_the_scheduler_says_what_to_install(

@@ -222,6 +222,13 @@ def connect(address: str) -> Iterator[Any]:
         reason = " ".join(str(exc).split()) or type(exc).__name__
         msg = f"{address}: cannot connect to the Dask scheduler ({reason})"
         raise ClusterError(msg) from None
+    except Exception as exc:  # another service answers, and its reply is read as Dask's
+        # (an HTTP server's reply decoded as a message length: "Unable to allocate 3 EiB")
+        msg = (
+            f"{address}: cannot connect to the Dask scheduler (what answers there is not one: "
+            f"{type(exc).__name__})"
+        )
+        raise ClusterError(msg) from None
     try:
         yield client
     finally:

@@ -14,6 +14,7 @@ import contextlib
 import os
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 from typing import Any
 
 from validate.campaign.compare import AfterRun, CampaignWork, iter_compare
@@ -60,11 +61,13 @@ def load_fleet(campaign_dirs: Sequence[str | os.PathLike[str]]) -> tuple[Manifes
     for folder in campaign_dirs:
         manifest = load_manifest(folder)
         other = seen.get(manifest.name)
+        if other is not None and Path(other.path).resolve() == Path(manifest.path).resolve():
+            msg = f"{folder}: the campaign {other.path} is given twice; give it once"
+            raise CampaignError(msg)
         if other is not None:
-            same = " (the same campaign, given twice)" if other.root == manifest.root else ""
             msg = (
                 f"{manifest.path}: campaign name {manifest.name!r} is also that of "
-                f"{other.path}{same}; their reports would be written to one folder: give each "
+                f"{other.path}; their reports would be written to one folder: give each "
                 "campaign a name of its own ([campaign] name)"
             )
             raise CampaignError(msg)
