@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pytest
 
-from _campaigns import LOW_BUMP_HEIGHT, model_record, write_campaign
+from _campaigns import model_record, write_campaign
 
 pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="process groups and SIGINT")
 
@@ -33,16 +33,20 @@ def _workers_started(pgid: int) -> bool:
 
 @pytest.fixture(scope="module")
 def campaign(tmp_path_factory):
-    """24 runs, ingested: far more work than the time to the interrupt."""
+    """24 runs, ingested, over a bump that lifts the wheel, with the unilateral tire: each run
+    simulates its contact loss event by event, so the work lasts far longer than it takes the
+    workers to start, however busy the machine."""
     from validate.campaign import ingest
 
     rng = np.random.default_rng(3)
     runs = [
-        {"id": f"v{k}", "nominal": 30, "data": model_record(30.0, bump_time=1.6, duration=4.0,
-                                                            rng=rng, height=LOW_BUMP_HEIGHT)}
+        {"id": f"v{k}", "nominal": 30,
+         "data": model_record(30.0, bump_time=1.6, duration=4.0, rng=rng)}
         for k in range(24)
     ]  # fmt: skip
-    root = write_campaign(tmp_path_factory.mktemp("interrupt") / "c", runs, height=LOW_BUMP_HEIGHT)
+    root = write_campaign(
+        tmp_path_factory.mktemp("interrupt") / "c", runs, extra='\n[model]\ntire = "unilateral"\n'
+    )
     ingest(root)
     return root
 
