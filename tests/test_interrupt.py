@@ -23,12 +23,10 @@ pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="process groups 
 
 def _group(pgid: int) -> list[str]:
     """The processes of the group ``pgid`` (ps), one line each."""
-    out = subprocess.run(["ps", "-o", "pid=,stat=,args=", "-g", str(pgid)], capture_output=True)
+    out = subprocess.run(
+        ["ps", "-ww", "-o", "pid=,stat=,args=", "-g", str(pgid)], capture_output=True
+    )
     return [line for line in out.stdout.decode().splitlines() if line.strip()]
-
-
-def _workers_started(pgid: int) -> bool:
-    return any("forkserver" in line or "multiprocessing" in line for line in _group(pgid))
 
 
 @pytest.fixture(scope="module")
@@ -61,18 +59,13 @@ def test_ctrl_c_stops_everything_with_exit_130(tmp_path, campaign, when):
         stderr=subprocess.PIPE,
         start_new_session=True,  # a group of its own, as a terminal's foreground job
     )
+    # the command, then multiprocessing's resource tracker and the fork server, then a worker
+    # (counted, not told by their command lines, which ps may cut)
+    wanted = 3 if when == "during the imports" else 4
     deadline = time.monotonic() + 60
-    if when == "during the imports":
-        while not _workers_started(proc.pid) and time.monotonic() < deadline:
-            time.sleep(0.02)
-        time.sleep(0.3)  # the fork server imports for a second or two
-    else:
-        while time.monotonic() < deadline:
-            children = [line for line in _group(proc.pid) if "forkserver" in line]
-            if len(children) >= 2:  # the server and a worker forked from it
-                break
-            time.sleep(0.05)
-        time.sleep(0.2)
+    while len(_group(proc.pid)) < wanted and time.monotonic() < deadline:
+        time.sleep(0.02)
+    time.sleep(0.3 if when == "during the imports" else 0.2)  # the server imports for a second
     assert proc.poll() is None, "the command ended before it could be interrupted"
     os.killpg(proc.pid, signal.SIGINT)  # once: one that numba's callbacks swallow counts
     _, stderr = proc.communicate(timeout=30)
