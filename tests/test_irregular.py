@@ -168,20 +168,20 @@ def test_decimate_is_scipys_resample_poly(seed, n, factor):
 
 
 def test_decimate_in_threads_equals_one_range(monkeypatch):
-    from validate import irregular
+    from validate import irregular, threads
 
     x = np.random.default_rng(3).normal(size=200_001)
     monkeypatch.setattr(irregular, "_THREAD_MIN", 10**9)  # one range
     whole = irregular.decimate(x, 3)
     monkeypatch.setattr(irregular, "_THREAD_MIN", 1000)
-    monkeypatch.setattr(irregular, "cpu_workers", lambda: 4)
+    monkeypatch.setattr(threads, "workers", lambda: 4)
     assert np.array_equal(irregular.decimate(x, 3), whole)  # the same sums per output
 
 
 def test_the_resampled_samples_do_not_depend_on_the_number_of_threads(monkeypatch):
     """Was: each thread's range of cells started its integral afresh where the range began,
     so the last bits of the stored samples depended on the machine's CPU count."""
-    from validate import irregular
+    from validate import irregular, threads
 
     rng = np.random.default_rng(7)
     t = np.concatenate([[0.0], np.cumsum(rng.uniform(0.001, 0.006, 300_000))])
@@ -189,7 +189,7 @@ def test_the_resampled_samples_do_not_depend_on_the_number_of_threads(monkeypatc
     monkeypatch.setattr(irregular, "_MEANS_BLOCK", 1 << 12)
     runs = []
     for workers, least in ((1, 10**9), (2, 1), (3, 1), (8, 1)):
-        monkeypatch.setattr(irregular, "cpu_workers", lambda w=workers: w)
+        monkeypatch.setattr(threads, "workers", lambda w=workers: w)
         monkeypatch.setattr(irregular, "_THREAD_MIN", least)
         runs.append(resample_irregular(t, x, 400.0))
     assert all(np.array_equal(r, runs[0]) for r in runs[1:])

@@ -174,6 +174,7 @@ def test_a_phone_that_slid_in_its_holder_is_refused_naming_where(tmp_path, capsy
     assert main(["ingest", "--quiet", str(campaign)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "phone.csv: the sensor's mount is not fixed" in err
+    assert err.rstrip().endswith("(run 'phone')")  # several runs may read one file
     start, end = (float(v) for v in err.split("from ")[1].split(" s (")[0].split(" to "))
     before, after = (start, end) == (0.0, 25.0), 25.0 <= start <= 26.0 and end >= 39.0
     assert before or after  # the blocks on one side of the slide

@@ -16,7 +16,6 @@ import contextlib
 import json
 import math
 import os
-import re
 import shlex
 import sys
 import warnings
@@ -174,18 +173,10 @@ def _cmd_status(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-_KEY_IN_MESSAGE = re.compile(
-    r"(?<![\w-])(time_column|time_format|speed_channel|speed_unit|max_gap|resample|start|end"
-    r"|units|unit|axes)(?=\s(?:must|needs|names|is|cannot|\(|')|$)"
-)
-"""A reader key named in a :class:`ReaderKeys` message (``start must be ...``, ``end (4 s)
-must be after start (8 s)``), to be spelled as its flag."""
-
-
 def _reader_keys(args: argparse.Namespace) -> Any:
     """The reader-key flags of ``inspect`` and ``events`` as a ReaderKeys (checked there; a
     refusal names the file and the flags as typed)."""
-    from validate.campaign.run_keys import keys_from_flags
+    from validate.campaign.run_keys import as_flags, keys_from_flags
     from validate.errors import FormatError
 
     try:
@@ -203,8 +194,7 @@ def _reader_keys(args: argparse.Namespace) -> Any:
             speed_unit=args.speed_unit,
         )
     except FormatError as exc:
-        flags = _KEY_IN_MESSAGE.sub(lambda m: "--" + m.group(1).replace("_", "-"), str(exc))
-        raise FormatError(f"{args.file}: {flags}") from None
+        raise FormatError(f"{args.file}: {as_flags(str(exc))}") from None
 
 
 def _read_with_keys(args: argparse.Namespace) -> Any:

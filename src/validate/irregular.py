@@ -11,7 +11,6 @@ filter suited to the local sampling rate. Pure functions on arrays; the reader k
 from __future__ import annotations
 
 import functools
-import itertools
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -23,8 +22,7 @@ from numpy.typing import NDArray
 from validate.errors import ProcessingError
 from validate.limits import check_samples
 from validate.processing import check_array, check_fs
-from validate.threads import in_threads
-from validate.threads import workers as cpu_workers
+from validate.threads import compiled, in_threads, ranges
 
 __all__ = [
     "DENSE_QUANTILE",
@@ -247,24 +245,13 @@ _Decimate = Callable[[FloatArray, FloatArray, int, int, FloatArray], None]
 @functools.cache
 def _kernels() -> tuple[_Means, _Decimate]:
     """:func:`_means` and :func:`_decimate` compiled by numba (imported and compiled on first
-    use, cached beside this module: an ingest of evenly sampled files never loads numba)."""
-    import numba
-
-    def jit(function: Callable[..., None]) -> Any:
-        return numba.njit(cache=True, nogil=True)(function)
-
-    return cast(_Means, jit(_means)), cast(_Decimate, jit(_decimate))
+    use, :func:`validate.threads.compiled`: an ingest of evenly sampled files never loads
+    numba)."""
+    return cast(_Means, compiled(_means)), cast(_Decimate, compiled(_decimate))
 
 
 _THREAD_MIN = 1 << 18
 """Fewest cells or outputs worth a thread of their own."""
-
-
-def _ranges(size: int, least: int = _THREAD_MIN) -> list[tuple[int, int]]:
-    """``0 .. size`` cut into one range per thread (at least ``least`` each)."""
-    count = max(1, min(cpu_workers(), size // max(1, least)))
-    bounds = [size * k // count for k in range(count + 1)]
-    return list(itertools.pairwise(bounds))
 
 
 _MEANS_BLOCK = 1 << 16
@@ -290,7 +277,7 @@ def _cell_means(
             block = out[j0 : j0 + _MEANS_BLOCK]
             means(t, x, float(origin), float(offset), float(h), j0, block)
 
-    parts = _ranges(blocks, _THREAD_MIN // _MEANS_BLOCK)
+    parts = ranges(blocks, _THREAD_MIN // _MEANS_BLOCK)
     in_threads(task, len(parts))
     return out
 
@@ -323,7 +310,7 @@ def decimate(x: Any, factor: int) -> np.ndarray:
         a, b = parts[k]
         kernel(arr, taps, int(factor), a, out[a:b])
 
-    parts = _ranges(out.size)
+    parts = ranges(out.size, _THREAD_MIN)
     in_threads(task, len(parts))
     return out
 

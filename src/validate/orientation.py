@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from validate.errors import ProcessingError
+from validate.io._clipping import runs
 from validate.processing import check_array
 
 __all__ = [
@@ -43,16 +44,6 @@ MOVED_BLOCKS = 3
 peak, shifts the mean of a block or two; a sensor that turned stays turned."""
 
 _ITERATIONS = 200
-
-
-def _stretches(off: np.ndarray, least: int) -> np.ndarray:
-    """Indices of the True entries of ``off`` that lie in runs of ``least`` or more."""
-    edges = np.diff(np.concatenate([[0], off.astype(np.int8), [0]]))
-    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-    long = stops - starts >= least
-    if not long.any():
-        return np.zeros(0, dtype=np.intp)
-    return np.concatenate([np.arange(a, b) for a, b in zip(starts[long], stops[long], strict=True)])
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -213,10 +204,12 @@ def gravity_direction(
     # along the true up direction every block of the record's own mount gives g, whatever
     # the car does horizontally; a block of a moved mount g cos(a) +- sin(a) a_horizontal
     reference = float(np.median(along))
-    away = _stretches(np.abs(along - reference) > MOUNT_TOLERANCE * reference, MOVED_BLOCKS)
-    moved = None
-    if away.size >= 0.05 * norms.size:
-        moved = (float(times[first[away[0]]]), float(times[last[away[-1]]]))
+    starts, stops = runs(np.abs(along - reference) > MOUNT_TOLERANCE * reference, MOVED_BLOCKS)
+    moved, moved_deg = None, 0.0
+    if starts.size and (stops - starts).sum() >= 0.05 * norms.size:
+        moved = (float(times[first[starts[0]]]), float(times[last[stops[-1] - 1]]))
+        away = np.concatenate([angles[a:b] for a, b in zip(starts, stops, strict=True)])
+        moved_deg = float(np.median(away))
     return GravityEstimate(
         direction=(float(u[0]), float(u[1]), float(u[2])),
         tilt_deg=(float(tilt[0]), float(tilt[1]), float(tilt[2])),
@@ -224,7 +217,7 @@ def gravity_direction(
         spread_deg=float(np.median(angles)),
         block_s=float(block_s),
         moved=moved,
-        moved_deg=float(np.median(angles[away])) if moved is not None else 0.0,
+        moved_deg=moved_deg,
     )
 
 

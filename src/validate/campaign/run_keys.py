@@ -12,6 +12,7 @@ in :mod:`validate.io.reader_keys`, one place for the manifest, the command line 
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -28,10 +29,12 @@ from validate.io.reader_keys import (
 
 __all__ = [
     "DEFAULT_MAX_GAP",
+    "KEY_IN_MESSAGE",
     "NO_KEYS",
     "READER_KEYS",
     "VERTICAL",
     "ReaderKeys",
+    "as_flags",
     "keys_from_flags",
     "parse_run_keys",
 ]
@@ -46,7 +49,8 @@ def keys_from_flags(
     Raises
     ------
     FormatError
-        For ``units`` or ``axes`` not in that form, or a value :class:`ReaderKeys` refuses.
+        For ``units`` or ``axes`` not in that form, or a value :class:`ReaderKeys` refuses
+        (with the message of :func:`reader_keys`; :func:`as_flags` spells it as typed).
     """
     pairs = []
     for item in (units or "").split(","):
@@ -64,6 +68,20 @@ def keys_from_flags(
             msg = f"--axes {axes!r}: expected three names X,Y,Z"
             raise FormatError(msg)
     return reader_keys(units=dict(pairs), axes=names, max_gap=max_gap, **keys)
+
+
+KEY_IN_MESSAGE = re.compile(
+    r"(?<![\w-])("
+    + "|".join(sorted((*READER_KEYS, "unit"), key=len, reverse=True))  # units before unit
+    + r")(?=\s(?:must|needs|names|is|cannot|\(|')|$)"
+)
+"""A reader key named in a :class:`ReaderKeys` message (``start must be ...``, ``end (4 s)
+must be after start (8 s)``): the command line spells it as its flag (``--start``)."""
+
+
+def as_flags(message: str) -> str:
+    """``message`` with each reader key it names spelled as its flag (:data:`KEY_IN_MESSAGE`)."""
+    return KEY_IN_MESSAGE.sub(lambda m: "--" + m.group(1).replace("_", "-"), message)
 
 
 def parse_run_keys(path: Path, where: str, entry: dict[str, Any]) -> ReaderKeys:

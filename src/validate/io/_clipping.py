@@ -14,6 +14,7 @@ __all__ = [
     "FLAT_TOP_RUN",
     "clipping_meta",
     "flat_top_meta",
+    "runs",
 ]
 
 CLIP_FRACTION = 0.995
@@ -87,16 +88,22 @@ def flat_top_meta(values: np.ndarray, *, min_run: int = FLAT_TOP_RUN) -> dict[st
     at_top = magnitude >= level * (1.0 - FLAT_TOP_RTOL)
     if np.count_nonzero(at_top) < min_run:
         return {}
-    edges = np.diff(np.concatenate([[0], at_top.view(np.int8), [0]]))
-    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-    lengths = ends - starts
-    long = lengths >= min_run
-    if not long.any():
+    starts, ends = runs(at_top, min_run)
+    if starts.size == 0:
         return {}
-    at = np.column_stack([starts[long], ends[long] - 1])[:FLAT_TOP_LISTED]
+    at = np.column_stack([starts, ends - 1])[:FLAT_TOP_LISTED]
     return {
         "level": level,
-        "runs": int(long.sum()),
-        "samples": int(lengths[long].sum()),
+        "runs": int(starts.size),
+        "samples": int((ends - starts).sum()),
         "at": at.tolist(),
     }
+
+
+def runs(mask: np.ndarray, least: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(starts, stops)`` of the runs of ``least`` or more consecutive True entries of the
+    boolean ``mask`` (``mask[starts[k]:stops[k]]`` all True)."""
+    edges = np.diff(np.concatenate([[0], np.asarray(mask, dtype=np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    long = stops - starts >= least
+    return starts[long], stops[long]

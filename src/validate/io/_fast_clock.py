@@ -16,12 +16,13 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
-from typing import Any, cast
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
 
-from validate.threads import in_threads, workers
+from validate.threads import compiled, in_threads
+from validate.threads import ranges as thread_ranges
 
 __all__ = ["FAST_ROWS", "FIELDS", "clock_seconds"]
 
@@ -107,11 +108,8 @@ def _clock_rows(
 
 @functools.cache
 def _kernel() -> Callable[..., int]:
-    """The loop compiled by numba (imported on first use; cached beside this module)."""
-    import numba
-
-    compiled: Any = numba.njit(cache=True, nogil=True, boundscheck=False)(_clock_rows)
-    return cast(Callable[..., int], compiled)
+    """The loop compiled by numba (:func:`validate.threads.compiled`, on first use)."""
+    return cast(Callable[..., int], compiled(_clock_rows))
 
 
 def clock_seconds(
@@ -155,14 +153,13 @@ def clock_seconds(
     out = np.empty(n)
     first = np.ascontiguousarray(data[:width])
     kernel = _kernel()
-    pieces = max(1, min(workers(), n // (FAST_ROWS // 2)))
-    bounds = [n * k // pieces for k in range(pieces + 1)]
+    pieces = thread_ranges(n, FAST_ROWS // 2)
 
     def piece(k: int) -> int:
-        start, stop = bounds[k], bounds[k + 1]
+        start, stop = pieces[k]
         return int(kernel(data, start, stop, width, first, digit, table, lows, highs, _POW10, out))
 
-    found = in_threads(piece, pieces)  # the loop releases the GIL
+    found = in_threads(piece, len(pieces))  # the loop releases the GIL
     if LAYOUT_DIFFERS in found:
         return None
     bad = [row for row in found if row >= 0]

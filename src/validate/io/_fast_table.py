@@ -24,13 +24,13 @@ import functools
 import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
 from numpy.typing import NDArray
 
-from validate.threads import in_threads
+from validate.threads import compiled, in_threads
 from validate.threads import workers as cpu_workers
 
 __all__ = ["FAST_ABOVE_BYTES", "Scan", "parse_table", "scan"]
@@ -212,13 +212,8 @@ def _gather(
 
 @functools.cache
 def _kernels() -> tuple[_Kernel, Callable[..., None], Callable[..., None]]:
-    """The loops compiled by numba (imported on first use; cached beside this module)."""
-    import numba
-
-    def jit(function: Callable[..., Any]) -> Callable[..., Any]:
-        return cast(Callable[..., Any], numba.njit(cache=True, nogil=True)(function))
-
-    return jit(_parse_rows), jit(_count), jit(_gather)
+    """The loops compiled by numba (:func:`validate.threads.compiled`, on first use)."""
+    return compiled(_parse_rows), compiled(_count), compiled(_gather)
 
 
 def _data_start(data: bytes, skip: int) -> int | None:
