@@ -1,22 +1,30 @@
 """Parallel comparison: a 40-run synthetic campaign compared with --jobs 1 and --jobs 2.
 
-Run ``python benchmarks/bench_parallel.py [--runs 40] [--jobs 2] [--repeats 3] [--dask]``.
+Run ``python benchmarks/bench_parallel.py [--runs 40] [--jobs 2] [--repeats 5] [--dask]``.
 Prints both wall times, the speed-up, and whether the two results.json files are identical
 apart from created_at: first through the command line, ``validate report --jobs N`` in a new
 process (the imports, the workers' start and the rendering included, as a user waits for
-them; ``--repeats`` times each, alternately, the best of each kept, with each pair's ratio:
-this machine's speed varies by 15 % from minute to minute), then
+them; ``--repeats`` pairs, run alternately, the speed-up being the median of the pairs'
+ratios, beside the best time of each: this machine's speed varies by 15 % from minute to
+minute, so that a ratio of two best times mixes two machine states), then
 ``compare()`` in this process. With ``--dask`` the same comparison runs on a Dask
 ``LocalCluster`` of ``--jobs`` worker processes as well (started, and its workers' import of
 validate done, before the clock starts: a lab's cluster is already running).
+
+The package's bytecode is compiled first (:mod:`compileall`), as an installed package has it
+and as Python writes it at a first import: where ``PYTHONDONTWRITEBYTECODE`` is set (this
+machine's image sets it), every new process would otherwise compile validate's sources again,
+about 0.35 s, which ``--jobs 2`` pays twice (the command and the fork server).
 """
 
 from __future__ import annotations
 
 import argparse
+import compileall
 import json
 import math
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -35,6 +43,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from _campaigns import model_record, write_campaign
+import validate
 from validate.campaign import ingest
 from validate.campaign.compare import compare
 from validate.campaign.results import results_files
@@ -59,9 +68,10 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--dask", action="store_true", help="also on a Dask LocalCluster")
     parser.add_argument(
-        "--repeats", type=int, default=3, help="command-line runs of each, the best kept"
+        "--repeats", type=int, default=5, help="command-line pairs (--jobs 1, then --jobs N)"
     )
     args = parser.parse_args()
+    compileall.compile_dir(Path(validate.__file__).parent, quiet=1)
     rng = np.random.default_rng(40)
     speeds = [20, 30, 40, 50]
     runs = [
@@ -102,9 +112,10 @@ def main() -> None:
             pairs.append(times[1] / times[args.jobs])
         (t1, r1), (tn, rn) = cli[1], cli[args.jobs]
         print(
-            f"{args.runs} runs, validate report (best of {args.repeats}): --jobs 1 {t1:.1f} s, "
-            f"--jobs {args.jobs} {tn:.1f} s, speed-up {t1 / tn:.2f}x (each pair: "
-            f"{', '.join(f'{r:.2f}x' for r in pairs)}); results identical: {r1 == rn}"
+            f"{args.runs} runs, validate report: speed-up {statistics.median(pairs):.2f}x "
+            f"(median of {args.repeats} pairs: {', '.join(f'{r:.2f}x' for r in pairs)}); "
+            f"best times --jobs 1 {t1:.1f} s, --jobs {args.jobs} {tn:.1f} s; "
+            f"results identical: {r1 == rn}"
         )
         serial, one = _timed(root, jobs=1)
         pool, many = _timed(root, jobs=args.jobs)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import gc
 import struct
 import warnings
 from pathlib import Path
@@ -127,10 +126,10 @@ def write_uff(path: Path, sets: list[dict], *, double: bool = True) -> Path:
     if path.exists():
         path.unlink()
     with warnings.catch_warnings():
-        # pyuff's 58b writer leaves a file handle open; collect it under this filter
+        # pyuff's 58b writer leaves a file handle open, closed by reference counting as the
+        # writer returns, inside this filter (as in validate.io.uff.write_uff)
         warnings.simplefilter("ignore", ResourceWarning)
         pyuff.UFF(str(path)).write_sets(sets, mode="add", force_double=double)
-        gc.collect()
     return path
 
 

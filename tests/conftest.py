@@ -95,3 +95,17 @@ def pool_sizes(monkeypatch: pytest.MonkeyPatch) -> list[int]:
 
     monkeypatch.setattr(executors, "ProcessPoolExecutor", Recorded)
     return sizes
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Run the modules that hold a test marked ``slow`` (several seconds: processes started,
+    kill -9, Ctrl-C, Chromium) first, each module's tests together and in their order.
+
+    pytest-xdist's ``worksteal`` gives each worker a contiguous half of this list and lets an
+    idle worker take the back half of another's queue: with the long tests at the front, the
+    workers end on short tests together, instead of one of them finishing a long one alone
+    (measured before: the two Ctrl-C tests, which sat in the middle of the list, ran last, 10 s
+    with one core idle). A module's tests stay together so that its module-scoped fixtures
+    are built once per worker."""
+    slow = {item.path for item in items if item.get_closest_marker("slow")}
+    items.sort(key=lambda item: item.path not in slow)

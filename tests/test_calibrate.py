@@ -406,6 +406,7 @@ def test_cli(small, capsys):
     (small / "calibrated.toml").unlink()
 
 
+@pytest.mark.slow
 def test_parallel_comparisons_give_the_same_fit(small):
     serial = calibrate(small, max_nfev=20)
     parallel = calibrate(small, max_nfev=20, jobs=2)

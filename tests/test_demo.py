@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from _campaigns import LOW_BUMP_HEIGHT, model_record, write_campaign
 from validate.campaign.results import RESULT_COLUMNS
@@ -28,6 +29,7 @@ class _Ids(HTMLParser):
         self.ids.update(v for k, v in attrs if k == "id" and v)
 
 
+@pytest.mark.slow
 def test_demo_runs_the_whole_pipeline(tmp_path, capsys):
     out = tmp_path / "demo"
     shipped = ROOT / "src" / "validate" / "examples" / "xuv500"
@@ -98,6 +100,7 @@ def _digest(folder: Path) -> dict[str, str]:
     }
 
 
+@pytest.mark.slow
 def test_example_generator_is_deterministic(tmp_path):
     tool = ROOT / "tools" / "make_example_campaign.py"
     for name in ("a", "b"):

@@ -42,6 +42,7 @@ def _example(root: Path, key: str | None = None, factor: float = 1.0) -> Path:
         ("suspension_damping", 0.5, len(KEEP_RUNS)),
     ],
 )
+@pytest.mark.slow
 def test_the_criteria_reject_a_wrong_model(tmp_path, key, factor, failing):
     result = compare(_example(tmp_path / "c", key, factor))
     assert len(result.runs) == len(KEEP_RUNS)

@@ -167,6 +167,7 @@ def test_report_jobs_draws_the_run_sections_in_the_workers(tmp_path, records, mo
     assert pages["2"] == pages["1"]
 
 
+@pytest.mark.slow
 def test_report_jobs_draws_the_sections_of_a_fleet_with_a_calibration(
     tmp_path, records, monkeypatch
 ):

@@ -77,6 +77,7 @@ def _without_timestamp(payload: bytes) -> dict:
     return doc
 
 
+@pytest.mark.slow
 def test_fleet_on_a_cluster_equals_serial_with_an_overview(client, tmp_path, record, capsys):
     alpha = _campaign(tmp_path / "a", "alpha", record, acceptance="peak_error_max = 0.5")
     beta = _campaign(tmp_path / "b", "beta", record, acceptance="peak_error_max = 0.0")

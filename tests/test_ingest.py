@@ -278,6 +278,7 @@ def _files_written(root: Path) -> int:
     return sum(1 for p in folder.rglob("*.parquet")) if folder.is_dir() else 0
 
 
+@pytest.mark.slow
 def test_kill_at_any_moment_then_rerun_completes(tmp_path):
     root = _big_campaign(tmp_path / "big")
     killed = 0
@@ -463,19 +464,27 @@ def _stored_signal(campaign: Path, run_id: str):
         return Store(campaign).versions(con, run_id)[-1].selected.load()
 
 
+@pytest.mark.slow
 def test_two_concurrent_ingests_one_refuses(tmp_path):
     root = _big_campaign(tmp_path / "big")
-    slow = (  # the real ingest in its own process, each read slowed so that the two overlap
+    go = tmp_path / "go"
+    held = (  # the real ingest in its own process, its reads held until the second has run
         "import sys, time\n"
         "import importlib\n"
+        "from pathlib import Path\n"
         "m = importlib.import_module('validate.campaign.ingest')\n"
         "real = m.read\n"
-        "m.read = lambda *a, **k: (time.sleep(0.2), real(*a, **k))[1]\n"
+        "def held(*a, **k):\n"
+        "    deadline = time.monotonic() + 60\n"
+        "    while not Path(sys.argv[2]).exists() and time.monotonic() < deadline:\n"
+        "        time.sleep(0.005)\n"
+        "    return real(*a, **k)\n"
+        "m.read = held\n"
         "from validate.cli import main\n"
         "raise SystemExit(main(['ingest', '--quiet', sys.argv[1]]))\n"
     )
     first = subprocess.Popen(
-        [sys.executable, "-c", slow, str(root)],
+        [sys.executable, "-c", held, str(root), str(go)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
@@ -486,6 +495,7 @@ def test_two_concurrent_ingests_one_refuses(tmp_path):
     assert first.poll() is None, "the first ingest finished before the second could start"
     second = _run_ingest(root, stderr=subprocess.PIPE)
     _, err = second.communicate(timeout=60)
+    go.touch()
     first.wait(timeout=120)
     assert first.returncode == 0
     assert second.returncode == 2

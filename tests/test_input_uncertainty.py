@@ -410,6 +410,7 @@ def _same(a, b) -> bool:
     return a == b
 
 
+@pytest.mark.slow
 def test_one_worker_pool_compares_the_runs_and_propagates(declared, tmp_path, pool_sizes):
     """Was: the input uncertainty opened a pool of its own while the comparison's was alive
     (during a fleet, 4 processes on 2 cores, 2 of them idle). Now one pool of `jobs` workers

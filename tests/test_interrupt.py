@@ -50,6 +50,7 @@ def campaign(tmp_path_factory):
 
 
 @pytest.mark.parametrize("when", ["during the imports", "while the workers compare"])
+@pytest.mark.slow
 def test_ctrl_c_stops_everything_with_exit_130(tmp_path, campaign, when):
     root = campaign
     command = [sys.executable, "-m", "validate", "report", "--quiet", "--jobs", "2"]

@@ -52,6 +52,7 @@ CASES = {
 }
 
 
+@pytest.mark.slow
 def test_the_ratings_equal_the_tu_graz_implementation():
     """On pairs whose DTW band is the same in both, every rating agrees to 1e-12; where the
     bands differ, the difference is the documented one (:func:`_band_difference`). One test,

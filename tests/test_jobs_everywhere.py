@@ -53,6 +53,7 @@ def test_every_command_with_jobs_is_covered():
 
 
 @pytest.mark.parametrize("command", sorted({"report", "demo", "calibrate", "uncertainty"}))
+@pytest.mark.slow
 def test_jobs_reaches_a_worker_pool(command, example, tmp_path, pool_sizes):
     pools = pool_sizes
     argv = _argv(command, example, tmp_path / "out")

@@ -594,6 +594,7 @@ print("ok")
 """
 
 
+@pytest.mark.slow
 def test_readers_on_hostile_headers_stay_within_the_budget():
     """Property: NVGate, UFF and CSV headers with random huge, tiny, subnormal, infinite or
     NaN rates, point counts and start times give either valid signals within the limits or

@@ -184,6 +184,7 @@ def test_model_commands(tmp_path, capsys):
     assert header[:3] == ["speed_kmh", "time", "seat_acceleration"]
 
 
+@pytest.mark.slow
 def test_worker_processes_compare_with_the_graph_they_are_given(tmp_path):
     """Was: a worker reloaded the graph from its file, so `validate calibrate --jobs 2` on a
     bond-graph campaign would have compared the fitted model with the start one. The workers

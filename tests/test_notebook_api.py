@@ -75,6 +75,7 @@ def test_taking_a_name_loads_what_it_needs_and_no_more():
     assert loaded.isdisjoint({"jinja2", "matplotlib"})
 
 
+@pytest.mark.slow
 def test_every_exported_name_resolves_in_a_fresh_interpreter():
     done = _python(
         """

@@ -318,6 +318,7 @@ def test_a_report_folder_holds_one_campaigns_report(tmp_path, record, capsys):
     assert main(["report", "--quiet", "--allow-fail", "--out", str(out), str(a)]) == 0  # its own
 
 
+@pytest.mark.slow
 def test_an_overview_and_a_campaigns_report_never_share_a_folder(tmp_path, record, capsys):
     """Was: `report A B --out X` over X holding C's report replaced its page and left C's
     results.csv beside the overview; `report C --out F` over an overview left the overview's

@@ -118,6 +118,7 @@ def chromium() -> str:
     return path
 
 
+@pytest.mark.slow
 def test_report_in_headless_chromium(chromium: str, tmp_path: Path) -> None:
     report = tmp_path / "report.html"
     report.write_text(render(make_comparison()), encoding="utf-8")

@@ -171,6 +171,7 @@ def _summary_pages(pages: list[str]) -> list[str]:
 
 
 @pytest.mark.parametrize("paper", list(PAPERS))
+@pytest.mark.slow
 def test_no_page_wider_than_the_paper(printed: dict[str, Path], paper: str) -> None:
     info = subprocess.run(
         ["pdfinfo", "-f", "1", "-l", "10000", str(printed[paper])],

@@ -174,6 +174,7 @@ def _run(code: str) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.slow
 def test_registration_happens_when_the_chain_is_imported():
     """In a fresh interpreter: validate.signal alone has no steps; importing validate.chain,
     or taking Signal from the package root, registers them."""

@@ -10,6 +10,8 @@ import sqlite3
 import time
 from pathlib import Path
 
+import pytest
+
 from conftest import make_campaign
 from validate.campaign import Store, ingest
 from validate.campaign.store import StoreLock
@@ -73,6 +75,7 @@ def _run(target, args_for) -> list:
     return results
 
 
+@pytest.mark.slow
 def test_no_two_holders_when_processes_start_together(tmp_path):
     root = tmp_path / "campaign"
     root.mkdir()
@@ -86,6 +89,7 @@ def test_no_two_holders_when_processes_start_together(tmp_path):
     assert overlaps == []
 
 
+@pytest.mark.slow
 def test_concurrent_ingests_leave_a_consistent_catalog(tmp_path):
     roots = [str(make_campaign(tmp_path / f"c{k}")) for k in range(INGEST_TRIALS)]
     results = _run(_ingest_trials, lambda barrier: (roots, barrier))

@@ -104,6 +104,7 @@ def lifting(tmp_path_factory):
     return compare(root), load_manifest(root)
 
 
+@pytest.mark.slow
 def test_the_references_and_the_trend_simulate_the_chosen_tire(lifting):
     comparison, manifest = lifting
     assert {r.compared.extras.tire for r in comparison.runs} == {"unilateral"}

@@ -16,7 +16,6 @@ exponents, axis label and units label; then the data.
 from __future__ import annotations
 
 import contextlib
-import gc
 import math
 import os
 import warnings
@@ -671,7 +670,9 @@ def write(
             )
         )
     with warnings.catch_warnings():
-        # pyuff's 58b writer leaves a file handle open; let it be collected quietly
+        # pyuff's 58b writer leaves a file handle open, which CPython's reference counting
+        # closes as the writer returns, inside this filter (no cycle holds it: a collection
+        # here, once made to be sure, found nothing, and cost ~0.3 s in a process holding a
+        # large heap)
         warnings.simplefilter("ignore", ResourceWarning)
         pyuff.UFF(str(target)).write_sets(sets, mode="add", force_double=double)
-        gc.collect()
