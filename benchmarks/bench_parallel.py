@@ -42,8 +42,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from _campaigns import model_record, write_campaign
 import validate
+from _campaigns import model_record, write_campaign
 from validate.campaign import ingest
 from validate.campaign.compare import compare
 from validate.campaign.results import results_files
