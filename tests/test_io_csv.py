@@ -67,6 +67,46 @@ def test_a_separator_at_the_end_of_every_line(tmp_path, rows, sep, comma, big, m
         validate.read(path)
 
 
+@pytest.mark.parametrize(("sep", "comma"), [(";", True), (",", False), ("\t", False)])
+@pytest.mark.parametrize("big", [False, True])
+def test_excels_separator_line_names_the_separator(tmp_path, rows, sep, comma, big, monkeypatch):
+    """Excel writes ``sep=;`` as the first line of a CSV it saves for another locale (and reads
+    it back as the separator). Was: "not a known export format". The header is then line 2,
+    and every line number in a message counts the separator line. ``big``: the compiled path.
+    """
+    import validate.io._common as common
+
+    if big:
+        monkeypatch.setattr(common, "FAST_ABOVE_BYTES", 0)
+    header = sep.join(["time [s]", "acc FL [m/s^2]", "acc FR (g)"])
+    path = _csv(tmp_path / "r.csv", header, rows, sep=sep, decimal_comma=comma)
+    path.write_text(f"sep={sep}\r\n" + path.read_text(encoding="utf-8"), encoding="utf-8")
+    assert sniff(path) == "csv"
+    fl, fr = validate.read(path)
+    assert (fl.name, fr.name) == ("acc FL", "acc FR")
+    assert fl.fs == pytest.approx(1000.0)
+    np.testing.assert_allclose(fl.data, rows[:, 1], atol=1e-9)
+    np.testing.assert_allclose(fr.data, rows[:, 2] * G, atol=1e-8)
+    assert fl.meta["separator"] == sep and fl.meta["separator_line"] is True
+    lines = path.read_text(encoding="utf-8").splitlines()
+    cells = lines[4].split(sep)
+    bad = [*lines[:4], sep.join([cells[0], "x", cells[2]]), *lines[5:]]
+    path.write_text("\n".join(bad) + "\n", encoding="utf-8")
+    with pytest.raises(FormatError, match=r"r\.csv: line 5, column 2 \('acc FL'\): 'x' is not"):
+        validate.read(path)
+    lines[1] = sep.join(["time [s]", "acc FL", "acc FR (g)"])
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    with pytest.raises(FormatError, match=r"r\.csv: line 2: column 2 \('acc FL'\) has no unit"):
+        validate.read(path)
+
+
+def test_a_separator_line_naming_another_separator_is_refused(tmp_path, rows):
+    path = _csv(tmp_path / "r.csv", "time [s]|acc [g]", rows[:, :2])
+    path.write_text("sep=|\n" + path.read_text(encoding="utf-8"), encoding="utf-8")
+    with pytest.raises(FormatError, match=r"r\.csv: line 1: 'sep=\|' names a separator other"):
+        csv_table.read(path)
+
+
 def test_unit_from_the_caller(tmp_path, rows):
     path = _csv(tmp_path / "r.csv", "t,acc", rows[:, :2])
     with pytest.raises(FormatError, match=r"r\.csv: line 1: column 2 \('acc'\) has no unit"):

@@ -15,7 +15,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 
-from validate.io.csv_header import HEADER_CELL, is_time_name, separator
+from validate.io.csv_header import HEADER_CELL, is_time_name, separator, separator_line
 from validate.io.csv_timed import (
     STEP_TOLERANCE,
     TimedColumn,
@@ -47,9 +47,9 @@ read_recording`'s, which calls :func:`read_table`."""
 
 
 def sniff(head: bytes) -> bool:
-    """Return True when the first line is a header of two or more cells, one of them a time
-    (``time``, ``t``, ``timestamp``, ``loggingTime``, ...; the first unless a run names
-    another with ``time_column``)."""
+    """Return True when the first line (the second after Excel's separator line ``sep=;``) is
+    a header of two or more cells, one of them a time (``time``, ``t``, ``timestamp``,
+    ``loggingTime``, ...; the first unless a run names another with ``time_column``)."""
     try:
         text = head.decode("utf-8-sig", errors="strict")
     except UnicodeDecodeError:
@@ -58,9 +58,12 @@ def sniff(head: bytes) -> bool:
         except UnicodeDecodeError:
             return False
     lines = text.splitlines()
+    given = separator_line(lines[0]) if lines else None
+    if given is not None:  # Excel's separator line (sep=;) before the header
+        lines = lines[1:]
     if len(lines) < 2:
         return False
-    sep = separator(lines[0])
+    sep = given or separator(lines[0])
     if sep is None:
         return False
     for cell in lines[0].split(sep):

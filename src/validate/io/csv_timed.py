@@ -39,12 +39,14 @@ STEP_TOLERANCE = 0.01
 _RESAMPLE_HINT = "; irregular time stamps need resample = FS (Hz) in the run (--resample FS)"
 
 
-def _time_format(path: Path, given: str | None, header_unit: str, column: int) -> TimeFormat:
+def _time_format(
+    path: Path, given: str | None, header_unit: str, column: int, line: int
+) -> TimeFormat:
     if given is None:
         conversion = to_si(header_unit or "s")
         if conversion.quantity != "time":
             msg = (
-                f"{path}: line 1: column {column} must be the time in s or ms, found unit "
+                f"{path}: line {line}: column {column} must be the time in s or ms, found unit "
                 f"{header_unit!r} (or set time_format)"
             )
             raise FormatError(msg)
@@ -57,7 +59,7 @@ def _time_format(path: Path, given: str | None, header_unit: str, column: int) -
         written = "ms" if to_si(header_unit).scale == 1e-3 else "s"
         if written != fmt.kind:
             msg = (
-                f"{path}: line 1: the time column's header says {header_unit!r} but "
+                f"{path}: line {line}: the time column's header says {header_unit!r} but "
                 f"time_format is {given!r}"
             )
             raise FormatError(msg)
@@ -107,24 +109,28 @@ def read_table(
         fewer than two rows.
     """
     path = Path(path)
-    sep, cells, names, header_units = header(path)
-    it = time_index(path, time_column, cells, names)
-    fmt = _time_format(path, time_format, header_units[it], it + 1)
+    head = header(path)
+    sep, cells, names, header_units = head.sep, head.cells, head.names, head.units
+    first = head.line + 1  # the first data line
+    it = time_index(path, time_column, head)
+    fmt = _time_format(path, time_format, header_units[it], it + 1, head.line)
     given = dict(units or {})
     for name in given:
-        index = column_index(path, "units", name, cells, names)
+        index = column_index(path, "units", name, head)
         if index == it:
-            msg = f"{path}: line 1: units names the time column {name!r}; set time_format"
+            msg = f"{path}: line {head.line}: units names the time column {name!r}; set time_format"
             raise FormatError(msg)
     unnamed = _trailing_unnamed(cells)
     missing = frozenset(
-        column_index(path, "a column with missing values", n, cells, names) for n in missing_ok
+        column_index(path, "a column with missing values", n, head) for n in missing_ok
     )
     missing |= unnamed
-    decimal_comma = sep != "," and _first_data_has_comma(path, sep, it if not fmt.numeric else -1)
+    decimal_comma = sep != "," and _first_data_has_comma(
+        path, sep, it if not fmt.numeric else -1, skip=head.line
+    )
     values, text = load_table(
         path,
-        skip=1,
+        skip=head.line,
         ncols=len(cells),
         sep=sep,
         decimal_comma=decimal_comma,
@@ -139,18 +145,20 @@ def read_table(
         filled = np.flatnonzero(~np.isnan(values[:, j]))
         if filled.size:
             msg = (
-                f"{path}: line {int(filled[0]) + 2}: a value in column {j + 1}, which the "
+                f"{path}: line {int(filled[0]) + first}: a value in column {j + 1}, which the "
                 "header leaves unnamed"
             )
             raise FormatError(msg)
-    time, origin, meta = _time(path, fmt, values[:, it], text, it)
+    time, origin, meta = _time(path, fmt, values[:, it], text, it, first)
     meta["time_column"] = names[it]
     columns = [
-        _column(path, j, names[j], header_units[j], given, unit, values[:, j])
+        _column(path, head.line, j, names[j], header_units[j], given, unit, values[:, j])
         for j in range(len(cells))
         if j != it and j not in unnamed
     ]
     meta.update(separator=sep, decimal_comma=decimal_comma)
+    if head.line > 1:
+        meta["separator_line"] = True
     return TimedTable(
         path=path,
         time=time,
@@ -159,11 +167,12 @@ def read_table(
         time_name=names[it],
         columns=tuple(columns),
         meta=meta,
+        first_line=first,
     )
 
 
 def _time(
-    path: Path, fmt: TimeFormat, numbers: np.ndarray, text: Any, index: int
+    path: Path, fmt: TimeFormat, numbers: np.ndarray, text: Any, index: int, first: int
 ) -> tuple[np.ndarray, float, dict[str, Any]]:
     """Each row's time in the record's own seconds, the first stamp, and what to record."""
     meta: dict[str, Any] = {"time_format": fmt.text}
@@ -173,7 +182,7 @@ def _time(
         seconds = convert_to_si(numbers, scale, 0.0, where)
         if fmt.kind == "unix":
             try:
-                numeric_seconds(seconds, fmt, first_line=2)
+                numeric_seconds(seconds, fmt, first_line=first)
             except FormatError as exc:
                 raise FormatError(f"{where}: {exc}") from None
         if fmt.kind != "unix":
@@ -185,7 +194,7 @@ def _time(
     if parsed.bad is not None:
         shown = text[parsed.bad].as_py()
         msg = (
-            f"{path}: line {parsed.bad + 2}: time {str(shown)[:40]!r} does not match "
+            f"{path}: line {parsed.bad + first}: time {str(shown)[:40]!r} does not match "
             f"time_format {fmt.text!r}"
         )
         raise FormatError(msg)
@@ -204,6 +213,7 @@ def _trailing_unnamed(cells: list[str]) -> frozenset[int]:
 
 def _column(
     path: Path,
+    line: int,
     j: int,
     name: str,
     header_unit: str,
@@ -214,7 +224,7 @@ def _column(
     listed = given.get(name)
     if header_unit and listed is not None and normalise_unit(listed) != normalise_unit(header_unit):
         msg = (
-            f"{path}: line 1: column {j + 1} ({name!r}) says {header_unit!r} in the header "
+            f"{path}: line {line}: column {j + 1} ({name!r}) says {header_unit!r} in the header "
             f"but units gives {listed!r}"
         )
         raise FormatError(msg)
@@ -222,9 +232,9 @@ def _column(
     source = "header" if header_unit else ("units" if listed is not None else "caller")
     if not channel_unit and listed is None:  # units = { count = "" }: no unit, knowingly
         msg = (
-            f"{path}: line 1: column {j + 1} ({name!r}) has no unit; write it in the header "
-            f"as '{name} [g]' (or m/s^2, km/h, ...) or give it to the reader: unit, units = "
-            f'{{ {name} = "g" }}, or speed_unit for the speed channel'
+            f"{path}: line {line}: column {j + 1} ({name!r}) has no unit; write it in the "
+            f"header as '{name} [g]' (or m/s^2, km/h, ...) or give it to the reader: unit, "
+            f'units = {{ {name} = "g" }}, or speed_unit for the speed channel'
         )
         raise FormatError(msg)
     conversion = to_si(channel_unit)
@@ -252,11 +262,15 @@ def _column(
     )
 
 
-def _first_data_has_comma(path: Path, sep: str, text_column: int, lines: int = 200) -> bool:
-    """True when a comma appears in the numbers of the first data lines (the separator is not
-    a comma; a clock-time column, ``text_column``, is not looked at)."""
+def _first_data_has_comma(
+    path: Path, sep: str, text_column: int, *, skip: int, lines: int = 200
+) -> bool:
+    """True when a comma appears in the numbers of the first data lines, after the ``skip``
+    lines of the header (the separator is not a comma; a clock-time column, ``text_column``,
+    is not looked at)."""
     with open_text(path, encoding="latin-1") as fh:
-        fh.readline()
+        for _ in range(skip):
+            fh.readline()
         for _, line in zip(range(lines), fh, strict=False):
             if "," not in line:
                 continue
