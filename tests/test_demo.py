@@ -30,11 +30,15 @@ class _Ids(HTMLParser):
 
 
 @pytest.mark.slow
-def test_demo_runs_the_whole_pipeline(tmp_path, capsys):
+def test_demo_runs_the_whole_pipeline(tmp_path, capsys, pool_sizes):
+    """``validate demo`` as the README's first command runs it; its default ``--jobs 2``
+    reaches a worker pool (this process and one worker: tests/test_jobs_everywhere.py covers
+    the other commands with --jobs)."""
     out = tmp_path / "demo"
     shipped = ROOT / "src" / "validate" / "examples" / "xuv500"
     before = _digest(shipped)
     assert main(["demo", "--quiet", "--out", str(out)]) == 0
+    assert pool_sizes == [1]
     text = capsys.readouterr().out
     index = out / "report" / "index.html"
     assert f"report: {index}" in text
@@ -102,11 +106,11 @@ def _digest(folder: Path) -> dict[str, str]:
 
 @pytest.mark.slow
 def test_example_generator_is_deterministic(tmp_path):
+    """The tool writes, byte for byte, the example that an earlier run of it wrote and that
+    the package ships."""
     tool = ROOT / "tools" / "make_example_campaign.py"
-    for name in ("a", "b"):
-        subprocess.run([sys.executable, str(tool), str(tmp_path / name)], check=True)
-    first, second = _digest(tmp_path / "a"), _digest(tmp_path / "b")
-    assert first == second
+    subprocess.run([sys.executable, str(tool), str(tmp_path / "a")], check=True)
+    first = _digest(tmp_path / "a")
     assert len(first) == 9  # campaign.toml and eight raw files
     shipped = ROOT / "src" / "validate" / "examples" / "xuv500"
     generated = {

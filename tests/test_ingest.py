@@ -290,7 +290,7 @@ def test_kill_at_any_moment_then_rerun_completes(tmp_path):
         while proc.poll() is None and time.monotonic() < deadline:
             if _files_written(root) >= threshold:
                 break
-            time.sleep(0.0005)
+            time.sleep(0.002)  # a signal file is written every ~50 ms
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGKILL)
             killed += 1

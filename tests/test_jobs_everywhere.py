@@ -42,17 +42,21 @@ def example(tmp_path_factory) -> Path:
 def _argv(command: str, root: Path, out: Path) -> list[str]:
     return {
         "report": ["report", "--quiet", "--allow-fail", "--out", str(out), str(root)],
-        "demo": ["demo", "--quiet", "--out", str(out)],
         "calibrate": ["calibrate", "--quiet", "--max-nfev", "2", str(root)],
         "uncertainty": ["uncertainty", "--quiet", str(root)],
     }[command]
 
 
+COVERED_ELSEWHERE = {"demo": "tests/test_demo.py::test_demo_runs_the_whole_pipeline"}
+"""Commands whose --jobs another test checks: the demo's (its default, 2), by the test that
+runs the whole demo once anyway."""
+
+
 def test_every_command_with_jobs_is_covered():
-    assert _commands_with_jobs() == {"report", "demo", "calibrate", "uncertainty"}
+    assert _commands_with_jobs() == {"report", "calibrate", "uncertainty", *COVERED_ELSEWHERE}
 
 
-@pytest.mark.parametrize("command", sorted({"report", "demo", "calibrate", "uncertainty"}))
+@pytest.mark.parametrize("command", sorted({"report", "calibrate", "uncertainty"}))
 @pytest.mark.slow
 def test_jobs_reaches_a_worker_pool(command, example, tmp_path, pool_sizes):
     pools = pool_sizes
