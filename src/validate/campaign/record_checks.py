@@ -10,6 +10,7 @@ the compared event.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -21,8 +22,10 @@ __all__ = [
     "channel_speed_kmh",
     "content_rate",
     "highest_natural_frequency",
+    "nyquist_shortfall",
     "record_limits",
     "record_warnings",
+    "undeclared_flat_tops",
 ]
 
 
@@ -55,6 +58,31 @@ def content_rate(raw: Signal) -> tuple[float, bool]:
     return raw.fs, False
 
 
+def nyquist_shortfall(
+    raw: Signal, params: QuarterCarParams | StateSpace | None
+) -> tuple[float, bool, float] | None:
+    """``(content rate, resampled, f_max)`` when the record's Nyquist frequency (of its content
+    rate, :func:`content_rate`) is below the model's highest natural frequency ``f_max``
+    (:func:`highest_natural_frequency`), which it then cannot resolve; None when it is not,
+    or when ``params`` is None (a nonlinear graph without a quarter car). The one test behind
+    the warning of :func:`record_warnings` and the limit of :func:`record_limits`."""
+    if params is None:
+        return None
+    rate, resampled = content_rate(raw)
+    f_max = highest_natural_frequency(params)
+    return (rate, resampled, f_max) if rate / 2.0 < f_max else None
+
+
+def undeclared_flat_tops(raw: Signal) -> dict[str, dict[str, Any]]:
+    """The channels (or the axes they were projected from) with flat tops at the record's
+    largest magnitude, by name, where the file declares no input range (``saturation`` in the
+    metadata; samples at a declared range are ``clipped_samples`` instead)."""
+    top = raw.meta.get("saturation")
+    if not top or raw.meta.get("clipped_samples"):
+        return {}
+    return dict(top["channels"])
+
+
 def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace | None) -> list[str]:
     """The warnings a real record needs (in the results row and the report).
 
@@ -68,19 +96,19 @@ def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace | None) -
     - invalid values in the speed channel (skipped).
     """
     warnings = []
-    top = raw.meta.get("saturation")
-    if top and not raw.meta.get("clipped_samples"):
+    tops = undeclared_flat_tops(raw)
+    if tops:
         where = ", ".join(
             f"{name!r} at {float(t['level']):.4g} m/s^2 ({t['runs']} runs, {t['samples']} samples)"
-            for name, t in top["channels"].items()
+            for name, t in tops.items()
         )
         warnings.append(
             f"saturation: flat tops at the largest magnitude in {where}; the sensor range is "
             "not declared in the file, and the peaks there are cut"
         )
-    rate, resampled = content_rate(raw)
-    f_max = None if params is None else highest_natural_frequency(params)
-    if f_max is not None and rate / 2.0 < f_max:
+    short = nyquist_shortfall(raw, params)
+    if short is not None:
+        rate, resampled, f_max = short
         how = " (the median rate of its irregular time stamps)" if resampled else ""
         warnings.append(
             f"sampled at {rate:.3g} Hz{how}: the Nyquist frequency {rate / 2:.3g} Hz is below "
@@ -127,9 +155,9 @@ def record_limits(
       warnings name).
     """
     limits = []
-    rate, _ = content_rate(raw)
-    f_max = None if params is None else highest_natural_frequency(params)
-    if f_max is not None and rate / 2.0 < f_max:
+    short = nyquist_shortfall(raw, params)
+    if short is not None:
+        rate, _, f_max = short
         limits.append(
             f"the record's Nyquist frequency {rate / 2:.3g} Hz is below the model's wheel-hop "
             f"frequency {f_max:.3g} Hz: its peaks cannot be compared"
@@ -144,16 +172,14 @@ def record_limits(
                 f"{inside} samples at the input range inside the compared window: the "
                 "measured peak is cut"
             )
-    top = raw.meta.get("saturation")
-    if top and not raw.meta.get("clipped_samples"):
-        for name, found in top["channels"].items():
-            times = found.get("times")
-            if times is None or any(a <= end and b >= start for a, b in times):
-                where = "inside the compared window" if times is not None else "(where: not stored)"
-                limits.append(
-                    f"{name!r} saturates at {float(found['level']):.4g} m/s^2 {where}: the "
-                    "measured peak is cut"
-                )
+    for name, found in undeclared_flat_tops(raw).items():
+        times = found.get("times")
+        if times is None or any(a <= end and b >= start for a, b in times):
+            where = "inside the compared window" if times is not None else "(where: not stored)"
+            limits.append(
+                f"{name!r} saturates at {float(found['level']):.4g} m/s^2 {where}: the "
+                "measured peak is cut"
+            )
     if acceleration and raw.unit != "m/s^2":
         limits.append(f"the channel is in {raw.unit!r}, not an acceleration in m/s^2")
     return tuple(limits)
