@@ -4,7 +4,10 @@ The run starts at the model's static equilibrium. The time axis is cut at every 
 the road under some wheel has a slope break (the bump's ends) and, inside each piece, the
 integrator (``scipy.integrate.solve_ivp``) stops at every guard crossing — a curve breakpoint,
 a tire leaving or regaining the road — and restarts in the new mode. Each mode's right-hand
-side is smooth, so no step straddles a kink and the error stays at the tolerance.
+side is smooth, so no step straddles a kink and the error stays at the tolerance. Where the
+road under every wheel is flat (before and after the bump: most of a run), a mode is
+autonomous and affine, and its motion and guard crossings are computed exactly instead
+(:mod:`validate.model.flat_road`; not for a stiff model on Radau).
 
 The integrator is DOP853 (explicit, 8th order) unless the model asks for Radau (implicit,
 5th order, with the mode's exact Jacobian), or asks for ``auto`` and is stiff for the run: its
@@ -23,6 +26,7 @@ import numpy as np
 # scipy's signal, stats, interpolate, optimize and integrate are imported in the functions that
 # use them: together ~1 s, which `validate status` and the manifest's checks do not need
 from validate.errors import ModelError
+from validate.model.flat_road import FlatMode, flat_mode, flat_piece
 from validate.model.road import Road
 from validate.system.dynamics import HybridDynamics
 
@@ -48,7 +52,8 @@ class HybridRun:
     mode_changes : int
         Number of guard crossings (curve breakpoints passed, contact changes).
     evaluations : int
-        Right-hand-side evaluations, over all pieces.
+        Right-hand-side evaluations of the integrator, over the pieces where the road varies
+        (where it is flat, each mode's motion is exact: :mod:`validate.model.flat_road`).
     """
 
     outputs: np.ndarray
@@ -118,6 +123,15 @@ def _stops(road: Road, speed: float, offsets: np.ndarray, t_end: float) -> list[
     return sorted({t for t in times if 0.0 < t < t_end} | {t_end})
 
 
+def _check_chattering(dyn: HybridDynamics, changes: int, t: float) -> None:
+    if changes > MAX_MODE_CHANGES:
+        msg = (
+            f"model {dyn.name!r} changed mode over {MAX_MODE_CHANGES} times by t = {t:g} s; "
+            "the run is chattering"
+        )
+        raise ModelError(msg)
+
+
 def run_hybrid(
     dyn: HybridDynamics,
     road: Road,
@@ -182,6 +196,7 @@ def run_hybrid(
     changes = 0
     evaluations = 0
     crossed = False  # the mode was just switched across a guard (trust it over a rounding sign)
+    flats: dict[Hashable, FlatMode | None] = {}  # each mode's exact motion on a flat road
     t0 = 0.0
     for stop in _stops(road, speed, active, t_end):
         u_at = on_feature(t0, stop)
@@ -190,6 +205,26 @@ def run_hybrid(
             if not crossed and np.any(dyn.guards(x, u0, mode) < 0.0):
                 mode = dyn.mode(x, u0)  # an input jump at a road breakpoint moved the state
             crossed = False
+            piece = None
+            if method == "DOP853" and not u_at.varying.any():  # the road is flat here
+                if mode not in flats:
+                    flats[mode] = flat_mode(dyn, mode, x)
+                found = flats[mode]
+                piece = None if found is None else flat_piece(found, x, t0, stop, t_out)
+            if piece is not None:
+                if piece.samples.size:
+                    states[:, piece.samples] = piece.states
+                    if mode not in modes:
+                        modes.append(mode)
+                    which[piece.samples] = modes.index(mode)
+                x, t1 = piece.x1, piece.t1
+                if piece.guard is not None:
+                    mode = dyn.crossed(mode, piece.guard, x, u_at(t1 + 1e-9 * (stop - t1)))
+                    changes += 1
+                    crossed = True
+                    _check_chattering(dyn, changes, t1)
+                t0 = t1
+                continue
             rhs = _Rhs(dyn=dyn, mode=mode, u_at=u_at)
             guards = dyn.guards(x, u0, mode)
             events = [_Guard(dyn=dyn, index=i, mode=mode, u_at=u_at) for i in range(guards.size)]
@@ -236,12 +271,7 @@ def run_hybrid(
                         mode = dyn.crossed(mode, i, x, u_at(t1 + 1e-9 * (stop - t1)))
                         changes += 1
                         crossed = True
-                if changes > MAX_MODE_CHANGES:
-                    msg = (
-                        f"model {dyn.name!r} changed mode over {MAX_MODE_CHANGES} times by "
-                        f"t = {t1:g} s; the run is chattering"
-                    )
-                    raise ModelError(msg)
+                _check_chattering(dyn, changes, t1)
             t0 = t1
     u_out = gains[:, None] * speed * road.slope(speed * t_out[None, :] - offsets[:, None])
     y = np.empty((len(dyn.outputs), n))
