@@ -107,6 +107,26 @@ def test_a_separator_line_naming_another_separator_is_refused(tmp_path, rows):
         csv_table.read(path)
 
 
+@pytest.mark.parametrize("name", ["Time_ms", "time_ms", "timestamp_ms", "time.msec"])
+def test_a_time_column_whose_name_says_ms_is_read_in_ms(tmp_path, name):
+    """A phone app's ``Time_ms`` column. Was: read as seconds, a 100 Hz record stored at
+    0.1 Hz and 1000 times too long, exit 0."""
+    path = tmp_path / "phone.csv"
+    path.write_text(f"{name},az [m/s^2]\n" + "".join(f"{10 * k},{k % 7}\n" for k in range(1000)))
+    (signal,) = validate.read(path)
+    assert signal.fs == pytest.approx(100.0)
+    assert signal.npts == 1000 and signal.duration == pytest.approx(10.0)
+    with pytest.raises(FormatError, match=r"line 1: the time column's header says 'ms' but"):
+        validate.read(path, time_format="s")
+
+
+def test_a_time_column_whose_name_says_ns_is_refused(tmp_path):
+    path = tmp_path / "phone.csv"
+    path.write_text("time_ns,az [m/s^2]\n" + "".join(f"{10**7 * k},{k % 7}\n" for k in range(9)))
+    with pytest.raises(FormatError, match=r"column 1 must be the time in s or ms, found unit 'ns'"):
+        validate.read(path)
+
+
 def test_unit_from_the_caller(tmp_path, rows):
     path = _csv(tmp_path / "r.csv", "t,acc", rows[:, :2])
     with pytest.raises(FormatError, match=r"r\.csv: line 1: column 2 \('acc'\) has no unit"):

@@ -112,6 +112,25 @@ def test_uneven_stamps_without_resample_name_the_line_and_suggest_it(tmp_path):
         read_recording(path, keys)
 
 
+@pytest.mark.parametrize(
+    "keys",
+    [ReaderKeys(), ReaderKeys(end=2.5), ReaderKeys(resample=100.0), ReaderKeys(start=0.5)],
+    ids=["whole", "window before it", "resampled", "window from 0.5 s"],
+)
+def test_time_that_goes_back_anywhere_in_the_file_is_refused_naming_the_line(tmp_path, keys):
+    """A logger that appended a second session to its file. Was: the rows after the jump
+    (the whole second session) left out without a word, exit 0, whether or not a window
+    lay before it; with a stamp back below the first one, a message about a window."""
+    path = tmp_path / "log.csv"
+    first = [f"{k / 100:.2f},0.1" for k in range(300)]
+    second = [f"{k / 100:.2f},5.0" for k in range(100)]
+    path.write_text("time [s],az [m/s^2]\n" + "\n".join(first + second) + "\n")
+    with pytest.raises(
+        FormatError, match=r"log\.csv: line 302: the time goes back from 2\.990 s .* to 0\.000 s"
+    ):
+        read_recording(path, keys)
+
+
 def _gap_csv(path: Path, gap_at: float = 12.0, gap: float = 5.0) -> np.ndarray:
     """A logger (ms time stamps, a `timestamp` column) that paused for ``gap`` s."""
     rng = np.random.default_rng(3)

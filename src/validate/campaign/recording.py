@@ -301,12 +301,16 @@ def _from_table(
     _check_names(path, keys, names)
     channels, wanted = _wanted(names, keys, select)
     rel = table.time - table.time[0] if table.time[0] != 0 else table.time
+    # anywhere in the file, not only in the window: a window is found by its times, which
+    # then do not say where it is (seen: a second session appended to a log, whose rows a
+    # search on the unsorted times left out without a word)
     back = np.flatnonzero(rel[1:] < rel[:-1])
-    if back.size and keys.resample is not None:
+    if back.size:
         k = int(back[0])
         msg = (
             f"{path}: {table.place(k + 1)}: the time goes back from {table.stamp(k)} to "
-            f"{table.stamp(k + 1)}"
+            f"{table.stamp(k + 1)} (two recordings in one file, or a clock reset: cut the "
+            "file where it does)"
         )
         raise FormatError(msg)
     i0, i1 = _window(path, rel, keys)

@@ -28,6 +28,7 @@ __all__ = [
     "separator",
     "separator_line",
     "time_index",
+    "unit_in_time_name",
 ]
 
 SEPARATORS = (";", "\t", ",")
@@ -70,6 +71,23 @@ class CsvHeader:
     names: list[str]
     units: list[str]
     line: int = 1
+
+
+_NAME_UNIT = re.compile(
+    r".*?[_\s.-](?P<unit>ms|msec|millis|milliseconds|s|sec|secs|seconds|us|usec|micros|ns|nanos)",
+    re.IGNORECASE,
+)
+_NAME_UNITS = {"ms": "ms", "msec": "ms", "millis": "ms", "milliseconds": "ms", "s": "s",
+               "sec": "s", "secs": "s", "seconds": "s", "us": "us", "usec": "us",
+               "micros": "us", "ns": "ns", "nanos": "ns"}  # fmt: skip
+
+
+def unit_in_time_name(name: str) -> str:
+    """The unit a time column's name ends with after ``_``, ``-``, ``.`` or a blank
+    (``Time_ms``, ``timestamp_ms``, ``time-s``, ``t_ns``: ``"ms"``, ``"ms"``, ``"s"``,
+    ``"ns"``), ``""`` for none (``time``, ``loggingTime``)."""
+    match = _NAME_UNIT.fullmatch(name.strip())
+    return "" if match is None else _NAME_UNITS[match.group("unit").lower()]
 
 
 def separator(line: str) -> str | None:

@@ -17,7 +17,7 @@ import numpy as np
 
 from validate.errors import FormatError
 from validate.io._common import convert_to_si, load_table, round_sample_rate
-from validate.io.csv_header import column_index, header, time_index
+from validate.io.csv_header import column_index, header, time_index, unit_in_time_name
 from validate.io.raw_bytes import open_text
 from validate.io.timed import TimedColumn, TimedTable
 from validate.io.timestamps import (
@@ -113,7 +113,9 @@ def read_table(
     sep, cells, names, header_units = head.sep, head.cells, head.names, head.units
     first = head.line + 1  # the first data line
     it = time_index(path, time_column, head)
-    fmt = _time_format(path, time_format, header_units[it], it + 1, head.line)
+    # a time column's unit in brackets, else in its name ("Time_ms"; was: read as seconds)
+    time_unit = header_units[it] or unit_in_time_name(names[it])
+    fmt = _time_format(path, time_format, time_unit, it + 1, head.line)
     given = dict(units or {})
     for name in given:
         index = column_index(path, "units", name, head)
