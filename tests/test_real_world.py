@@ -131,6 +131,28 @@ def test_time_that_goes_back_anywhere_in_the_file_is_refused_naming_the_line(tmp
         read_recording(path, keys)
 
 
+def test_two_channels_of_one_name_are_refused_where_a_run_would_pick_one(tmp_path):
+    """An analyzer set up with two tracks named alike. Was: ``validate.read`` gave the last
+    track for both (and for the first when asked for by name); ingest refused only a run that
+    named it. The track of another name is read as before."""
+    import validate
+
+    rng = np.random.default_rng(4)
+    tracks = [rng.normal(0, 1, 256), rng.normal(5, 1, 256), rng.normal(9, 1, 256)]
+    nvgate = tmp_path / "dup.txt"
+    write_text(nvgate, nvgate_text(tracks, fs=256.0, names=["Input 1", "Input 1", "Input 2"]))
+    csv = tmp_path / "dup.csv"
+    csv.write_text(
+        "time [s],acc [g],acc [g]\n" + "".join(f"{k / 100},{k % 3},{k % 5}\n" for k in range(50))
+    )
+    for path, name in ((nvgate, "Input 1"), (csv, "acc")):
+        for how in ({}, {"channel": name}):
+            with pytest.raises(FormatError, match=rf"{path.name}: channel name '{name}' appears 2"):
+                validate.read(path, **how)
+    (other,) = validate.read(nvgate, channel="Input 2")
+    np.testing.assert_allclose(other.data, tracks[2] * G, rtol=1e-5)
+
+
 def _gap_csv(path: Path, gap_at: float = 12.0, gap: float = 5.0) -> np.ndarray:
     """A logger (ms time stamps, a `timestamp` column) that paused for ``gap`` s."""
     rng = np.random.default_rng(3)

@@ -220,9 +220,6 @@ def _select(run: RunSpec, recording: Recording) -> Signal:
             f"{', '.join(map(repr, known))}"
         )
         raise CampaignError(msg)
-    if known.count(run.channel) > 1:
-        msg = f"{run.path}: channel name {run.channel!r} appears {known.count(run.channel)} times"
-        raise CampaignError(msg)
     if run.channel == run.reader.speed_channel:
         msg = (
             f"{run.path}: channel {run.channel!r} is the run's speed_channel (run {run.id!r}); "

@@ -252,13 +252,29 @@ def _check_names(path: Path, keys: ReaderKeys, names: Sequence[str]) -> None:
 
 
 def _wanted(
-    names: Sequence[str], keys: ReaderKeys, select: str | None
+    path: Path, names: Sequence[str], keys: ReaderKeys, select: str | None
 ) -> tuple[tuple[str, ...], list[str]]:
-    """Every channel a run may select, and those to build (``select`` alone when given)."""
+    """Every channel a run may select, and those to build (``select`` alone when given).
+
+    Raises
+    ------
+    FormatError
+        When a channel to build, an axis or the speed channel shares its name with another
+        channel of the file: a run picks channels by name (was: the last of them, taken for
+        each, so a read of every channel gave the last one twice).
+    """
     channels = (*names, *([VERTICAL] if keys.axes else []))
     wanted = [n for n in channels if n != keys.speed_channel]
     if select is not None and select in wanted:
         wanted = [select]
+    used = [*wanted, *(keys.axes or ()), *([keys.speed_channel] if keys.speed_channel else [])]
+    for name in dict.fromkeys(used):
+        if names.count(name) > 1:
+            msg = (
+                f"{path}: channel name {name!r} appears {names.count(name)} times; a run picks "
+                "channels by name: give each its own in the file"
+            )
+            raise FormatError(msg)
     return channels, wanted
 
 
@@ -299,7 +315,7 @@ def _from_table(
     path = table.path
     names = [c.name for c in table.columns]
     _check_names(path, keys, names)
-    channels, wanted = _wanted(names, keys, select)
+    channels, wanted = _wanted(path, names, keys, select)
     rel = table.time - table.time[0] if table.time[0] != 0 else table.time
     # anywhere in the file, not only in the window: a window is found by its times, which
     # then do not say where it is (seen: a second session appended to a log, whose rows a
@@ -434,7 +450,7 @@ def _from_uniform(
 ) -> Recording:
     names = [s.name for s in read_signals]
     _check_names(path, keys, names)
-    channels, wanted = _wanted(names, keys, select)
+    channels, wanted = _wanted(path, names, keys, select)
     by_name = {s.name: s for s in read_signals}
     speed = None
     if keys.speed_channel is not None:
