@@ -95,3 +95,36 @@ def test_a_mount_that_moved_is_found_where_it_moved(turn, share, early, manoeuvr
     if manoeuvres == 0.0:  # braking and turning blur where (their blocks point elsewhere too)
         assert estimate.moved_deg == pytest.approx(turn, abs=3.0)
         assert abs(first - truth[0]) <= 1.0 and abs(last - truth[-1]) <= 1.0
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.floats(28.0, 90.0),  # found from about 2 SPREAD_LIMIT_DEG, when the turn halves the record
+    st.floats(0.4, 0.6),
+    st.sampled_from([0.0, 0.1, 0.2]),
+    st.integers(0, 2**32 - 1),
+)
+@example(turn=35.0, at=0.5, manoeuvres=0.0, seed=1)  # the recordings tester's phone
+def test_a_mount_that_turned_half_way_through_is_found(turn, at, manoeuvres, seed):
+    """The phone turned in its holder near the middle of the record. Was: accepted, the
+    estimate half-way between the two mounts and every block alike along it (each at
+    g cos(turn / 2)), so the vertical's peaks were read 1 - cos(turn / 2) low, 4-7 % at
+    30-35 degrees, with nothing said."""
+    rng = np.random.default_rng(seed)
+    t, xyz, _, up, _ = _drive((20.0, -35.0), manoeuvres, rng)
+    moved = t > at * t[-1]
+    axis = np.cross(up, [0.0, 1.0, 0.0])
+    k = axis / np.linalg.norm(axis)
+    cross = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    a = np.radians(turn)
+    xyz[:, moved] = (np.eye(3) + np.sin(a) * cross + (1 - np.cos(a)) * cross @ cross) @ xyz[
+        :, moved
+    ]
+    estimate = gravity_direction(t, *xyz)
+    assert estimate.moved is not None
+    first, last = estimate.moved  # one side of the turn, whichever is the other mount
+    change = at * t[-1]
+    if manoeuvres == 0.0:  # braking and turning blur where (their blocks point elsewhere too)
+        assert last <= change + 1.0 or first >= change - 1.0
+        assert estimate.moved_deg == pytest.approx(turn, abs=3.0)
+        assert min(abs(first - change), abs(last - change)) <= 1.0

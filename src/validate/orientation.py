@@ -21,8 +21,10 @@ from validate.processing import check_array
 
 __all__ = [
     "BLOCK_S",
+    "HALF_SHARE",
     "MOUNT_TOLERANCE",
     "MOVED_BLOCKS",
+    "SPREAD_LIMIT_DEG",
     "GravityEstimate",
     "gravity_direction",
     "project",
@@ -42,6 +44,20 @@ found from about 25° on a road that shakes the car by 1 m/s² (``1 - cos 25° =
 MOVED_BLOCKS = 3
 """Consecutive blocks off the mount's direction that make a moved mount: a bump, or a clipped
 peak, shifts the mean of a block or two; a sensor that turned stays turned."""
+
+SPREAD_LIMIT_DEG = 10.0
+"""The median angle of the blocks' directions from the estimate above which no one direction is
+the record's: the mount moved for about half of it (the estimate then lies between the two
+directions, every block's projection on it is alike, and :data:`MOUNT_TOLERANCE` cannot see
+it), or the car braked or turned in most of its blocks (where the estimate breaks down too).
+On a steady mount the median block points within a degree or two of it; a turn that halves the
+record is found from about 25° (each half ``turn / 2`` from the estimate), and a smaller one
+leaves the vertical at most ``1 - cos 12.5° = 2.4 %`` low."""
+
+HALF_SHARE = 0.4
+"""Blocks off the median block's projection (:data:`MOUNT_TOLERANCE`) in more than this share of
+the record: the median block is no mount's either (the turn is near the middle), and where the
+record turned is found as for :data:`SPREAD_LIMIT_DEG`."""
 
 _ITERATIONS = 200
 
@@ -170,7 +186,11 @@ def gravity_direction(
     whereas a block recorded with the sensor turned by ``a`` gives ``g cos a`` plus ``sin a``
     times the horizontal force. Blocks whose ``f̄_b · û`` differs from the median block's by
     more than :data:`MOUNT_TOLERANCE` are where the mount moved (``moved``; the median is
-    the record's own mount while that holds most blocks, as for ``û`` itself).
+    the record's own mount while that holds most blocks, as for ``û`` itself). Where no
+    mount holds most blocks (turned half-way through the record: the blocks' directions
+    spread about ``û`` by more than :data:`SPREAD_LIMIT_DEG`, or more than
+    :data:`HALF_SHARE` of them are off), ``moved`` is the shorter side of the block where
+    the mean directions before and after it differ most.
     """
     xyz = _axes(ax, ay, az)
     times = check_array(t, "time stamps", min_size=1)
@@ -206,7 +226,14 @@ def gravity_direction(
     reference = float(np.median(along))
     starts, stops = runs(np.abs(along - reference) > MOUNT_TOLERANCE * reference, MOVED_BLOCKS)
     moved, moved_deg = None, 0.0
-    if starts.size and (stops - starts).sum() >= 0.05 * norms.size:
+    off = float((stops - starts).sum()) / norms.size  # the share of blocks off the median's
+    halves = float(np.median(angles)) > SPREAD_LIMIT_DEG or off > HALF_SHARE
+    if halves and norms.size >= 2 * MOVED_BLOCKS:  # no mount holds most of the record
+        k, moved_deg = _turn(directions)
+        # the shorter side of the turn is the stretch named (a window avoids it)
+        a, b = (0, k) if k <= norms.size - k else (k, norms.size)
+        moved = (float(times[first[a]]), float(times[last[b - 1]]))
+    elif starts.size and off >= 0.05:
         moved = (float(times[first[starts[0]]]), float(times[last[stops[-1] - 1]]))
         away = np.concatenate([angles[a:b] for a, b in zip(starts, stops, strict=True)])
         moved_deg = float(np.median(away))
@@ -219,6 +246,22 @@ def gravity_direction(
         moved=moved,
         moved_deg=moved_deg,
     )
+
+
+def _turn(directions: np.ndarray) -> tuple[int, float]:
+    """Where the blocks' directions turn: the block ``k`` (with :data:`MOVED_BLOCKS` or more
+    on either side) that maximises the angle between the mean directions of the blocks before
+    and after it, and that angle (degrees)."""
+    before = np.cumsum(directions, axis=0)[:-1]
+    after = before[-1] + directions[-1] - before
+    k = np.arange(1, directions.shape[0])
+    cosine = np.einsum("ij,ij->i", before, after) / (
+        np.linalg.norm(before, axis=1) * np.linalg.norm(after, axis=1)
+    )
+    sides = (k >= MOVED_BLOCKS) & (directions.shape[0] - k >= MOVED_BLOCKS)
+    cosine = np.where(sides, cosine, np.inf)
+    best = int(np.argmin(cosine))
+    return int(k[best]), float(np.degrees(np.arccos(np.clip(cosine[best], -1.0, 1.0))))
 
 
 def project(ax: Any, ay: Any, az: Any, estimate: GravityEstimate) -> np.ndarray:
