@@ -68,6 +68,30 @@ def test_the_builtin_quarter_car_graph_compares_like_the_quarter_car(tmp_path):
     assert "bond graph quarter-car (m/s²)" in html  # the trend table names the model
 
 
+@pytest.mark.parametrize("name", ["quarter-car", "quarter-car-unilateral"])
+def test_a_builtin_quarter_car_graph_takes_the_vehicle_table(tmp_path, name):
+    """``[vehicle]`` values are compiled into the built-in quarter-car graphs, as into the
+    default model, under ``[model.parameters]``. Was: the graph's own Table 5.1 values were
+    simulated (K6 = 14900), while the report listed the manifest's k_s = 22350 as the model."""
+    stiffer = write_campaign(
+        tmp_path / "c",
+        _runs(_quarter_car_record),
+        height=LOW_BUMP_HEIGHT,
+        extra=f'\n[model]\nbond_graph = "builtin:{name}"\n',
+    )
+    manifest = stiffer / "campaign.toml"
+    text = manifest.read_text(encoding="utf-8")
+    assert "suspension_stiffness = 14900.0" in text
+    manifest.write_text(
+        text.replace("suspension_stiffness = 14900.0", "suspension_stiffness = 22350.0")
+    )
+    graph = load_manifest(stiffer).model.graph
+    assert graph is not None and graph.parameters["K6"] == 22350.0
+    assert graph.parameters["M3"] == load_manifest(stiffer).quarter_car.sprung_mass
+    manifest.write_text(manifest.read_text() + "\n[model.parameters]\nK6 = 20000.0\n")
+    assert load_manifest(stiffer).model.graph.parameters["K6"] == 20000.0
+
+
 def test_a_seat_model_is_validated_on_the_seat_channel(tmp_path):
     root = tmp_path / "seat"
     (root / "models").mkdir(parents=True)

@@ -328,7 +328,7 @@ def load_manifest(campaign_dir: str | os.PathLike[str]) -> Manifest:
     if wheelbase is None and full_car is not None:
         wheelbase = full_car.params.wheelbase
     processing = parse_processing(path, doc.get("processing", {}))
-    model = parse_model(path, doc.get("model", {}), root)
+    model = parse_model(path, doc.get("model", {}), root, vehicle=quarter_car)
     if processing["window_end"] == "rear_axle" and wheelbase is None:
         raise fail(
             path,

@@ -18,7 +18,8 @@ from validate.errors import ValidateError
 from validate.events import DETECTION_LIMITS, detect_events
 from validate.limits import MAX_WINDOW_S, SPEED_KMH, TIME_PARAMETER_S, VEHICLE_LENGTH_M
 from validate.metric_table import ACCEPTANCE_KEYS, criterion
-from validate.model import ROADS, FullCarParams, Parameter, Road
+from validate.model import ROADS, FullCarParams, Parameter, QuarterCarParams, Road
+from validate.model.quarter_car import graph_parameters
 from validate.model.simulation import Track
 from validate.sensor import SensorSpec
 
@@ -371,11 +372,24 @@ class ModelSpec:
     output: str = DEFAULT_OUTPUT
 
 
-def parse_model(path: Path, value: Any, root: Path | None = None) -> ModelSpec:
+QUARTER_CAR_GRAPHS = (f"{BUILTIN_PREFIX}quarter-car", f"{BUILTIN_PREFIX}quarter-car-unilateral")
+"""The built-in graphs of the quarter car, whose parameters ``[vehicle]`` gives when it is there
+(as it does the default model's)."""
+
+
+def parse_model(
+    path: Path,
+    value: Any,
+    root: Path | None = None,
+    vehicle: QuarterCarParams | None = None,
+) -> ModelSpec:
     """``[model]``: ``tire`` (one of :data:`TIRES`, default ``linear``), or ``bond_graph`` (a
     file inside the campaign folder, or ``builtin:NAME`` of
     :data:`validate.bondgraph.BUILTIN_MODELS`) with ``output`` (default
     :data:`DEFAULT_OUTPUT`) and ``[model.parameters]`` overrides of the graph's parameters.
+    A graph of :data:`QUARTER_CAR_GRAPHS` takes ``vehicle``'s values (the ``[vehicle]``
+    quarter car) under those overrides, as the default model does (was: its own Table 5.1
+    values, whatever ``[vehicle]`` said, while the report listed ``[vehicle]``'s).
 
     Raises
     ------
@@ -410,8 +424,11 @@ def parse_model(path: Path, value: Any, root: Path | None = None) -> ModelSpec:
         target: str | Path = source
     else:
         target = inside(path, root or path.parent, where, source)
+    given = dict(overrides)
+    if source in QUARTER_CAR_GRAPHS and vehicle is not None:
+        given = {**graph_parameters(vehicle), **overrides}
     try:
-        graph = load_bond_graph(target, parameters=overrides or None)
+        graph = load_bond_graph(target, parameters=given or None)
     except ValidateError as exc:
         raise fail(path, f"{where} bond_graph {source!r}", str(exc)) from None
     unknown = sorted(set(overrides) - set(graph.parameters))
