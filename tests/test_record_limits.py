@@ -110,7 +110,29 @@ def test_the_limits_of_a_stored_signal():
     assert record_limits(located, seed, 0.5, 1.5) == ()
     assert len(record_limits(located, seed, 0.5, 1.92)) == 1
     (limit,) = record_limits(Signal(data=data, fs=200.0, unit="m/s"), seed, 0.5, 1.5)
-    assert "not an acceleration" in limit
-    # a bond graph may compare a displacement with a displacement channel
+    assert "'m/s' (velocity), not an acceleration as the model's output" in limit
+    # a bond graph may compare a displacement with a displacement channel, and not with an
+    # acceleration (was: its displacement in m compared with an m/s^2 channel, and passed)
     shifted = Signal(data=data, fs=200.0, unit="m")
-    assert record_limits(shifted, seed, 0.5, 1.5, acceleration=False) == ()
+    travel = ("suspension_deflection", "displacement")
+    assert record_limits(shifted, seed, 0.5, 1.5, compared=travel) == ()
+    (limit,) = record_limits(ok, seed, 0.5, 1.5, compared=travel)
+    assert "'m/s^2' (acceleration), not a displacement as the model's output" in limit
+    assert record_limits(ok, seed, 0.5, 1.5, compared=("sensor_acceleration", None)) == ()
+
+
+def test_a_graph_output_of_another_quantity_than_the_channel_is_outside_validity(tmp_path, record):
+    """The trust tester's case: a bond graph's suspension travel (m) compared with the
+    acceleration channel. Was: a pass of its criterion, the simulated peak 99 % low."""
+    write_campaign(
+        tmp_path / "c",
+        [{"id": "v30", "nominal": 30, "data": record}],
+        height=LOW_BUMP_HEIGHT,
+        extra='\n[model]\nbond_graph = "builtin:quarter-car"\noutput = "suspension_deflection"\n'
+        "\n[acceptance]\ncorrelation_min = 0.5\n",
+    )
+    ingest(tmp_path / "c")
+    (run,) = compare(tmp_path / "c").runs
+    assert run.verdict == "outside_validity"
+    (limit,) = run.compared.record_limits
+    assert "not a displacement as the model's output 'suspension_deflection' is" in limit

@@ -31,6 +31,15 @@ from validate.system.linear import StateSpace
 
 __all__ = ["BondGraph", "compile_graph"]
 
+_CHANNEL_QUANTITY = {
+    "acceleration": "acceleration",
+    "flow": "velocity",
+    "displacement": "displacement",
+    "effort": "force",
+}
+"""The quantity of a measured channel (:mod:`validate.units`) that a graph quantity's kind is,
+in a graph of translation (a vehicle's vertical motion)."""
+
 _ATOL_VELOCITY = 1e-11
 """Absolute tolerance of a momentum state, per unit inertia (m/s)."""
 _ATOL_DISPLACEMENT = 1e-12
@@ -123,6 +132,18 @@ class BondGraph:
     def outputs(self) -> tuple[str, ...]:
         """Declared output names."""
         return tuple(o.name for o in self.spec.outputs)
+
+    def output_quantity(self, name: str) -> str | None:
+        """The physical quantity of output ``name`` as :mod:`validate.units` names a channel's
+        (``acceleration``, ``velocity``, ``displacement``, ``force``), when the output is one
+        kind of graph quantity with coefficients ±1 (``acceleration:I3``,
+        ``displacement:C6``, ``flow:s1 - flow:s2``); None for another combination, whose
+        coefficients may carry units."""
+        (form,) = (o.form for o in self.spec.outputs if o.name == name)
+        kinds = {q.kind for q, _ in form.terms}
+        if len(kinds) != 1 or any(abs(c) != 1.0 for _, c in form.terms):
+            return None
+        return _CHANNEL_QUANTITY.get(kinds.pop())
 
     @property
     def is_linear(self) -> bool:

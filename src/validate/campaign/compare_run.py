@@ -33,6 +33,7 @@ from validate.campaign.results import (
     RunComparison,
     SpeedEstimate,
 )
+from validate.campaign.sections import DEFAULT_OUTPUT
 from validate.campaign.simulated import condition, simulated_signal, simulation_duration
 from validate.campaign.speed import full_car_speed, rear_axle_delay
 from validate.comfort import WEIGHTING_AXES
@@ -464,6 +465,15 @@ def model_extras(
     )
 
 
+def _compared_quantity(manifest: Manifest) -> tuple[str, str | None]:
+    """The compared model output's name and quantity (the quarter car's sprung acceleration, or
+    a graph's output: :meth:`~validate.bondgraph.BondGraph.output_quantity`)."""
+    graph = manifest.model.graph
+    if graph is None:
+        return DEFAULT_OUTPUT, "acceleration"
+    return manifest.model.output, graph.output_quantity(manifest.model.output)
+
+
 def compare_run(
     manifest: Manifest,
     run: RunSpec,
@@ -528,7 +538,7 @@ def compare_run(
         rate_model,
         start,
         start + (m.npts - 1) / m.fs,
-        acceleration=manifest.model.graph is None,  # the quarter car's sprung acceleration
+        compared=_compared_quantity(manifest),
     )
     return result(
         compared=ComparedRun(windows=windows, metrics=metrics, extras=extras, record_limits=limits),

@@ -17,6 +17,7 @@ import numpy as np
 from validate.model import QuarterCarParams, StateSpace, state_space
 from validate.signal import Signal
 from validate.speed_track import SpeedTrack
+from validate.units import to_si
 
 __all__ = [
     "channel_speed_kmh",
@@ -138,7 +139,7 @@ def record_limits(
     start: float,
     end: float,
     *,
-    acceleration: bool = True,
+    compared: tuple[str, str | None] = ("sprung_acceleration", "acceleration"),
 ) -> tuple[str, ...]:
     """Why the record cannot give the compared quantity over the compared window ``[start,
     end]`` (s, the record's time), in words; empty when it can. A run with any is
@@ -150,9 +151,11 @@ def record_limits(
     - a flat top at the record's largest magnitude (``saturation``, of the channel or of the
       axes it was projected from) inside the window, or at a place the metadata does not give
       (a record stored before flat tops were located): its peak is cut;
-    - its unit is not m/s² where the compared output is an acceleration (``acceleration``:
-      the quarter car's; a bond graph may compare another quantity, whose unit the record
-      warnings name).
+    - its quantity (from its unit) is not that of the compared model output (``compared``:
+      the output's name and quantity, the quarter car's sprung acceleration by default; a
+      bond graph's from :meth:`~validate.bondgraph.BondGraph.output_quantity`, not checked
+      where that is None). Was: checked for the quarter car only, so a graph's displacement
+      in m was compared with an acceleration channel, and passed.
     """
     limits = []
     short = nyquist_shortfall(raw, params)
@@ -180,8 +183,16 @@ def record_limits(
                 f"{name!r} saturates at {float(found['level']):.4g} m/s^2 {where}: the "
                 "measured peak is cut"
             )
-    if acceleration and raw.unit != "m/s^2":
-        limits.append(f"the channel is in {raw.unit!r}, not an acceleration in m/s^2")
+    output, quantity = compared
+    channel = to_si(raw.unit).quantity if raw.unit else "unknown"
+    if quantity is not None and channel != quantity:
+        limits.append(
+            f"the channel is in {raw.unit!r} ({channel}), not an {quantity} as the model's "
+            f"output {output!r} is"
+            if quantity == "acceleration"
+            else f"the channel is in {raw.unit!r} ({channel}), not a {quantity} as the model's "
+            f"output {output!r} is"
+        )
     return tuple(limits)
 
 
