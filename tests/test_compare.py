@@ -280,6 +280,22 @@ quantity = "peak |a|, unfiltered, strut top"
     assert like.like_for_like and not other.like_for_like
 
 
+def test_a_reference_in_another_unit_is_compared_in_m_s2():
+    """``0.1064 g`` is 1.0434 m/s²: its model error is the m/s² reference's, and it is
+    like-for-like. Was: the value taken as m/s² whatever its unit (model +879 %). A unit that
+    is no acceleration's gives no error and no point on the m/s² axis."""
+    from validate.campaign.results import Reference
+
+    common = dict(source="s", speed_kmh=20.0, kind="measured", model_value=1.05)
+    in_g = Reference(**common, value=0.1064, text="0.1064", unit="g")
+    in_si = Reference(**common, value=1.0434, text="1.0434")
+    assert in_g.value_si == pytest.approx(1.0434, rel=1e-4)
+    assert in_g.error_rel == pytest.approx(in_si.error_rel, abs=1e-4)
+    assert abs(in_g.error_rel) < 0.01
+    travel = Reference(**common, value=12.0, text="12", unit="mm")
+    assert travel.value_si is None and travel.error_rel is None
+
+
 def test_window_end_at_the_rear_axle(tmp_path):
     """Was: the quarter car's window held the rear-axle hit it cannot produce. With
     window_end = "rear_axle" the metrics window ends wheelbase/V after the bump (V measured),

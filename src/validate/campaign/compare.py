@@ -603,13 +603,9 @@ def _references(manifest: Manifest, runs: list[RunComparison]) -> tuple[Referenc
         except ValidateError:
             model_value = None
         written = {k: v for k, v in dataclasses.asdict(r).items() if k != "model"}
-        out.append(
-            Reference(
-                **written,
-                model_value=model_value,
-                like_for_like=r.quantity == COMPARED_QUANTITY and r.unit == "m/s^2",
-            )
-        )
+        reference = Reference(**written, model_value=model_value)
+        like = r.quantity == COMPARED_QUANTITY and reference.value_si is not None
+        out.append(dataclasses.replace(reference, like_for_like=like))
     return tuple(out)
 
 

@@ -39,6 +39,7 @@ from validate.metrics import (
 from validate.model import LiftOff
 from validate.propagation import OutputUncertainty
 from validate.signal import Signal
+from validate.units import to_si
 
 if TYPE_CHECKING:  # input_uncertainty builds on this module
     from validate.campaign.input_uncertainty import InputUncertainty
@@ -165,14 +166,23 @@ class Reference:
     reference with ``model = "full"``), m/s²; None when it cannot be computed."""
     like_for_like: bool = False
     """The reference is defined like the compared quantity (``quantity =
-    "conditioned_peak"`` in m/s²): only then is :attr:`error_rel` a validation error."""
+    "conditioned_peak"`` of an acceleration): only then is :attr:`error_rel` a validation
+    error."""
+
+    @property
+    def value_si(self) -> float | None:
+        """The value in m/s², as the model's (``0.1064 g`` is 1.0434 m/s²); None for a unit
+        that is not an acceleration's. Was: the value taken as m/s² whatever its unit."""
+        conversion = to_si(self.unit)
+        return self.value * conversion.scale if conversion.quantity == "acceleration" else None
 
     @property
     def error_rel(self) -> float | None:
-        """(model − reference) / reference."""
-        if self.model_value is None or self.value == 0:
+        """(model − reference) / reference, the reference in m/s² (:attr:`value_si`)."""
+        value = self.value_si
+        if self.model_value is None or value is None or value == 0:
             return None
-        return (self.model_value - self.value) / self.value
+        return (self.model_value - value) / value
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

@@ -165,13 +165,18 @@ def trend_figure(comparison: CampaignComparison, key: str, *, fast: bool = True)
             )
         keys = reference_keys(comparison.references)
         for (source, kind), k in keys.items():
-            refs = [r for r in comparison.references if (r.source, r.kind) == (source, kind)]
+            # in m/s², the axis' unit (a reference in another unit is in the table only)
+            points = [
+                (r.speed_kmh, value)
+                for r in comparison.references
+                if (r.source, r.kind) == (source, kind) and (value := r.value_si) is not None
+            ]
             marker = REFERENCE_MARKERS[(k - 1) % len(REFERENCE_MARKERS)]
             face = COLORS["reference"] if kind == "measured" else "white"
             kind_word = "measured" if kind == "measured" else "simulated"
             ax.plot(
-                [r.speed_kmh for r in refs],
-                [r.value for r in refs],
+                [speed for speed, _ in points],
+                [value for _, value in points],
                 marker,
                 color=COLORS["reference"],
                 mfc=face,
