@@ -136,3 +136,17 @@ def test_a_graph_output_of_another_quantity_than_the_channel_is_outside_validity
     assert run.verdict == "outside_validity"
     (limit,) = run.compared.record_limits
     assert "not a displacement as the model's output 'suspension_deflection' is" in limit
+
+
+def test_a_conversion_the_reader_doubts_is_a_warning_of_the_run():
+    """An NVGate Coef_A that contradicts the track's unit (the file's coefficient is used).
+    Was: the reader's note was kept in the metadata and said nowhere, the peak 9.8x off."""
+    from validate.campaign.record_checks import record_warnings
+
+    note = "Coef_A 1 differs from 1/9.80665 expected for unit 'g'; the file's own coefficient"
+    raw = Signal(data=np.zeros(8), fs=200.0, unit="m/s^2", meta={"conversion_warning": note})
+    assert f"unit conversion: {note}" in record_warnings(raw, None)
+    assert not any(
+        "unit conversion" in w
+        for w in record_warnings(Signal(data=np.zeros(8), fs=200.0, unit="m/s^2"), None)
+    )

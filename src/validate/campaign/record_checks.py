@@ -94,6 +94,8 @@ def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace | None) -
       the peaks cannot be compared (not checked when ``params`` is None: a nonlinear graph
       without a quarter car);
     - resampling of irregular time stamps (the original step statistics);
+    - a conversion the reader doubts (``conversion_warning``: an NVGate ``Coef_A`` that is
+      not the one its unit implies; was: kept in the metadata, said nowhere);
     - invalid values in the speed channel (skipped).
     """
     warnings = []
@@ -124,6 +126,9 @@ def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace | None) -
                 f"(steps {1e3 * s['min']:.3g} to {1e3 * s['max']:.4g} ms, median "
                 f"{1e3 * s['median']:.3g} ms, {s['repeated']} repeated)"
             )
+    conversion = raw.meta.get("conversion_warning")  # the reader's (an NVGate Coef_A off)
+    if conversion:
+        warnings.append(f"unit conversion: {conversion}")
     track = raw.meta.get("speed_channel")
     if track and int(track["invalid"]):
         warnings.append(
