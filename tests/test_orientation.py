@@ -99,7 +99,7 @@ def test_a_mount_that_moved_is_found_where_it_moved(turn, share, early, manoeuvr
 
 @settings(max_examples=30, deadline=None)
 @given(
-    st.floats(28.0, 90.0),  # found from about 2 SPREAD_LIMIT_DEG, when the turn halves the record
+    st.floats(20.0, 90.0),  # clearly above TURN_LIMIT_DEG, which manoeuvres blur
     st.floats(0.4, 0.6),
     st.sampled_from([0.0, 0.1, 0.2]),
     st.integers(0, 2**32 - 1),

@@ -133,8 +133,8 @@ def test_time_that_goes_back_anywhere_in_the_file_is_refused_naming_the_line(tmp
 
 def test_two_channels_of_one_name_are_refused_where_a_run_would_pick_one(tmp_path):
     """An analyzer set up with two tracks named alike. Was: ``validate.read`` gave the last
-    track for both (and for the first when asked for by name); ingest refused only a run that
-    named it. The track of another name is read as before."""
+    track for both (and for the first when asked for by name). Asked for by name, the name is
+    refused; read whole, each track is itself; the track of another name is read as before."""
     import validate
 
     rng = np.random.default_rng(4)
@@ -146,9 +146,14 @@ def test_two_channels_of_one_name_are_refused_where_a_run_would_pick_one(tmp_pat
         "time [s],acc [g],acc [g]\n" + "".join(f"{k / 100},{k % 3},{k % 5}\n" for k in range(50))
     )
     for path, name in ((nvgate, "Input 1"), (csv, "acc")):
-        for how in ({}, {"channel": name}):
-            with pytest.raises(FormatError, match=rf"{path.name}: channel name '{name}' appears 2"):
-                validate.read(path, **how)
+        with pytest.raises(FormatError, match=rf"{path.name}: channel name '{name}' appears 2"):
+            validate.read(path, channel=name)
+    first, second, other = validate.read(nvgate)
+    np.testing.assert_allclose(first.data, tracks[0] * G, rtol=1e-5, atol=1e-9)
+    np.testing.assert_allclose(second.data, tracks[1] * G, rtol=1e-5)
+    a, b = validate.read(csv)
+    assert a.data[:5].tolist() == pytest.approx([k % 3 * G for k in range(5)])
+    assert b.data[:5].tolist() == pytest.approx([k % 5 * G for k in range(5)])
     (other,) = validate.read(nvgate, channel="Input 2")
     np.testing.assert_allclose(other.data, tracks[2] * G, rtol=1e-5)
 

@@ -21,10 +21,12 @@ from validate.processing import check_array
 
 __all__ = [
     "BLOCK_S",
-    "HALF_SHARE",
+    "LEVEL_TOLERANCE",
+    "MIDDLE_SHARE",
     "MOUNT_TOLERANCE",
     "MOVED_BLOCKS",
-    "SPREAD_LIMIT_DEG",
+    "TURN_LIMIT_DEG",
+    "TURN_SIDE",
     "GravityEstimate",
     "gravity_direction",
     "project",
@@ -45,19 +47,27 @@ MOVED_BLOCKS = 3
 """Consecutive blocks off the mount's direction that make a moved mount: a bump, or a clipped
 peak, shifts the mean of a block or two; a sensor that turned stays turned."""
 
-SPREAD_LIMIT_DEG = 10.0
-"""The median angle of the blocks' directions from the estimate above which no one direction is
-the record's: the mount moved for about half of it (the estimate then lies between the two
-directions, every block's projection on it is alike, and :data:`MOUNT_TOLERANCE` cannot see
-it), or the car braked or turned in most of its blocks (where the estimate breaks down too).
-On a steady mount the median block points within a degree or two of it; a turn that halves the
-record is found from about 25° (each half ``turn / 2`` from the estimate), and a smaller one
-leaves the vertical at most ``1 - cos 12.5° = 2.4 %`` low."""
+TURN_LIMIT_DEG = 12.0
+"""The angle between the mean directions of the level blocks (:data:`LEVEL_TOLERANCE`) of the
+record's two parts above which the mount turned between them. For a turn near the middle of
+the record, where neither mount holds most blocks and :data:`MOUNT_TOLERANCE` cannot see it
+(the estimate lies between the two mounts and every block is alike along it); a smaller turn
+leaves the vertical at most ``1 - cos 6° = 0.5 %`` low, and gentle braking before the bump and
+accelerating after it (0.1 g, 5.7° each way, in level blocks) stays below it."""
 
-HALF_SHARE = 0.4
-"""Blocks off the median block's projection (:data:`MOUNT_TOLERANCE`) in more than this share of
-the record: the median block is no mount's either (the turn is near the middle), and where the
-record turned is found as for :data:`SPREAD_LIMIT_DEG`."""
+MIDDLE_SHARE = 0.35
+"""Runs of blocks off the median block's projection that span more than this share of the
+record describe no stretch at an end of it: the turn is near the middle, and is named where
+the level blocks turn (:data:`TURN_LIMIT_DEG`)."""
+
+LEVEL_TOLERANCE = 0.005
+"""A block whose mean specific force is within this share of the record's lowest (its 20th
+percentile) is level: the car neither braked nor turned there (``sqrt(g² + a²)`` is 0.5 % above
+``g`` at ``a = 0.1 g``), so its direction is the mount's, give or take the road's grade."""
+
+TURN_SIDE = 0.2
+"""Each part of :data:`TURN_LIMIT_DEG` holds at least this share of the level blocks (a stretch
+at an end of the record is named by its runs, :data:`MOUNT_TOLERANCE`)."""
 
 _ITERATIONS = 200
 
@@ -187,10 +197,10 @@ def gravity_direction(
     times the horizontal force. Blocks whose ``f̄_b · û`` differs from the median block's by
     more than :data:`MOUNT_TOLERANCE` are where the mount moved (``moved``; the median is
     the record's own mount while that holds most blocks, as for ``û`` itself). Where no
-    mount holds most blocks (turned half-way through the record: the blocks' directions
-    spread about ``û`` by more than :data:`SPREAD_LIMIT_DEG`, or more than
-    :data:`HALF_SHARE` of them are off), ``moved`` is the shorter side of the block where
-    the mean directions before and after it differ most.
+    mount holds most blocks (turned near the middle of the record), the level blocks (where
+    the car neither braked nor turned: :data:`LEVEL_TOLERANCE`) of the two parts before and
+    after some block point more than :data:`TURN_LIMIT_DEG` apart: ``moved`` is then the
+    shorter part, at the block where they differ most.
     """
     xyz = _axes(ax, ay, az)
     times = check_array(t, "time stamps", min_size=1)
@@ -227,16 +237,18 @@ def gravity_direction(
     starts, stops = runs(np.abs(along - reference) > MOUNT_TOLERANCE * reference, MOVED_BLOCKS)
     moved, moved_deg = None, 0.0
     off = float((stops - starts).sum()) / norms.size  # the share of blocks off the median's
-    halves = float(np.median(angles)) > SPREAD_LIMIT_DEG or off > HALF_SHARE
-    if halves and norms.size >= 2 * MOVED_BLOCKS:  # no mount holds most of the record
-        k, moved_deg = _turn(directions)
-        # the shorter side of the turn is the stretch named (a window avoids it)
-        a, b = (0, k) if k <= norms.size - k else (k, norms.size)
-        moved = (float(times[first[a]]), float(times[last[b - 1]]))
-    elif starts.size and off >= 0.05:
+    if starts.size and off >= 0.05:  # a stretch off the mount of the median block
         moved = (float(times[first[starts[0]]]), float(times[last[stops[-1] - 1]]))
         away = np.concatenate([angles[a:b] for a, b in zip(starts, stops, strict=True)])
         moved_deg = float(np.median(away))
+    k, turn = _turn(directions, norms)
+    # a turn near the middle is named where the level blocks turn (the median block, and the
+    # runs off it, may then belong to neither mount); a stretch at either end by its runs
+    extent = float(stops[-1] - starts[0]) / norms.size if starts.size else 0.0
+    if turn > TURN_LIMIT_DEG and (moved is None or extent > MIDDLE_SHARE):
+        # the shorter side of the turn is the stretch named (a window avoids it)
+        a, b = (0, k) if k <= norms.size - k else (k, norms.size)
+        moved, moved_deg = (float(times[first[a]]), float(times[last[b - 1]])), turn
     return GravityEstimate(
         direction=(float(u[0]), float(u[1]), float(u[2])),
         tilt_deg=(float(tilt[0]), float(tilt[1]), float(tilt[2])),
@@ -248,20 +260,33 @@ def gravity_direction(
     )
 
 
-def _turn(directions: np.ndarray) -> tuple[int, float]:
-    """Where the blocks' directions turn: the block ``k`` (with :data:`MOVED_BLOCKS` or more
-    on either side) that maximises the angle between the mean directions of the blocks before
-    and after it, and that angle (degrees)."""
-    before = np.cumsum(directions, axis=0)[:-1]
-    after = before[-1] + directions[-1] - before
-    k = np.arange(1, directions.shape[0])
+def _turn(directions: np.ndarray, norms: np.ndarray) -> tuple[int, float]:
+    """Where the mount turned, from the level blocks (:data:`LEVEL_TOLERANCE`): the block that
+    splits them into the two parts (each at least :data:`TURN_SIDE` of them) whose mean
+    directions differ most, and that angle (degrees; 0 with too few level blocks)."""
+    floor = float(np.quantile(norms, 0.2))
+    level = np.flatnonzero(np.abs(norms - floor) <= LEVEL_TOLERANCE * floor)
+    m = level.size
+    side = max(MOVED_BLOCKS, math.ceil(TURN_SIDE * m))
+    if m < 2 * side:
+        return 0, 0.0
+    d = directions[level]
+    before = np.cumsum(d, axis=0)[:-1]
+    after = before[-1] + d[-1] - before
+    k = np.arange(1, m)
     cosine = np.einsum("ij,ij->i", before, after) / (
         np.linalg.norm(before, axis=1) * np.linalg.norm(after, axis=1)
     )
-    sides = (k >= MOVED_BLOCKS) & (directions.shape[0] - k >= MOVED_BLOCKS)
-    cosine = np.where(sides, cosine, np.inf)
+    cosine = np.where((k >= side) & (m - k >= side), cosine, np.inf)
     best = int(np.argmin(cosine))
-    return int(k[best]), float(np.degrees(np.arccos(np.clip(cosine[best], -1.0, 1.0))))
+    angle = float(np.degrees(np.arccos(np.clip(cosine[best], -1.0, 1.0))))
+    # the blocks between the two level blocks either side of the split go with the part whose
+    # direction theirs is nearer (a bump or the road's shake moved their mean, not the mount)
+    u, v = before[best] / np.linalg.norm(before[best]), after[best] / np.linalg.norm(after[best])
+    j, end = int(level[k[best] - 1]) + 1, int(level[k[best]])
+    while j < end and directions[j] @ u >= directions[j] @ v:
+        j += 1
+    return j, angle
 
 
 def project(ax: Any, ay: Any, az: Any, estimate: GravityEstimate) -> np.ndarray:

@@ -36,7 +36,7 @@ from validate.errors import FormatError
 from validate.io import FORMATS, sniff, uff
 from validate.io import read as read_export
 from validate.io.csv_header import column_names
-from validate.io.csv_timed import TimedTable, read_table, uniform_rate
+from validate.io.csv_timed import TimedColumn, TimedTable, read_table, uniform_rate
 from validate.io.raw_bytes import release
 from validate.io.reader_keys import reader_keys
 from validate.irregular import find_gaps, oversampling, resample_irregular, step_statistics
@@ -259,15 +259,16 @@ def _wanted(
     Raises
     ------
     FormatError
-        When a channel to build, an axis or the speed channel shares its name with another
+        When the selected channel, an axis or the speed channel shares its name with another
         channel of the file: a run picks channels by name (was: the last of them, taken for
-        each, so a read of every channel gave the last one twice).
+        each; a read of every channel builds each one in its place).
     """
     channels = (*names, *([VERTICAL] if keys.axes else []))
     wanted = [n for n in channels if n != keys.speed_channel]
     if select is not None and select in wanted:
         wanted = [select]
-    used = [*wanted, *(keys.axes or ()), *([keys.speed_channel] if keys.speed_channel else [])]
+    picked = [select] if select is not None else []
+    used = [*picked, *(keys.axes or ()), *([keys.speed_channel] if keys.speed_channel else [])]
     for name in dict.fromkeys(used):
         if names.count(name) > 1:
             msg = (
@@ -372,13 +373,12 @@ def _from_table(
             unit, original, values = _declared_speed_unit(keys, unit, original, values)
         speed = derived.speed(path, c.name, unit, original, times, values)
 
-    def window(name: str, data: np.ndarray) -> Signal:
-        c = columns[name]
+    def window(c: TimedColumn, data: np.ndarray) -> Signal:
         return Signal(
             data=data,
             fs=fs,
             t0=t0,
-            name=name,
+            name=c.name,
             unit=c.unit,
             quantity=c.quantity,
             source=str(path),
@@ -387,14 +387,14 @@ def _from_table(
         )
 
     signals = []
-    for name in wanted:
-        if name != VERTICAL:
-            values = columns[name].data[rows]
-            signal = window(name, sampled(values))
-            extra = derived.extras(derived.saturation({name: values}, times), speed)
+    for c in table.columns:  # each in its place (two of one name are two channels)
+        if c.name in wanted:
+            values = c.data[rows]
+            signal = window(c, sampled(values))
+            extra = derived.extras(derived.saturation({c.name: values}, times), speed)
             signals.append(replace(signal, meta={**signal.meta, **extra}))
     if VERTICAL in wanted and keys.axes is not None:
-        axes = [window(a, columns[a].data[rows]) for a in keys.axes]  # the window samples
+        axes = [window(columns[a], columns[a].data[rows]) for a in keys.axes]  # the window
         signals.append(
             derived.vertical(path, axes, times, sampled, speed, origin=float(table.time[0]))
         )
@@ -460,10 +460,10 @@ def _from_uniform(
         unit, original, values = _declared_speed_unit(keys, s.unit, original, np.asarray(s.data))
         speed = derived.speed(path, s.name, unit, original, s.time, values)
     signals = []
-    for name in wanted:
-        if name != VERTICAL:
-            s = _cut(path, by_name[name], keys)
-            saturated = derived.saturation({name: np.asarray(s.data)}, s.time)
+    for read_signal in read_signals:  # each in its place (two of one name are two channels)
+        if read_signal.name in wanted:
+            s = _cut(path, read_signal, keys)
+            saturated = derived.saturation({s.name: np.asarray(s.data)}, s.time)
             extra = derived.extras(saturated, speed)
             signals.append(replace(s, meta={**s.meta, **extra}))
     if VERTICAL in wanted and keys.axes is not None:

@@ -10,7 +10,9 @@ usually the date); record 6 function type (1 = time response), response node and
 record 7 ordinate data type (2 real single, 4 real double, 5/6 complex), number of points,
 even spacing flag, abscissa minimum and increment; records 8-11 the abscissa, ordinate,
 ordinate-denominator and z-axis specific data type (12 acceleration, 17 time), unit
-exponents, axis label and units label; then the data.
+exponents, axis label and units label; then the data. A dataset 58 without a units label is
+in SI, or in the units of the dataset 164 before it (its length and force factors: SI = value /
+factor, ``mm (milli-newton)`` gives 1000 and 1000).
 """
 
 from __future__ import annotations
@@ -419,7 +421,10 @@ def _datasets(path: Path) -> Iterator[_Dataset]:
         )
         raise FormatError(msg)
     count = 0
+    units: _Units | None = None  # the last dataset 164 before a 58: its units
     for index, set_type in enumerate(types):
+        if set_type == 164:
+            units = _units(path, uff, index)
         if set_type != 58:
             continue
         _check_point_count(path, uff, index)
@@ -435,7 +440,7 @@ def _datasets(path: Path) -> Iterator[_Dataset]:
         if not isinstance(dset, dict) or "data" not in dset:
             msg = f"{path}: dataset {index + 1} (type 58): pyuff returned no data"
             raise FormatError(msg)
-        found = _dataset(path, uff, index, dset)
+        found = _dataset(path, uff, index, dset, units)
         if found is not None:
             count += 1
             yield found
@@ -448,7 +453,47 @@ def _datasets(path: Path) -> Iterator[_Dataset]:
         raise FormatError(msg)
 
 
-def _dataset(path: Path, uff: Any, index: int, dset: dict[str, Any]) -> _Dataset | None:
+@dataclass(frozen=True)
+class _Units:
+    """A dataset 164: the file's units, and the factors that convert them to SI (SI = value /
+    factor, by the standard's definition of the dataset)."""
+
+    description: str
+    length: float
+    force: float
+
+
+_UNIT_FACTOR = {  # quantity -> (length exponent, force exponent) of its unit
+    "acceleration": (1, 0),
+    "velocity": (1, 0),
+    "displacement": (1, 0),
+    "reaction force": (0, 1),
+    "excitation force": (0, 1),
+    "pressure": (-2, 1),
+}
+
+
+def _units(path: Path, uff: Any, index: int) -> _Units:
+    try:
+        doc = uff.read_sets(index)
+        units = _Units(
+            description=_label(doc.get("units_description")),
+            length=float(doc["length"]),
+            force=float(doc["force"]),
+        )
+    except Exception:
+        msg = f"{path}: dataset {index + 1} (type 164, units): pyuff cannot read its factors"
+        raise FormatError(msg) from None
+    for name, factor in (("length", units.length), ("force", units.force)):
+        if not (math.isfinite(factor) and factor > 0):
+            msg = f"{path}: dataset {index + 1} (type 164, units): {name} factor {factor!r}"
+            raise FormatError(msg + " is not a positive number")
+    return units
+
+
+def _dataset(
+    path: Path, uff: Any, index: int, dset: dict[str, Any], units: _Units | None = None
+) -> _Dataset | None:
     where = f"{path}: dataset {index + 1} (type 58)"
     ord_type = int(dset.get("ord_data_type", 0))
     if ord_type in (5, 6) or np.iscomplexobj(dset["data"]):
@@ -537,8 +582,18 @@ def _dataset(path: Path, uff: Any, index: int, dset: dict[str, Any]) -> _Dataset
     quantity = _SPECIFIC_DATA_TYPE.get(int(dset.get("ordinate_spec_data_type", 0)), "unknown")
     unit = units_label or _DEFAULT_UNIT.get(quantity, "")
     conversion = to_si(unit)
-    if conversion.scale != 1.0:
-        data = convert_to_si(data, conversion.scale, 0.0, where)
+    source = "units label" if units_label else "specific data type (SI assumed)"
+    scale = conversion.scale
+    declared = units is not None and (units.length, units.force) != (1.0, 1.0)
+    if not units_label and declared and quantity in _UNIT_FACTOR:
+        # no label: the data is in the units dataset 164 declares (was: taken as SI, a file
+        # in mm read 1000 times too large)
+        assert units is not None
+        length, force = _UNIT_FACTOR[quantity]
+        scale = scale / (units.length**length * units.force**force)
+        source = f"specific data type, in the units of dataset 164 ({units.description!r})"
+    if scale != 1.0:
+        data = convert_to_si(data, scale, 0.0, where)
     node = int(dset.get("rsp_node", 0))
     direction = int(dset.get("rsp_dir", 0))
     name = _label(dset.get("id1")) or f"node {node} dir {direction:+d}"
@@ -548,8 +603,8 @@ def _dataset(path: Path, uff: Any, index: int, dset: dict[str, Any]) -> _Dataset
         "binary": bool(dset.get("binary", 0)),
         "ord_data_type": ord_type,
         "original_unit": units_label or None,
-        "unit_source": "units label" if units_label else "specific data type (SI assumed)",
-        "conversion": {"scale": conversion.scale, "offset": 0.0},
+        "unit_source": source,
+        "conversion": {"scale": scale, "offset": 0.0},
         "ids": [_label(dset.get(f"id{i}")) for i in range(1, 6)],
         "date": _label(dset.get("id3")),
         "rsp_node": node,
