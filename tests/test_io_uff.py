@@ -191,3 +191,31 @@ def test_format_uff_forced_on_another_file_says_so(tmp_path):
     path.write_text("time [s],az [m/s^2]\n0.0,0.1\n0.001,0.2\n", encoding="utf-8")
     with pytest.raises(FormatError, match=r"log\.csv: not a UFF file: it does not begin with"):
         validate.read(path, format="uff")
+
+
+UNITS_164_MM = (
+    "    -1\n   164\n         5   mm (milli-newton)         1\n"
+    "   1.0000000000000000D+03   1.0000000000000000D+03   1.0000000000000000D+00\n"
+    "   2.7314999999999998D+02\n    -1\n"
+)
+"""A units dataset 164: millimetres and millinewtons (SI = value / 1000)."""
+
+
+@pytest.mark.parametrize(("label", "scale"), [("NONE", 1e-3), ("m/s2", 1.0)])
+def test_the_units_of_a_dataset_164_apply_where_no_label_says(tmp_path, label, scale):
+    """A dataset 58 without a units label after a 164 that declares mm is in mm/s². Was: read
+    as m/s² (SI assumed), the peak 1000 times too large. A label says its own unit."""
+    from validate.signal import Signal
+
+    data = np.sin(np.arange(512) / 9.0) * 1000.0
+    plain = tmp_path / "plain.uff"
+    uff.write(plain, [Signal(data=data, fs=1024.0, name="acc", quantity="acceleration")])
+    lines = plain.read_text().split("\n")
+    lines[10] = lines[10].replace("m/s2  ", f"{label:<6}")  # record 11's units label
+    path = tmp_path / "mm.uff"
+    path.write_text(UNITS_164_MM + "\n".join(lines))
+    (signal,) = validate.io.read(path)
+    assert signal.unit == "m/s^2"
+    np.testing.assert_allclose(signal.data, data * scale, rtol=1e-6)
+    if label == "NONE":
+        assert "dataset 164 ('mm (milli-newton)')" in signal.meta["unit_source"]
