@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from validate.campaign.results import RESULT_COLUMNS, RunComparison, result_row
@@ -22,6 +22,7 @@ from validate.metric_table import (
     METRICS,
     Criterion,
     MetricInput,
+    criterion,
     evaluate_metrics,
     failed_criteria,
 )
@@ -272,3 +273,18 @@ def test_phase_metrics_are_not_assessed_after_a_correlation_fit():
             assert aligned[m.column] == assessed[m.column]
     notes = {r["col"]: r["note"] for r in views.metric_rows(aligned)}
     assert all(notes[c].startswith("not assessed") for c in phase)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(0.01, 10.0), st.floats(1e-12, 1e-2), st.booleans())
+def test_a_failure_never_reads_as_the_limit(limit, excess, at_most):
+    """The number a failure prints is on the failing side of the limit. Was: three decimals
+    always, so |peak error| 0.10045 read "0.100 not <= 0.1"."""
+    import re
+
+    key = "peak_error_max" if at_most else "iso18571_min"
+    rule = criterion(key)[1]
+    value = limit * (1 + excess) if at_most else limit * (1 - excess)
+    assert not rule.passes(value, limit)
+    shown = float(re.search(r" (-?[\d.]+) not ", rule.failure(value, limit)).group(1))
+    assert (shown > limit) if at_most else (shown < limit)

@@ -236,9 +236,17 @@ class Criterion:
         return bool(compare(abs(value) if self.absolute else value, limit))
 
     def failure(self, value: float, limit: float) -> str:
-        """The failure in words, e.g. ``"|peak error| 0.210 not <= 0.2"``."""
+        """The failure in words, e.g. ``"|peak error| 0.210 not <= 0.2"``: three decimals, or
+        as many more as tell the value from the limit (``0.10045 not <= 0.1``; was: ``0.100
+        not <= 0.1``)."""
         shown = abs(value) if self.absolute else value
-        return f"{self.label} {shown:.3f} not {self.op} {limit:g}"
+        wrong_side = operator.gt if self.op == "<=" else operator.lt
+        text = f"{shown:.3f}"
+        for digits in range(4, 18):
+            if wrong_side(float(text), limit):
+                break
+            text = f"{shown:.{digits}f}"
+        return f"{self.label} {text} not {self.op} {float(limit)!r}"
 
 
 @dataclass(frozen=True, kw_only=True)
