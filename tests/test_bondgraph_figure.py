@@ -119,7 +119,7 @@ def test_leaves_sit_a_fixed_short_bond_from_their_junction(graphs, placements, k
             leaves += 1
         else:
             assert place.anchor[i] == -1
-    assert leaves == {"full-car": 34, "quarter-car": 8, "seat": 11}[key]
+    assert leaves == {"full-car": 34, "quarter-car": 8, "seat": 12}[key]
 
 
 def test_the_same_graph_gives_the_same_picture(graphs, placements):
@@ -135,14 +135,14 @@ def test_the_figure_draws_the_placement_one_point_to_one_point(graphs, placement
     graph, place = graphs["seat"], placements["seat"]
     svg = str(bond_graph_figure(graph, "bg"))
     assert '<title id="bg-title">The bond graph of the compared model</title>' in svg
-    assert '<desc id="bg-desc">19 elements and junctions joined by 18 bonds;' in svg
+    assert '<desc id="bg-desc">20 elements and junctions joined by 19 bonds;' in svg
     drawn = {
         text: float(x)
         for x, text in re.findall(r'<text [^>]*\bx="([-\d.]+)"[^>]*>([^<]+)</text>', svg)
         if ":" in text
     }
     elements = [i for i, j in enumerate(place.junction) if not j]
-    assert len(drawn) == len(elements) == 11
+    assert len(drawn) == len(elements) == 12
     shift = {round(drawn[place.labels[i]] - place.positions[i, 0], 0) for i in elements}
     assert len(shift) == 1
     assert svg.count("stroke: #0072b2") == len(place.bonds)

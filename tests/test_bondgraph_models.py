@@ -263,3 +263,31 @@ def test_a_graphs_set_parameters_passed_on_keep_its_expressions():
     pinned = g.with_parameters({"sensor_x": 0.5})  # an override of one is kept as given
     assert pinned.set_parameters["sensor_x"] == 0.5
     assert pinned.with_parameters({**pinned.set_parameters, "a": 1.3}).parameters["sensor_x"] == 0.5
+
+
+def _quarter_car_like_graphs():
+    from importlib.resources import files
+
+    from validate.bondgraph import load_bond_graph
+
+    models = files("validate") / "examples" / "models"
+    shipped = [
+        load_bond_graph(str(models / name))
+        for name in sorted(p.name for p in models.iterdir() if p.name.endswith(".toml"))
+    ]
+    builtin = [load_bond_graph(f"builtin:{n}") for n in ("quarter-car", "quarter-car-unilateral")]
+    return builtin + shipped
+
+
+@pytest.mark.parametrize("graph", _quarter_car_like_graphs(), ids=lambda g: g.name)
+def test_the_tire_carries_the_weight_of_every_mass_at_rest(graph):
+    """The tire C11 of a shipped quarter-car graph carries all the masses above the road at
+    rest, K11 q_C11 = g Σ M: the static load its lift-off check compares with. Was: the seat
+    example left out the wheel's weight SE8 (4592 N instead of 4969 N)."""
+    masses = sum(
+        graph.parameters[e["inertia"]]
+        for e in graph.spec.document["elements"].values()
+        if e.get("type") == "I"
+    )
+    load = graph.parameters["K11"] * graph.equilibrium().states["q_C11"]
+    assert load == pytest.approx(9.80665 * masses, rel=1e-9)

@@ -177,7 +177,9 @@ def test_model_check_lines_describe_the_graph():
     assert "SF10 (0 m behind the front axle)" in text
     assert "d(p_I14) = K16*q_C16 + R17*(p_I3/M3 - p_I14/M14) + SE13" in text
     # at rest the cushion carries the seat's weight, the tire the body's and the seat's
-    assert "effort of C16 = 882.598" in text and "effort of C11 = 4591.96" in text
+    assert (
+        "effort of C16 = 882.598" in text and "effort of C11 = 4968.74" in text
+    )  # (M3 + M9 + M14) g
 
 
 def test_model_commands(tmp_path, capsys):
