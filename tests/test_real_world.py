@@ -158,6 +158,22 @@ def test_two_channels_of_one_name_are_refused_where_a_run_would_pick_one(tmp_pat
     np.testing.assert_allclose(other.data, tracks[2] * G, rtol=1e-5)
 
 
+def test_a_resampling_grid_too_large_names_the_file_and_the_time_format(tmp_path):
+    """Nanosecond stamps read as milliseconds: 30 s of log span 347 days. Was: "resample to
+    100 Hz: the grid would hold ..." with neither the file nor the run named."""
+    path = tmp_path / "ns.csv"
+    t = np.arange(3000) * 0.01
+    path.write_text(
+        "time,az [m/s^2]\n" + "".join(f"{int(1.7e18 + x * 1e9)},{np.sin(x):.4f}\n" for x in t)
+    )
+    with pytest.raises(
+        FormatError,
+        match=r"ns\.csv: resample to 100 Hz over the 2\.99\d+e\+07 s the time stamps span "
+        r"\(time_format 'ms': right for them\?\): the grid would hold",
+    ):
+        read_recording(path, ReaderKeys(time_format="ms", resample=100.0))
+
+
 def _gap_csv(path: Path, gap_at: float = 12.0, gap: float = 5.0) -> np.ndarray:
     """A logger (ms time stamps, a `timestamp` column) that paused for ``gap`` s."""
     rng = np.random.default_rng(3)

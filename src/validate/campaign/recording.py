@@ -39,7 +39,14 @@ from validate.io.csv_header import column_names
 from validate.io.csv_timed import TimedColumn, TimedTable, read_table, uniform_rate
 from validate.io.raw_bytes import release
 from validate.io.reader_keys import reader_keys
-from validate.irregular import find_gaps, oversampling, resample_irregular, step_statistics
+from validate.irregular import (
+    find_gaps,
+    grid_size,
+    oversampling,
+    resample_irregular,
+    step_statistics,
+)
+from validate.limits import check_samples
 from validate.signal import Signal, Step
 from validate.speed_track import SpeedTrack
 from validate.units import to_si
@@ -351,10 +358,19 @@ def _from_table(
     else:
         fs, t0 = keys.resample, float(times[0])
         stats = step_statistics(times)
+        factor = oversampling(stats, fs)
+        span = float(times[-1] - times[0])
+        check_samples(  # here, naming the file (was: the resampler's words alone)
+            grid_size(times, fs) * factor,
+            f"resample to {fs:g} Hz over the {span:.6g} s the time stamps span (time_format "
+            f"{table.time_format.text!r}: right for them?): the grid",
+            str(path),
+            error=FormatError,
+        )
         params = {
             "fs": fs,
             "method": "linear interpolant, cell means, Kaiser FIR decimation",
-            "oversampling": oversampling(stats, fs),
+            "oversampling": factor,
             "original_steps": stats.to_dict(),
         }
         steps.append(Step(name="resample_irregular", params=params))
