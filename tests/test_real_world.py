@@ -483,3 +483,22 @@ def test_a_speed_unit_that_contradicts_the_file_is_refused(tmp_path):
     with pytest.raises(FormatError, match=r"drive\.txt: speed_unit is 'm/s' but the file gives"):
         read_recording(path, ReaderKeys(speed_channel="v", speed_unit="m/s"))
     assert read_recording(path, ReaderKeys(speed_channel="v", speed_unit="km/h")).speed
+
+
+def test_events_print_the_channels_unit_and_mi_h_is_a_speed(tmp_path, capsys):
+    """``validate events`` labels its threshold and peaks with the channel's unit (was: m/s^2
+    whatever it was); ``mi/h`` is mph (was: "not a speed")."""
+    from validate.units import to_si
+
+    assert to_si("mi/h").scale == to_si("mph").scale == 0.44704
+    t = np.arange(0, 20, 0.005)
+    v = np.where(abs(t - 8) < 0.2, 30 * np.sin(2 * np.pi * 8 * t), 0.0)
+    v += 0.01 * np.random.default_rng(0).standard_normal(t.size)
+    path = tmp_path / "v.csv"
+    path.write_text(
+        "time [s],vel [m/s]\n" + "".join(f"{x:.4f},{y:.5f}\n" for x, y in zip(t, v, strict=True))
+    )
+    assert main(["events", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "event(s) above" in out and " m/s (noise floor" in out and "peak [m/s]" in out
+    assert "m/s^2" not in out

@@ -302,12 +302,13 @@ def _cmd_events(args: argparse.Namespace) -> int:
 
     recording = _read_with_keys(args)
     found = drive_events(recording, args.channel)
+    unit = recording.signal(found.channel).unit or "-"  # the channel's (was: m/s^2 always)
     if args.json:
         _print_json({"file": str(args.file), "format": recording.format, **found.to_dict()})
         return EXIT_OK
     print(
         f"{args.file}: channel {found.channel!r}, {found.fs:g} Hz, {found.duration:.1f} s: "
-        f"{len(found.events)} event(s) above {found.threshold:.3g} m/s^2 (noise floor "
+        f"{len(found.events)} event(s) above {found.threshold:.3g} {unit} (noise floor "
         f"{found.noise_floor:.3g}); times in s from the first sample, as [[runs]] start/end"
     )
     rows = [
@@ -324,7 +325,7 @@ def _cmd_events(args: argparse.Namespace) -> int:
     ]
     _table(
         rows,
-        ["event", "onset", "end", "peak at", "peak [m/s^2]", "dominant [Hz]", "speed [km/h]"],
+        ["event", "onset", "end", "peak at", f"peak [{unit}]", "dominant [Hz]", "speed [km/h]"],
         sys.stdout,
     )
     return EXIT_OK

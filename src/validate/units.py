@@ -28,6 +28,7 @@ _UNITS: dict[str, tuple[str, float, str]] = {
     "km/h": ("m/s", 1.0 / 3.6, "velocity"),
     "kph": ("m/s", 1.0 / 3.6, "velocity"),
     "mph": ("m/s", 0.44704, "velocity"),  # the international mile, 1609.344 m, an hour
+    "mi/h": ("m/s", 0.44704, "velocity"),
     "m": ("m", 1.0, "displacement"),
     "mm": ("m", 1e-3, "displacement"),
     "um": ("m", 1e-6, "displacement"),
