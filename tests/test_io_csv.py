@@ -101,10 +101,32 @@ def test_excels_separator_line_names_the_separator(tmp_path, rows, sep, comma, b
 
 
 def test_a_separator_line_naming_another_separator_is_refused(tmp_path, rows):
+    """Named as such without format = "csv" too (was: "not a known export format")."""
     path = _csv(tmp_path / "r.csv", "time [s]|acc [g]", rows[:, :2])
     path.write_text("sep=|\n" + path.read_text(encoding="utf-8"), encoding="utf-8")
     with pytest.raises(FormatError, match=r"r\.csv: line 1: 'sep=\|' names a separator other"):
-        csv_table.read(path)
+        validate.read(path)
+
+
+def test_a_padded_separator_line_and_one_without_data(tmp_path, rows):
+    """A spreadsheet pads the separator line with separators (``sep=;;``); a separator line
+    and a header without data rows is a CSV file without data. Was: both "not a known export
+    format"."""
+    path = _csv(tmp_path / "r.csv", "time [s];acc [g]", rows[:, :2], sep=";", decimal_comma=True)
+    path.write_text("sep=;;\n" + path.read_text(encoding="utf-8"), encoding="utf-8")
+    (signal,) = validate.read(path)
+    np.testing.assert_allclose(signal.data, rows[:, 1] * G, atol=1e-8)
+    path.write_text("sep=;\ntime [s];acc [g]\n", encoding="utf-8")
+    with pytest.raises(FormatError, match=r"r\.csv: needs at least two data rows, found 0"):
+        validate.read(path)
+
+
+def test_line_ends_of_cr_alone_are_named(tmp_path):
+    """An old Mac export ("CSV (Macintosh)"). Was: "line 2: expected 402 values, found 2"."""
+    path = tmp_path / "mac.csv"
+    path.write_bytes(b"time [s];acc [g]\r0;1\r0,01;1\r0,02;1\r")
+    with pytest.raises(FormatError, match=r"mac\.csv: line 1: the lines end in CR alone"):
+        validate.read(path)
 
 
 @pytest.mark.parametrize("name", ["Time_ms", "time_ms", "timestamp_ms", "time.msec"])

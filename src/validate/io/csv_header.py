@@ -46,7 +46,8 @@ def is_time_name(name: str) -> bool:
     return low in _TIME_NAMES or "time" in low or "stamp" in low
 
 
-_SEPARATOR_LINE = re.compile(r'"?sep=(?P<sep>.?)"?\s*', re.IGNORECASE)
+_SEPARATOR_LINE = re.compile(r'"?sep=(?P<sep>.?)"?(?P=sep)*\s*', re.IGNORECASE)
+"""``sep=;``, quoted, in capitals, or padded with the separator by a spreadsheet (``sep=;;``)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -164,6 +165,12 @@ def header(path: Path) -> CsvHeader:
         raise FormatError(msg)
     with open_binary(path) as fh:
         line = _decoded(path, fh.readline(), 1)
+        if "\r" in line:  # readline splits at LF only
+            msg = (
+                f"{path}: line 1: the lines end in CR alone (an old Mac export): save the file "
+                "with LF or CRLF line ends"
+            )
+            raise FormatError(msg)
         given = separator_line(line)
         if given == "":
             msg = f"{path}: line 1: {line[:40]!r} names a separator other than ',', ';' or tab"

@@ -59,11 +59,11 @@ def sniff(head: bytes) -> bool:
             return False
     lines = text.splitlines()
     given = separator_line(lines[0]) if lines else None
-    if given is not None:  # Excel's separator line (sep=;) before the header
-        lines = lines[1:]
+    if given is not None:  # Excel's separator line (sep=;): a CSV file, whatever follows it,
+        return True  # which the reader then checks (and names what is wrong)
     if len(lines) < 2:
         return False
-    sep = given or separator(lines[0])
+    sep = separator(lines[0])
     if sep is None:
         return False
     for cell in lines[0].split(sep):
