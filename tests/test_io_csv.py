@@ -121,6 +121,17 @@ def test_a_padded_separator_line_and_one_without_data(tmp_path, rows):
         validate.read(path)
 
 
+def test_a_decimal_comma_after_the_first_lines_is_found(tmp_path):
+    """A record that starts at rest, written ``0`` for 300 lines, then ``0,013``. Was: the
+    decimal comma looked for in the first 200 lines only, so "'0,013' is not a number"."""
+    path = tmp_path / "late.csv"
+    lines = [f"{10 * k};0" for k in range(300)] + [f"{10 * k};0,013" for k in range(300, 310)]
+    path.write_text("time [ms];acc [g]\n" + "\n".join(lines) + "\n")
+    (signal,) = validate.read(path)
+    assert signal.meta["decimal_comma"] is True
+    np.testing.assert_allclose(signal.data[300:], 0.013 * G)
+
+
 def test_line_ends_of_cr_alone_are_named(tmp_path):
     """An old Mac export ("CSV (Macintosh)"). Was: "line 2: expected 402 values, found 2"."""
     path = tmp_path / "mac.csv"

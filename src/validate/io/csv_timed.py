@@ -18,7 +18,7 @@ import numpy as np
 from validate.errors import FormatError
 from validate.io._common import convert_to_si, load_table, round_sample_rate
 from validate.io.csv_header import column_index, header, time_index, unit_in_time_name
-from validate.io.raw_bytes import open_text
+from validate.io.raw_bytes import open_binary, open_text
 from validate.io.timed import TimedColumn, TimedTable
 from validate.io.timestamps import (
     TimeFormat,
@@ -267,19 +267,33 @@ def _column(
 def _first_data_has_comma(
     path: Path, sep: str, text_column: int, *, skip: int, lines: int = 200
 ) -> bool:
-    """True when a comma appears in the numbers of the first data lines, after the ``skip``
-    lines of the header (the separator is not a comma; a clock-time column, ``text_column``,
-    is not looked at)."""
+    """True when a comma appears in the numbers of the data lines, after the ``skip`` lines of
+    the header (the separator is not a comma; a clock-time column, ``text_column``, is not
+    looked at): the first ``lines`` are read, and the rest only when it holds a comma at all
+    (was: the first 200 lines only, so a record that starts with ``0`` read ``0,013`` as not a
+    number)."""
+
+    def numeric_comma(line: str) -> bool:
+        return "," in line and any(
+            "," in c for j, c in enumerate(line.split(sep)) if j != text_column
+        )
+
     with open_text(path, encoding="latin-1") as fh:
         for _ in range(skip):
             fh.readline()
-        for _, line in zip(range(lines), fh, strict=False):
-            if "," not in line:
-                continue
-            cells = line.split(sep)
-            if any("," in c for j, c in enumerate(cells) if j != text_column):
+        for _ in range(lines):
+            line = fh.readline()
+            if not line:
+                return False
+            if numeric_comma(line):
                 return True
-    return False
+    with open_binary(path) as raw:  # a search in C for the common case: no comma at all
+        if not any(b"," in chunk for chunk in iter(lambda: raw.read(1 << 24), b"")):
+            return False
+    with open_text(path, encoding="latin-1") as fh:
+        for _ in range(skip):
+            fh.readline()
+        return any(numeric_comma(line) for line in fh)
 
 
 def uniform_rate(table: TimedTable, rows: slice = slice(None)) -> tuple[float, float]:
