@@ -186,3 +186,22 @@ def _replace_line(text: str, number: int, new: str) -> str:
     lines = text.split("\n")
     lines[number - 1] = new
     return "\n".join(lines)
+
+
+def test_a_decimal_comma_after_a_first_value_without_one(tmp_path):
+    """A track at rest first, written ``0``, then ``0,0101``. Was: the first data line alone
+    decided the decimal comma: "'0,0101' is not a number"."""
+    head = [
+        "Sampling_frequency\t1.00000e+02",
+        "Number_of_tracks\t1",
+        "Number_of_points\t4",
+        "Track\t1",
+        "Name\tInput 1",
+        "Unit\tm/s2",
+        "END_INFO",
+        "BEGIN_DATA",
+    ]
+    path = tmp_path / "rest.txt"
+    path.write_text("\n".join([*head, "0", "0,0101", "0,02", "-0,5"]) + "\n")
+    (signal,) = validate.read(path)
+    np.testing.assert_allclose(signal.data, [0.0, 0.0101, 0.02, -0.5])

@@ -94,6 +94,16 @@ class NVGateHeader:
     decimal_comma: bool
 
 
+def _comma_after(path: Path, skip: int) -> bool:
+    """A comma in the lines after the first ``skip``: the data's decimal comma, where the first
+    data line (``0``, a record at rest) shows none (was: that line alone decided, so ``0``
+    then ``0,0101`` read "'0,0101' is not a number"). The separators are blanks and tabs."""
+    with open_text(path, encoding="latin-1") as fh:
+        for _ in range(skip):
+            fh.readline()
+        return any("," in chunk for chunk in iter(lambda: fh.read(1 << 24), ""))
+
+
 def _value(key: str, raw: str, path: Path, number: int, decimal_comma: bool) -> str | float:
     if key not in _NUMERIC_KEYS:
         return raw
@@ -233,7 +243,9 @@ def parse_header(path: str | os.PathLike[str]) -> NVGateHeader:
             or first_seen[(0, "Number_of_points")]
         )
         _count(path, f"line {line}: track {track.number}", "Number_of_points", declared, 0)
-    decimal_comma = first_data is not None and "," in first_data
+    decimal_comma = first_data is not None and (
+        "," in first_data or _comma_after(path, data_line or 0)
+    )
     return NVGateHeader(
         fields=fields, tracks=tuple(tracks), data_line=data_line, decimal_comma=decimal_comma
     )
