@@ -264,36 +264,36 @@ def _column(
     )
 
 
-def _first_data_has_comma(
-    path: Path, sep: str, text_column: int, *, skip: int, lines: int = 200
-) -> bool:
-    """True when a comma appears in the numbers of the data lines, after the ``skip`` lines of
-    the header (the separator is not a comma; a clock-time column, ``text_column``, is not
-    looked at): the first ``lines`` are read, and the rest only when it holds a comma at all
-    (was: the first 200 lines only, so a record that starts with ``0`` read ``0,013`` as not a
-    number)."""
+def _first_data_has_comma(path: Path, sep: str, text_column: int, *, skip: int) -> bool:
+    """Whether the numbers of the data lines (after the ``skip`` lines of the header) write a
+    decimal comma: the first comma or point in a numeric cell decides (the separator is not a
+    comma; a clock-time column, ``text_column``, is not looked at). Was: a comma in the first
+    200 lines, so a record starting with 300 lines of ``0`` read ``0,013`` as not a number."""
 
-    def numeric_comma(line: str) -> bool:
-        return "," in line and any(
-            "," in c for j, c in enumerate(line.split(sep)) if j != text_column
-        )
+    def decided(line: str) -> bool | None:
+        for j, cell in enumerate(line.split(sep)):
+            if j != text_column and ("," in cell or "." in cell):
+                return "," in cell
+        return None
 
     with open_text(path, encoding="latin-1") as fh:
         for _ in range(skip):
             fh.readline()
-        for _ in range(lines):
-            line = fh.readline()
-            if not line:
-                return False
-            if numeric_comma(line):
-                return True
+        for _ in range(200):
+            found = decided(fh.readline())
+            if found is not None:
+                return found
     with open_binary(path) as raw:  # a search in C for the common case: no comma at all
         if not any(b"," in chunk for chunk in iter(lambda: raw.read(1 << 24), b"")):
             return False
     with open_text(path, encoding="latin-1") as fh:
         for _ in range(skip):
             fh.readline()
-        return any(numeric_comma(line) for line in fh)
+        for line in fh:
+            found = decided(line)
+            if found is not None:
+                return found
+    return False
 
 
 def uniform_rate(table: TimedTable, rows: slice = slice(None)) -> tuple[float, float]:

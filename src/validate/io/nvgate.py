@@ -94,14 +94,25 @@ class NVGateHeader:
     decimal_comma: bool
 
 
-def _comma_after(path: Path, skip: int) -> bool:
-    """A comma in the lines after the first ``skip``: the data's decimal comma, where the first
-    data line (``0``, a record at rest) shows none (was: that line alone decided, so ``0``
-    then ``0,0101`` read "'0,0101' is not a number"). The separators are blanks and tabs."""
+def _decimal_comma(path: Path, first: str, skip: int) -> bool:
+    """Whether the data write decimal commas: the first comma or point in them decides, from
+    the first data line ``first`` on (the lines after the first ``skip``). Was: the first data
+    line alone, so ``0`` (a record at rest) then ``0,0101`` read "'0,0101' is not a number"."""
+    for mark in _marks(first):
+        return mark == ","
     with open_text(path, encoding="latin-1") as fh:
         for _ in range(skip):
             fh.readline()
-        return any("," in chunk for chunk in iter(lambda: fh.read(1 << 24), ""))
+        for chunk in iter(lambda: fh.read(1 << 24), ""):
+            for mark in _marks(chunk):
+                return mark == ","
+    return False
+
+
+def _marks(text: str) -> list[str]:
+    """The first decimal mark (comma or point) of ``text``, as a list of none or one."""
+    found = [i for i in (text.find(","), text.find(".")) if i >= 0]
+    return [text[min(found)]] if found else []
 
 
 def _value(key: str, raw: str, path: Path, number: int, decimal_comma: bool) -> str | float:
@@ -243,9 +254,7 @@ def parse_header(path: str | os.PathLike[str]) -> NVGateHeader:
             or first_seen[(0, "Number_of_points")]
         )
         _count(path, f"line {line}: track {track.number}", "Number_of_points", declared, 0)
-    decimal_comma = first_data is not None and (
-        "," in first_data or _comma_after(path, data_line or 0)
-    )
+    decimal_comma = first_data is not None and _decimal_comma(path, first_data, data_line or 0)
     return NVGateHeader(
         fields=fields, tracks=tuple(tracks), data_line=data_line, decimal_comma=decimal_comma
     )
