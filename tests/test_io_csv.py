@@ -219,3 +219,14 @@ def test_sniffer_never_raises():
         assert csv_table.sniff(bytes(rng.integers(0, 256, size, dtype=np.uint8))) in (True, False)
     assert csv_table.sniff(b"time [s],acc [g]\n0,1\n")
     assert not csv_table.sniff(b"Sampling_frequency 10\nNumber_of_tracks 1\n")
+
+
+def test_a_unicode_minus_is_named_as_written(tmp_path):
+    """Was: the cell shown as its UTF-8 bytes read as latin-1, 'â\\x88\\x920,062667'."""
+    path = tmp_path / "minus.csv"
+    path.write_bytes("time [s];acc [g]\n0;0,01\n0,01;\u22120,062667\n0,02;0,01\n".encode())
+    with pytest.raises(
+        FormatError,
+        match="line 3, column 2 \\('acc'\\): '\u22120,062667' is not a number \\(a Unicode",
+    ):
+        validate.read(path)

@@ -83,10 +83,21 @@ def _diagnose(
             try:
                 value = parse_number(token, decimal_comma=decimal_comma)
             except ValueError:
-                return f"line {number}{cell(j)}: {token.strip()[:40]!r} is not a number"
+                shown = _as_written(token.strip())
+                why = " (a Unicode minus sign: write '-')" if "\u2212" in shown else ""
+                return f"line {number}{cell(j)}: {shown[:40]!r} is not a number{why}"
             if not math.isfinite(value) and not (j in missing_ok and math.isnan(value)):
                 return f"line {number}{cell(j)}: {token.strip()[:40]!r} is not a finite sample"
     return _NOTHING_FOUND
+
+
+def _as_written(token: str) -> str:
+    """A cell read as latin-1 as its UTF-8 text when it is that (``'â\x88\x920,06'`` is
+    ``'−0,06'``), else as read."""
+    try:
+        return token.encode("latin-1").decode("utf-8")
+    except (UnicodeEncodeError, UnicodeDecodeError):
+        return token
 
 
 MISSING = frozenset({"", "nan", "NaN", "NA", "N/A", "n/a", "null", "NULL", "None", "-nan"})
