@@ -109,3 +109,24 @@ def test_a_run_does_not_depend_on_how_densely_it_is_sampled():
         np.testing.assert_allclose(
             coarse[name].to_numpy(), fine[name].to_numpy()[::20], rtol=0, atol=1e-8 * scale
         )
+
+
+@pytest.mark.parametrize("fs", [100.0, 120.0, 240.0, 1000.0])
+def test_a_flight_shorter_than_the_first_output_step_lands(fs):
+    """The reviewer's case: after a 10.7 cm bump at 10 km/h the wheel flies 2 ms (0.2561 to
+    0.2582 s, Newton's equations with events), less than the time to the next output sample.
+    Was: at 100-240 Hz the landing was not found, and the car fell through the road at -g."""
+    run = simulate(
+        SEED, HalfSineBump(0.10725, 0.5), 10.0, fs=fs, duration=1.5, unilateral_tire=True
+    )
+    assert run.attrs["contact_changes"] == 2
+    assert abs(run["sprung_acceleration"].iloc[-1]) < 2.0  # on its springs, not falling
+    fine = simulate(
+        SEED, HalfSineBump(0.10725, 0.5), 10.0, fs=12000.0, duration=1.5, unilateral_tire=True
+    )
+    step = round(12000.0 / fs)
+    for name in run.columns:
+        scale = float(fine[name].abs().max())
+        np.testing.assert_allclose(
+            run[name].to_numpy(), fine[name].to_numpy()[::step][: len(run)], atol=1e-7 * scale
+        )

@@ -99,7 +99,7 @@ def test_a_mount_that_moved_is_found_where_it_moved(turn, share, early, manoeuvr
 
 @settings(max_examples=30, deadline=None)
 @given(
-    st.floats(20.0, 90.0),  # clearly above TURN_LIMIT_DEG, which manoeuvres blur
+    st.floats(25.0, 90.0),  # clearly above TURN_LIMIT_DEG, which manoeuvres blur
     st.floats(0.4, 0.6),
     st.sampled_from([0.0, 0.1, 0.2]),
     st.integers(0, 2**32 - 1),
@@ -128,3 +128,16 @@ def test_a_mount_that_turned_half_way_through_is_found(turn, at, manoeuvres, see
         assert last <= change + 1.0 or first >= change - 1.0
         assert estimate.moved_deg == pytest.approx(turn, abs=3.0)
         assert min(abs(first - change), abs(last - change)) <= 1.0
+
+
+def test_a_fixed_mount_on_a_pass_is_not_a_turn():
+    """The reviewer's case: two minutes of an 11 % climb and then its descent, the level blocks
+    2 atan(0.11) = 12.6° apart with the mount fixed. Was flagged at a 12° limit."""
+    fs = 100
+    t = np.arange(120 * fs) / fs
+    grade = np.arctan(np.where(t < 60, 0.11, -0.11))
+    force = np.stack([G * np.sin(grade), 0 * t, G * np.cos(grade)])
+    force = rotation(20.0, -35.0) @ force + 0.3 * np.random.default_rng(0).standard_normal(
+        force.shape
+    )
+    assert gravity_direction(t, *force).moved is None

@@ -47,13 +47,14 @@ MOVED_BLOCKS = 3
 """Consecutive blocks off the mount's direction that make a moved mount: a bump, or a clipped
 peak, shifts the mean of a block or two; a sensor that turned stays turned."""
 
-TURN_LIMIT_DEG = 12.0
+TURN_LIMIT_DEG = 15.0
 """The angle between the mean directions of the level blocks (:data:`LEVEL_TOLERANCE`) of the
 record's two parts above which the mount turned between them. For a turn near the middle of
 the record, where neither mount holds most blocks and :data:`MOUNT_TOLERANCE` cannot see it
 (the estimate lies between the two mounts and every block is alike along it); a smaller turn
-leaves the vertical at most ``1 - cos 6° = 0.5 %`` low, and gentle braking before the bump and
-accelerating after it (0.1 g, 5.7° each way, in level blocks) stays below it."""
+leaves the vertical at most ``1 - cos 7.5° = 0.9 %`` low, and a record that climbs a 13 %
+grade and descends it (7.4° each way: seen at 12°, an 11 % pass flagged) stays below it, as
+gentle braking before the bump and accelerating after it do (0.1 g: 5.7° each way)."""
 
 MIDDLE_SHARE = 0.35
 """Runs of blocks off the median block's projection that span more than this share of the

@@ -153,26 +153,37 @@ def flat_piece(
     cut = max(1, math.ceil(step * _STEPS_PER_RATE * flat.rate))
     h = step / cut
     k0 = int(np.searchsorted(t_out, t0))  # the first output sample at or after t0
-    first = float(t_out[k0]) if k0 < t_out.size else stop
-    first = min(first, stop)
+    first = min(float(t_out[k0]) if k0 < t_out.size else stop, stop)
     count = max(0, math.floor((stop - first) / h * (1.0 + 1e-12)))  # grid points after first
     if count + 1 > MAX_GRID_POINTS:
         return None
     z0 = np.append(x0, 1.0)
-    z_first = expm(flat.m * (first - t0)) @ z0
-    # the first interval (t0, first], then the grid first + j h, j = 1 .. count. A guard at
-    # zero to rounding at t0 is the one the mode was just entered through, which moves away
-    # from zero: only a guard clearly positive there can fall through zero in the first interval
-    previous = flat.g @ z0
-    previous = np.where(previous > _AT_ZERO * (np.abs(flat.g) @ np.abs(z0)), previous, -1.0)
+    # the lead-in: t0 to the first grid point, in steps of at most h (to `first`, or to the
+    # grid point after it when the stretch begins on one)
+    lead_end = first if first > t0 else min(first + h, stop)
+    parts = max(1, math.ceil((lead_end - t0) / h * (1.0 - 1e-12)))
+    d = (lead_end - t0) / parts
+    lead_step = expm(flat.m * d)
+    lead = np.empty((parts, z0.size))
+    lead[0] = lead_step @ z0
+    for i in range(1, parts):
+        lead[i] = lead_step @ lead[i - 1]
+    if first > t0:
+        lead[-1] = expm(flat.m * (first - t0)) @ z0  # exactly at the output sample
+    event = _lead_crossing(flat, z0, t0, d, lead)
+    z_first = lead[-1] if first > t0 else z0
     phi = expm(flat.m * h)
     powers = np.empty((_BLOCK, z0.size, z0.size))
     powers[0] = np.eye(z0.size)
     for j in range(1, _BLOCK):
         powers[j] = phi @ powers[j - 1]
     jump = phi @ powers[-1]  # e^{M · _BLOCK · h}
-    blocks: list[np.ndarray] = []
-    event: tuple[float, int, np.ndarray] | None = None  # (t, guard, z) of the first crossing
+    # a crossing in the lead-in leaves the grid point at t0 alone (when the stretch began on
+    # an output sample): the grid first + j h, j = 0 .. count, its first interval after the
+    # lead-in, is followed only without one
+    blocks: list[np.ndarray] = [z0[None, :]] if event is not None and first == t0 else []
+    skip = 0 if first > t0 else 1  # grid point 1 ends the lead-in when it began on `first`
+    previous = flat.g @ (z_first if first > t0 else lead[-1])
     start, z_block = 0, z_first
     while start <= count and event is None:
         size = min(_BLOCK, count + 1 - start)
@@ -180,14 +191,12 @@ def flat_piece(
         values = z @ flat.g.T  # (size, guards)
         both = np.vstack([previous[None, :], values])
         down = (both[:-1] >= 0.0) & (both[1:] <= 0.0) & ~((both[:-1] == 0.0) & (both[1:] == 0.0))
+        down[: max(0, skip + 1 - start)] = False  # up to the lead-in's end: checked there
         hit = np.flatnonzero(down.any(axis=1))
         if hit.size:
             j = int(hit[0])  # the crossing is in (grid point start + j - 1, start + j]
-            if start + j == 0:
-                t_a, z_a = t0, z0
-            else:
-                t_a = first + (start + j - 1) * h
-                z_a = z[j - 1] if j > 0 else blocks[-1][-1]
+            t_a = first + (start + j - 1) * h
+            z_a = z[j - 1] if j > 0 else blocks[-1][-1]
             t_b = first + (start + j) * h
             event = _first_root(flat, t_a, t_b, z_a, np.flatnonzero(down[j]))
             z = z[:j]
@@ -210,11 +219,48 @@ def flat_piece(
     return FlatPiece(t1=float(t1), x1=z1[:-1].copy(), guard=guard, samples=samples, states=states)
 
 
+def _lead_crossing(
+    flat: FlatMode, z0: np.ndarray, t0: float, d: float, lead: np.ndarray
+) -> tuple[float, int, np.ndarray] | None:
+    """The first guard crossing in the lead-in from ``t0``: the states ``lead`` at ``t0 + i d``
+    (i = 1 ..). A guard at zero at ``t0`` is the one the mode was entered through: it falls
+    back through zero in the first step when it moves into the mode (``ġ > 0``) and is at or
+    below zero at its end -- a flight shorter than the step, found on ``g(τ) / τ``, whose
+    value at 0 is ``ġ`` (was: that guard was not looked at until the first output sample, and
+    a wheel that landed before it flew on through the road). The other guards as on the grid.
+    """
+    g0 = flat.g @ z0
+    rate = flat.g @ (flat.m @ z0)
+    # at zero beside its terms, or beside what it changes by over a step (a guard on one
+    # state that the crossing just left at 1e-17)
+    entered = np.abs(g0) <= _AT_ZERO * (np.abs(flat.g) @ np.abs(z0) + np.abs(rate) * d)
+    values = lead @ flat.g.T
+    back = np.flatnonzero(entered & (rate > 0.0) & (values[0] <= 0.0))
+    found = [] if back.size == 0 else [_first_root(flat, t0, t0 + d, z0, back, ratio=True)]
+    previous = np.where(entered, -1.0, g0)
+    both = np.vstack([previous[None, :], values])
+    down = (both[:-1] >= 0.0) & (both[1:] <= 0.0) & ~((both[:-1] == 0.0) & (both[1:] == 0.0))
+    hit = np.flatnonzero(down.any(axis=1))
+    if hit.size:
+        i = int(hit[0])
+        z_a, t_a = (z0, t0) if i == 0 else (lead[i - 1], t0 + i * d)
+        found.append(_first_root(flat, t_a, t0 + (i + 1) * d, z_a, np.flatnonzero(down[i])))
+    return min(found, key=lambda e: e[0]) if found else None
+
+
 def _first_root(
-    flat: FlatMode, t_a: float, t_b: float, z_a: np.ndarray, guards: np.ndarray
+    flat: FlatMode,
+    t_a: float,
+    t_b: float,
+    z_a: np.ndarray,
+    guards: np.ndarray,
+    *,
+    ratio: bool = False,
 ) -> tuple[float, int, np.ndarray]:
     """The earliest of ``guards`` falling through zero in ``(t_a, t_b]`` from ``z_a``: its
-    time (Brent's method on the exact motion, to solve_ivp's tolerances), index and state."""
+    time (Brent's method on the exact motion, to solve_ivp's tolerances), index and state.
+    ``ratio``: the guards are at zero at ``t_a``; their next zero is that of ``g(τ) / τ``
+    (``ġ`` at 0)."""
     from scipy.linalg import expm
     from scipy.optimize import brentq
 
@@ -224,6 +270,10 @@ def _first_root(
         row = flat.g[int(i)]
 
         def value(tau: float, row: np.ndarray = row) -> float:
+            if ratio:
+                if tau == 0.0:
+                    return float(row @ (flat.m @ z_a))
+                return float(row @ (expm(flat.m * tau) @ z_a)) / tau
             return float(row @ (expm(flat.m * tau) @ z_a))
 
         width = t_b - t_a
