@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Hashable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -63,11 +63,29 @@ class FlatMode:
         (k, n + 1): each guard's coefficients on :math:`z = (x, 1)`.
     rate : float
         :math:`\\max |\\lambda(A)|`, 1/s.
+    steps : dict
+        The grid's matrices by step ``h``: :math:`e^{M j h}` for j < ``_BLOCK`` and
+        :math:`e^{M \\cdot \\_BLOCK \\cdot h}`, made at the mode's first stretch of a run and
+        kept for the next (a model that changes mode often enters the same ones again).
     """
 
     m: np.ndarray
     g: np.ndarray
     rate: float
+    steps: dict[float, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+
+    def grid(self, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """:math:`e^{M j h}` (j < ``_BLOCK``) and :math:`e^{M \\cdot \\_BLOCK \\cdot h}`."""
+        if h not in self.steps:
+            from scipy.linalg import expm
+
+            phi = expm(self.m * h)
+            powers = np.empty((_BLOCK, *phi.shape))
+            powers[0] = np.eye(phi.shape[0])
+            for j in range(1, _BLOCK):
+                powers[j] = phi @ powers[j - 1]
+            self.steps[h] = (powers, phi @ powers[-1])
+        return self.steps[h]
 
 
 @dataclass(frozen=True, eq=False)
@@ -172,12 +190,7 @@ def flat_piece(
         lead[-1] = expm(flat.m * (first - t0)) @ z0  # exactly at the output sample
     event = _lead_crossing(flat, z0, t0, d, lead)
     z_first = lead[-1] if first > t0 else z0
-    phi = expm(flat.m * h)
-    powers = np.empty((_BLOCK, z0.size, z0.size))
-    powers[0] = np.eye(z0.size)
-    for j in range(1, _BLOCK):
-        powers[j] = phi @ powers[j - 1]
-    jump = phi @ powers[-1]  # e^{M · _BLOCK · h}
+    powers, jump = flat.grid(h)
     # a crossing in the lead-in leaves the grid point at t0 alone (when the stretch began on
     # an output sample): the grid first + j h, j = 0 .. count, its first interval after the
     # lead-in, is followed only without one
