@@ -88,7 +88,16 @@ ROADS = {
 @pytest.mark.parametrize("case", ROADS)
 def test_the_run_equals_the_adaptive_integration_it_replaces(case, monkeypatch):
     road, speed = ROADS[case]
+    real, used = hybrid_run.flat_piece, []
+
+    def counted(*args, **kwargs):
+        piece = real(*args, **kwargs)
+        used.append(piece is not None)
+        return piece
+
+    monkeypatch.setattr(hybrid_run, "flat_piece", counted)
     exact = simulate(SEED, road, speed, fs=2000.0, duration=3.0, unilateral_tire=True)
+    assert any(used)  # the closed form ran (else this compares the integrator with itself)
     monkeypatch.setattr(hybrid_run, "flat_piece", lambda *args, **kwargs: None)
     integrated = simulate(SEED, road, speed, fs=2000.0, duration=3.0, unilateral_tire=True)
     assert exact.attrs["contact_changes"] == integrated.attrs["contact_changes"] >= 2

@@ -19,6 +19,7 @@ from validate.axle import AxleDelay
 from validate.campaign.compared_model import eigen_model, lift_off, model_name, model_tire
 from validate.campaign.manifest import Manifest, RunSpec
 from validate.campaign.record_checks import (
+    QUARTER_CAR_COMPARED,
     channel_speed_kmh,
     channel_speed_u_kmh,
     record_limits,
@@ -33,7 +34,6 @@ from validate.campaign.results import (
     RunComparison,
     SpeedEstimate,
 )
-from validate.campaign.sections import DEFAULT_OUTPUT
 from validate.campaign.simulated import condition, simulated_signal, simulation_duration
 from validate.campaign.speed import full_car_speed, rear_axle_delay
 from validate.comfort import WEIGHTING_AXES
@@ -470,7 +470,7 @@ def _compared_quantity(manifest: Manifest) -> tuple[str, str | None]:
     a graph's output: :meth:`~validate.bondgraph.BondGraph.output_quantity`)."""
     graph = manifest.model.graph
     if graph is None:
-        return DEFAULT_OUTPUT, "acceleration"
+        return QUARTER_CAR_COMPARED
     return manifest.model.output, graph.output_quantity(manifest.model.output)
 
 

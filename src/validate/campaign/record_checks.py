@@ -14,12 +14,14 @@ from typing import Any
 
 import numpy as np
 
+from validate.campaign.sections import DEFAULT_OUTPUT
 from validate.model import QuarterCarParams, StateSpace, state_space
 from validate.signal import Signal
 from validate.speed_track import SpeedTrack
 from validate.units import to_si
 
 __all__ = [
+    "QUARTER_CAR_COMPARED",
     "channel_speed_kmh",
     "content_rate",
     "highest_natural_frequency",
@@ -28,6 +30,10 @@ __all__ = [
     "record_warnings",
     "undeclared_flat_tops",
 ]
+
+
+QUARTER_CAR_COMPARED: tuple[str, str | None] = (DEFAULT_OUTPUT, "acceleration")
+"""The quarter car's compared output and its quantity (:func:`record_limits`' ``compared``)."""
 
 
 def highest_natural_frequency(model: QuarterCarParams | StateSpace) -> float:
@@ -144,7 +150,7 @@ def record_limits(
     start: float,
     end: float,
     *,
-    compared: tuple[str, str | None] = ("sprung_acceleration", "acceleration"),
+    compared: tuple[str, str | None] = QUARTER_CAR_COMPARED,
 ) -> tuple[str, ...]:
     """Why the record cannot give the compared quantity over the compared window ``[start,
     end]`` (s, the record's time), in words; empty when it can. A run with any is

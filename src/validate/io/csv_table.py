@@ -47,9 +47,9 @@ read_recording`'s, which calls :func:`read_table`."""
 
 
 def sniff(head: bytes) -> bool:
-    """Return True when the first line (the second after Excel's separator line ``sep=;``) is
-    a header of two or more cells, one of them a time (``time``, ``t``, ``timestamp``,
-    ``loggingTime``, ...; the first unless a run names another with ``time_column``)."""
+    """Return True when the first line is Excel's separator line (``sep=;``), or a header of
+    two or more cells, one of them a time (``time``, ``t``, ``timestamp``, ``loggingTime``,
+    ...; the first unless a run names another with ``time_column``)."""
     try:
         text = head.decode("utf-8-sig", errors="strict")
     except UnicodeDecodeError:

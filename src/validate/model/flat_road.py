@@ -202,8 +202,7 @@ def flat_piece(
         size = min(_BLOCK, count + 1 - start)
         z = np.einsum("kij,j->ki", powers[:size], z_block)  # grid points start .. start+size-1
         values = z @ flat.g.T  # (size, guards)
-        both = np.vstack([previous[None, :], values])
-        down = (both[:-1] >= 0.0) & (both[1:] <= 0.0) & ~((both[:-1] == 0.0) & (both[1:] == 0.0))
+        down = _falls(previous, values)
         down[: max(0, skip + 1 - start)] = False  # up to the lead-in's end: checked there
         hit = np.flatnonzero(down.any(axis=1))
         if hit.size:
@@ -250,15 +249,22 @@ def _lead_crossing(
     values = lead @ flat.g.T
     back = np.flatnonzero(entered & (rate > 0.0) & (values[0] <= 0.0))
     found = [] if back.size == 0 else [_first_root(flat, t0, t0 + d, z0, back, ratio=True)]
-    previous = np.where(entered, -1.0, g0)
-    both = np.vstack([previous[None, :], values])
-    down = (both[:-1] >= 0.0) & (both[1:] <= 0.0) & ~((both[:-1] == 0.0) & (both[1:] == 0.0))
+    down = _falls(np.where(entered, -1.0, g0), values)
     hit = np.flatnonzero(down.any(axis=1))
     if hit.size:
         i = int(hit[0])
         z_a, t_a = (z0, t0) if i == 0 else (lead[i - 1], t0 + i * d)
         found.append(_first_root(flat, t_a, t0 + (i + 1) * d, z_a, np.flatnonzero(down[i])))
     return min(found, key=lambda e: e[0]) if found else None
+
+
+def _falls(previous: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Which guards fall through zero between consecutive points: row ``j`` for the interval
+    from point ``j - 1`` (``previous`` for ``j = 0``) to point ``j`` of ``values`` (points by
+    guards), from ``>= 0`` to ``<= 0`` and not at zero at both ends (a terminal ``solve_ivp``
+    event of direction -1)."""
+    both = np.vstack([previous[None, :], values])
+    return (both[:-1] >= 0.0) & (both[1:] <= 0.0) & ~((both[:-1] == 0.0) & (both[1:] == 0.0))
 
 
 def _first_root(

@@ -197,6 +197,14 @@ def run_hybrid(
     evaluations = 0
     crossed = False  # the mode was just switched across a guard (trust it over a rounding sign)
     flats: dict[Hashable, FlatMode | None] = {}  # each mode's exact motion on a flat road
+
+    def keep(samples: np.ndarray, values: np.ndarray, mode: Hashable) -> None:
+        """The states at output ``samples`` (indices or a mask), computed in ``mode``."""
+        states[:, samples] = values
+        if mode not in modes:
+            modes.append(mode)
+        which[samples] = modes.index(mode)
+
     t0 = 0.0
     for stop in _stops(road, speed, active, t_end):
         u_at = on_feature(t0, stop)
@@ -213,10 +221,7 @@ def run_hybrid(
                 piece = None if found is None else flat_piece(found, x, t0, stop, t_out)
             if piece is not None:
                 if piece.samples.size:
-                    states[:, piece.samples] = piece.states
-                    if mode not in modes:
-                        modes.append(mode)
-                    which[piece.samples] = modes.index(mode)
+                    keep(piece.samples, piece.states, mode)
                 x, t1 = piece.x1, piece.t1
                 if piece.guard is not None:
                     mode = dyn.crossed(mode, piece.guard, x, u_at(t1 + 1e-9 * (stop - t1)))
@@ -260,10 +265,7 @@ def run_hybrid(
             t1 = float(sol.t[-1])
             sel = (t_out >= t0) & (t_out <= t1)
             if sel.any():  # a short piece may hold no output sample
-                states[:, sel] = sol.sol(t_out[sel])
-                if mode not in modes:
-                    modes.append(mode)
-                which[sel] = modes.index(mode)
+                keep(sel, sol.sol(t_out[sel]), mode)
             x = sol.y[:, -1]
             if sol.status == 1 and sol.t_events is not None:
                 for i, te in enumerate(sol.t_events):
