@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import atexit
 import contextlib
+import gc
 import json
 import math
 import os
@@ -529,7 +530,11 @@ def _compare_campaigns(
     from validate.campaign import ingest
     from validate.campaign.compare import prepare
     from validate.campaign.fleet import compare_fleet
+    from validate.workers import freeze_imported
 
+    if rendered and scheduler is None:  # drawn here too: imported before the freeze
+        import validate.report.render  # noqa: F401
+    freeze_imported()
     command = shlex.join(["validate", *argv])
     with contextlib.ExitStack() as stack:
         client = None
@@ -1149,8 +1154,6 @@ def run() -> NoReturn:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code (0 ok, 1 a run failed or was not compared,
     2 bad input, 130 interrupted, 141 standard output closed early)."""
-    from validate.workers import check_interrupt, interrupted
-
     argv = list(sys.argv[1:] if argv is None else argv)
     args = _parser().parse_args(argv)
     args.argv = argv
@@ -1160,6 +1163,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         # the workers' imports run beside this process's own (with the report's, for the
         # commands whose workers draw the runs' report sections)
         start_early(render=args.command in ("report", "demo"))
+    try:
+        return _command(args)
+    finally:
+        gc.unfreeze()  # what the command froze (freeze_imported): a process running several
+        # commands (a notebook, the tests) frees what each left in cycles
+
+
+def _command(args: argparse.Namespace) -> int:
+    """:func:`main` once the arguments are parsed."""
+    from validate.workers import check_interrupt, interrupted
+
     try:
         if args.debug:
             code = int(args.func(args))

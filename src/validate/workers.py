@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import gc
 import importlib
 import multiprocessing
 import multiprocessing.forkserver
@@ -38,6 +39,7 @@ __all__ = [
     "WORKER_MODULES",
     "ByName",
     "check_interrupt",
+    "freeze_imported",
     "interrupted",
     "notice_interrupts",
     "one_blas_thread",
@@ -127,6 +129,16 @@ def one_blas_thread() -> None:
     threads to pay)."""
     for name in THREAD_VARIABLES:
         os.environ.setdefault(name, "1")
+
+
+def freeze_imported() -> None:
+    """Leave every object alive now out of the garbage collector's scans (:func:`gc.freeze`)
+    until the command ends (:func:`validate.cli.main` calls :func:`gc.unfreeze`): called by a
+    command once the comparison and the report are imported, so that a full collection walks
+    what the runs and the report made, not the ~180 000 objects of numpy, scipy, pandas,
+    numba and matplotlib, as in the workers (:data:`FREEZE_MODULE`). Measured on a 40-run
+    ``report --jobs 1``: the command's collections 0.49-0.55 s without, 0.26-0.37 s with."""
+    gc.freeze()
 
 
 @contextlib.contextmanager
