@@ -4,7 +4,9 @@
 from __future__ import annotations
 
 import json
+import os
 import re
+import time
 from pathlib import Path
 
 import numpy as np
@@ -134,10 +136,11 @@ def test_report_jobs_runs_in_worker_processes(tmp_path, records, pool_sizes):
     assert _verdicts(out) == {"v30a": "no_criteria", "v30b": "no_criteria"}
 
 
-def test_report_jobs_draws_the_run_sections_in_the_workers(tmp_path, records, monkeypatch):
-    """The worker that compares a run draws its report section as well; the page is the one
-    that --jobs 1 draws in the main process, byte for byte (but for the dates and the
-    command)."""
+@pytest.mark.parametrize("jobs", ["2", "3"])
+def test_report_jobs_draws_every_run_section_as_jobs_1_does(tmp_path, records, monkeypatch, jobs):
+    """Each run's report section is drawn as its comparison completes (by this process with
+    one worker, by the process that compared it with more); the page is the one that --jobs
+    1 draws in the main process, byte for byte (but for the dates and the command)."""
     import validate.report
 
     real_render = validate.report.render
@@ -152,19 +155,51 @@ def test_report_jobs_draws_the_run_sections_in_the_workers(tmp_path, records, mo
     runs = [{"id": f"v30{k}", "nominal": 30, "data": good} for k in "abc"]
     root = write_campaign(tmp_path / "c", runs, height=LOW_BUMP_HEIGHT)
     pages = {}
-    for jobs in ("1", "2"):
-        out = tmp_path / f"out-{jobs}"
-        assert main(["report", "--quiet", "--jobs", jobs, "--out", str(out), str(root)]) == 0
+    for n in ("1", jobs):
+        out = tmp_path / f"out-{n}"
+        assert main(["report", "--quiet", "--jobs", n, "--out", str(out), str(root)]) == 0
         html = (out / "index.html").read_text(encoding="utf-8")
         html = re.sub(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\+00:00", "TIME", html)  # report, ingest
-        html = html.replace(f"--jobs {jobs} --out {out}", "ARGS")
-        pages[jobs] = [line for line in html.splitlines() if "@bottom-left" not in line]
+        html = html.replace(f"--jobs {n} --out {out}", "ARGS")
+        pages[n] = [line for line in html.splitlines() if "@bottom-left" not in line]
     serial, parallel = given
     assert serial is None or all(s is None for s in serial)  # drawn by render itself
     assert parallel is not None and len(parallel) == 3
-    drawn = [s for s in parallel if s is not None]  # by the worker; None: this process's runs
-    assert drawn and all(isinstance(s, str) and 'class="run' in s for s in drawn)
-    assert pages["2"] == pages["1"]
+    assert all(isinstance(s, str) and 'class="run' in s for s in parallel)
+    assert pages[jobs] == pages["1"]
+
+
+def _drawn_by(_task: int, _run: object) -> int:
+    return os.getpid()
+
+
+@pytest.mark.parametrize("jobs", [2, 3])
+def test_with_one_worker_this_process_draws_every_section(tmp_path, records, jobs):
+    """With --jobs 2 the worker never draws (nor imports the report: the command draws the
+    campaign's figures anyway); with two workers or more each process draws its own runs'."""
+    from validate.campaign import ingest
+    from validate.campaign.compare import iter_compare, prepare
+    from validate.campaign.executors import worker_pool
+
+    good, _ = records
+    runs = [{"id": f"v30{k}", "nominal": 30, "data": good} for k in "abcdef"]
+    root = write_campaign(tmp_path / "c", runs, height=LOW_BUMP_HEIGHT)
+    ingest(root)
+    batches = prepare(root).batches()
+    with worker_pool(jobs) as pool:
+        assert len(set(pool.map(_slow_pid, [0.2] * (jobs - 1)))) == jobs - 1  # started, ready
+        got = list(iter_compare(batches, jobs=jobs, then=[_drawn_by] * len(batches), pool=pool))
+    drawn = {extra for *_, extra in got}
+    assert len(got) == len(runs)
+    if jobs == 2:
+        assert drawn == {os.getpid()}
+    else:
+        assert os.getpid() in drawn and len(drawn) >= 2  # here and in a worker
+
+
+def _slow_pid(pause: float) -> int:
+    time.sleep(pause)
+    return os.getpid()
 
 
 @pytest.mark.slow
@@ -215,7 +250,7 @@ def test_report_jobs_draws_the_sections_of_a_fleet_with_a_calibration(
             pages[jobs, name] = [line for line in html.splitlines() if "@bottom-left" not in line]
     assert "calibrated.toml" in "\n".join(pages["1", "alpha"])  # compared with it as well
     assert "calibrated.toml" not in "\n".join(pages["1", "beta"])
-    drawn = dict(given[2:])  # --jobs 2: what the workers drew, by campaign
+    drawn = dict(given[2:])  # --jobs 2: what was drawn as the comparisons arrived, by campaign
     assert {name: len(sections) for name, sections in drawn.items()} == {"alpha": 2, "beta": 3}
     assert all(s is None or isinstance(s, str) for sections in drawn.values() for s in sections)
     assert any(isinstance(s, str) for sections in drawn.values() for s in sections)

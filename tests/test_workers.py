@@ -33,9 +33,9 @@ def test_a_command_freezes_its_imports_while_it_compares_and_unfreezes_them_at_i
     tmp_path, monkeypatch
 ):
     import numpy as np
-    from _campaigns import model_record, write_campaign
 
     import validate.campaign.compare as compare_module
+    from _campaigns import model_record, write_campaign
     from validate.cli import main
     from validate.errors import CampaignError
 

@@ -523,10 +523,11 @@ def _compare_campaigns(
     ``jobs`` worker processes or on the Dask cluster at ``scheduler``; yield ``(index,
     comparison, sections)`` as each campaign completes. The progress bar counts the run
     comparisons of every campaign as they complete. ``rendered``: the caller renders the
-    reports next, so the report package is imported while the workers compare, and the
-    processes that compare the runs (``jobs``: this one and ``jobs - 1`` workers) draw the
-    report section of each run they compared (``sections``, for :func:`validate.report.render`;
-    None for each that ``render`` draws: with ``jobs=1``, on a cluster, a calibrated batch)."""
+    reports next, so the report package is imported while the workers compare, and the report
+    section of each run is drawn as its comparison completes (``sections``, for
+    :func:`validate.report.render`; None for each that ``render`` draws: with ``jobs=1``, a
+    calibrated batch): by this process, or with two workers or more by the process that
+    compared the run (:func:`validate.workers.workers_draw`)."""
     from validate.campaign import ingest
     from validate.campaign.compare import prepare
     from validate.campaign.fleet import compare_fleet
@@ -552,7 +553,7 @@ def _compare_campaigns(
         then: list[Any] | None = None
         if rendered and client is not None:
             _import_meanwhile("validate.report")  # while this process waits for the cluster
-        if rendered and jobs > 1 and client is None:
+        if rendered and (jobs > 1 or client is not None):
             from validate.workers import ByName
 
             then = []
@@ -1158,11 +1159,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     args.argv = argv
     if getattr(args, "jobs", 1) > 1 and getattr(args, "scheduler", None) is None:
-        from validate.workers import start_early
+        from validate.workers import start_early, workers_draw
 
         # the workers' imports run beside this process's own (with the report's, for the
         # commands whose workers draw the runs' report sections)
-        start_early(render=args.command in ("report", "demo"))
+        start_early(render=args.command in ("report", "demo") and workers_draw(args.jobs))
     try:
         return _command(args)
     finally:

@@ -47,6 +47,7 @@ __all__ = [
     "single_threaded_children",
     "start_early",
     "worker_context",
+    "workers_draw",
 ]
 
 WORKER_MODULES = ("validate.campaign.compare",)
@@ -54,6 +55,20 @@ WORKER_MODULES = ("validate.campaign.compare",)
 
 RENDER_MODULES = ("validate.report.render",)
 """What a worker needs besides, when it draws the report sections of the runs it compared."""
+
+
+def workers_draw(jobs: int) -> bool:
+    """Whether the ``jobs - 1`` workers of ``--jobs`` draw the report sections of the runs
+    they compared (:data:`RENDER_MODULES` then in their preload), or this process draws every
+    run's section as its comparison arrives: with one worker (``jobs=2``) this process draws
+    them all. A section is about a sixth of a run's work, and the report's import (~0.5 s,
+    matplotlib) is the largest part of what a worker would import for it: this process
+    imports it anyway, for the campaign's figures. Measured on 2 cores, 40 runs: the worker
+    starts ~0.5 s sooner and the command ends ~0.3 s sooner. With two workers or more, this
+    process drawing every section would become the one that finishes last, so each process
+    draws the sections of its own runs."""
+    return jobs > 2
+
 
 FIRST_MODULE = "validate.fork_server_first"
 """Imported first by the fork server: it and its workers ignore Ctrl-C, which the command that

@@ -47,7 +47,7 @@ from validate.metrics import PeakError, corridor, validation_uncertainty
 from validate.model import QuarterCarParams
 from validate.model.simulation import Track, simulate, simulate_sweep
 from validate.signal import Signal
-from validate.workers import check_interrupt
+from validate.workers import check_interrupt, workers_draw
 
 __all__ = [
     "TREND_POINTS",
@@ -347,10 +347,12 @@ def iter_compare(
     equal ``jobs=1``.
 
     ``then`` holds for each batch a function (importable by name: a worker unpickles it, with
-    each of that batch's tasks only) or None; with ``jobs > 1`` it is called on each
-    comparison of its batch where that was made (in a local worker, or in this process beside
-    them), and its value is ``extra``. ``extra`` is None for a batch without one, and with
-    ``jobs=1`` or a cluster (the caller does that work itself). ``pool``: the caller's
+    each of that batch's tasks only) or None; with ``jobs > 1`` or a cluster it is called on
+    each comparison of its batch, and its value is ``extra``: in this process as each
+    comparison arrives, or, with two local workers or more
+    (:func:`~validate.workers.workers_draw`), where the comparison was made (in a worker, or
+    in this process beside them). ``extra`` is None for a batch without one, and with
+    ``jobs=1`` (the caller does that work itself). ``pool``: the caller's
     ``jobs - 1`` local workers (:func:`~validate.campaign.executors.worker_pool`; else a pool
     for this call).
 
@@ -379,25 +381,33 @@ def iter_compare(
             yield b, t, compared(i), None
         return
     calls = [_worker_call(batches[b][0], batches[b][1][t]) for b, t in where]
+    after = [None if then is None else then[b] for b, _ in where]
+
+    def arrived(i: int, run: RunComparison) -> Any:
+        """Task ``i``'s ``then``, in this process (None without one)."""
+        f = after[i]
+        return None if f is None else f(where[i][1], run)
+
     if client is not None:
         names = [f"{batches[b][0].path}: run {batches[b][1][t][0]!r}" for b, t in where]
         for i, result in dask_results(client, _compare_one, calls, names=names):
-            yield (*where[i], result, None)
+            yield (*where[i], result, arrived(i, result))
         return
-    after = [None if then is None else then[b] for b, _ in where]
-    calls = [(f, where[i][1], *call) for i, (f, call) in enumerate(zip(after, calls, strict=True))]
+    there = workers_draw(jobs)  # else this process does every task's then, as each arrives
+    sent = after if there else [None] * len(after)
+    calls = [(f, where[i][1], *call) for i, (f, call) in enumerate(zip(sent, calls, strict=True))]
 
     def here(i: int) -> tuple[RunComparison, Any]:
         """Task ``i`` compared in this process beside the workers, with its ``then`` as a
-        worker does it (so what the workers do for their runs is done for every run)."""
-        run, f = compared(i), after[i]
-        return run, None if f is None else f(where[i][1], run)
+        worker does it when they do theirs."""
+        run = compared(i)
+        return run, arrived(i, run) if there else None
 
     with worker_pool(jobs) if pool is None else contextlib.nullcontext(pool) as workers:
         for i, (result, extra) in shared_results(
             here, _compare_then, calls, pool=workers, jobs=jobs
         ):
-            yield (*where[i], result, extra)
+            yield (*where[i], result, extra if there else arrived(i, result))
 
 
 def compare_batches(
