@@ -150,3 +150,38 @@ def test_a_conversion_the_reader_doubts_is_a_warning_of_the_run():
         "unit conversion" in w
         for w in record_warnings(Signal(data=np.zeros(8), fs=200.0, unit="m/s^2"), None)
     )
+
+
+def test_a_run_whose_record_cannot_give_the_quantity_stays_out_of_every_aggregate(tmp_path):
+    """Was: a clipped run (outside_validity) was pooled into its speed group: n = 4, the mean
+    and sigma of the measured peaks, the V&V 20 check (``within`` where three sound runs are
+    needed), the verdict box's mean |peak error| and the overview's all took its cut peak."""
+    from validate.report.overview import campaign_row
+    from validate.report.views import campaign_metrics
+
+    rng = np.random.default_rng(11)
+    sound = [
+        model_record(30.0, bump_time=1.5, duration=4.0, rng=rng, height=LOW_BUMP_HEIGHT)
+        for _ in range(3)
+    ]
+    top = float(np.max(np.abs(sound[0])))
+    cut = np.clip(sound[0], -0.6 * top, 0.6 * top)
+    runs = [
+        {"id": f"v30{k}", "nominal": 30, "data": d}
+        for k, d in zip("abcd", [*sound, cut], strict=True)
+    ]
+    root = write_campaign(tmp_path / "c", runs, height=LOW_BUMP_HEIGHT, extra=CRITERIA)
+    ingest(root)
+    comparison = compare(root)
+    by_id = {r.run_id: r for r in comparison.runs}
+    assert by_id["v30d"].verdict == "outside_validity" and by_id["v30d"].compared.record_limits
+    assert [r.aggregated for r in comparison.runs] == [True, True, True, False]
+    (group,) = comparison.groups
+    peaks = [by_id[k].compared.metrics["measured_peak"] for k in ("v30a", "v30b", "v30c")]
+    assert group.run_ids == ("v30a", "v30b", "v30c") and len(group.measured_peaks) == 3
+    assert group.measured_peak_mean == pytest.approx(np.mean(peaks), rel=1e-12)
+    errors = [abs(by_id[k].compared.metrics["peak_error_rel"]) for k in ("v30a", "v30b", "v30c")]
+    (peak_error,) = [m for m in campaign_metrics(comparison, {}) if m["col"] == "peak_error_rel"]
+    assert peak_error["n"] == 3 and peak_error["mean"] == pytest.approx(np.mean(errors))
+    (mean,) = [m for m in campaign_row(comparison, link="c").means if m.column == "peak_error_rel"]
+    assert mean.runs == 3 and mean.mean == pytest.approx(np.mean(errors))

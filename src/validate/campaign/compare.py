@@ -459,10 +459,11 @@ def _windows(run: RunComparison) -> tuple[Signal, Signal, PeakError]:
 
 
 def _speed_groups(runs: list[RunComparison]) -> dict[float, list[str]]:
-    """Nominal speed → the ids of its compared runs, by increasing speed."""
+    """Nominal speed → the ids of its runs that enter the aggregates
+    (:attr:`RunComparison.aggregated`), by increasing speed."""
     by_speed: dict[float, list[str]] = {}
     for run in sorted(runs, key=lambda r: r.speed_kmh):
-        if run.compared is not None:
+        if run.aggregated:
             by_speed.setdefault(run.speed_kmh, []).append(run.run_id)
     return by_speed
 

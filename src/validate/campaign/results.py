@@ -331,6 +331,17 @@ class RunComparison:
         )
 
     @property
+    def aggregated(self) -> bool:
+        """Whether this run's numbers enter the campaign's aggregates: the speed groups (mean
+        ± σ, corridor, V&V 20), the trend figure's measured points, the verdict box's means
+        and the overview's. True when it was compared and its record gives the compared
+        quantity over the window (no :attr:`ComparedRun.record_limits`: a cut peak, a rate
+        too low, a channel in another unit would enter the means as if measured); a run
+        outside the model's validity (:attr:`ModelExtras.assumptions`) still does, its
+        record being sound."""
+        return self.compared is not None and not self.compared.record_limits
+
+    @property
     def speed_measured_kmh(self) -> float | None:
         return None if self.speed is None else self.speed.measured_kmh
 

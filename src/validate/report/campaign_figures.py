@@ -138,7 +138,10 @@ def trend_figure(comparison: CampaignComparison, key: str, *, fast: bool = True)
             v_meas = np.where(np.isfinite(v_meas), v_meas, v_used)
         else:
             v_meas = v_used
+        aggregated = {run.run_id for run in comparison.runs if run.aggregated}
         okm = np.isfinite(v_meas) & np.isfinite(meas) if meas.size else np.zeros(0, bool)
+        if okm.size:  # a cut peak or another unit is no measured peak on this axis
+            okm &= np.isin(table["run_id"].to_numpy(dtype=str), list(aggregated))
         if okm.any():
             ax.plot(
                 v_meas[okm],

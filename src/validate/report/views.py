@@ -264,12 +264,14 @@ def campaign_metrics(
     criterion, in the metric table's order.
 
     Each: ``label``, ``mean`` (of ``|value|`` when the criterion is on ``|value|``) over the
-    ``n`` runs with a value, ``percent`` (:func:`in_percent`), ``worst`` (``(run_id, anchor,
+    ``n`` runs with a value that enter the aggregates (:attr:`~validate.campaign.results.
+    RunComparison.aggregated`), ``percent`` (:func:`in_percent`), ``worst`` (``(run_id, anchor,
     value)`` of the run farthest on the failing side, or None), ``op`` and ``limit`` of the
     manifest's criterion (None without one), and ``grade``: for the ISO 18571 rating, the grade
     of the mean (:func:`~validate.iso18571.iso18571_grade`), else None.
     """
     out = []
+    aggregated = {run.run_id for run in comparison.runs if run.aggregated}
     for m in METRICS:
         crit = m.criterion
         if crit is None or not m.summary or m.column not in comparison.table:
@@ -278,7 +280,7 @@ def campaign_metrics(
         values = [
             (str(run_id), abs(float(v)) if crit.absolute else float(v))
             for run_id, v in zip(table["run_id"], table[m.column], strict=True)
-            if not is_missing(v) and math.isfinite(float(v))
+            if run_id in aggregated and not is_missing(v) and math.isfinite(float(v))
         ]
         mean = sum(v for _, v in values) / len(values) if values else None
         worst = None
