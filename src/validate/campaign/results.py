@@ -608,7 +608,7 @@ def results_files(comparison: CampaignComparison) -> dict[str, bytes]:
     "samples", "not_assessed", "runs": {RUN: :func:`input_record`}}}``; everything but
     ``created_at`` is the same for the same inputs.
     """
-    csv_text = comparison.table.to_csv(index=False, float_format="%.10g")
+    csv_text = comparison.table.to_csv(index=False)  # every float to the last bit (repr)
     calibrated = None
     if comparison.calibrated is not None:
         calibrated = {

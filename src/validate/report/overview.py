@@ -170,6 +170,6 @@ def overview_files(rows: Sequence[CampaignRow], *, command: str = "") -> dict[st
     }
     return {
         "index.html": render_overview(rows, created_at=created_at).encode(),
-        "campaigns.csv": pd.DataFrame(records).to_csv(index=False, float_format="%.10g").encode(),
+        "campaigns.csv": pd.DataFrame(records).to_csv(index=False).encode(),  # floats as repr
         "campaigns.json": (json.dumps(doc, indent=2, allow_nan=False) + "\n").encode(),
     }
