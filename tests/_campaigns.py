@@ -80,7 +80,9 @@ def write_campaign(
     extra: str = "",
     height: float = BUMP.height,
 ) -> Path:
-    """Write NVGate files (in g) for ``runs`` = [{"id", "nominal", "data"}] and the manifest."""
+    """Write NVGate files (in g) for ``runs`` = [{"id", "nominal", "data"}] and the manifest
+    (a run's optional ``"bump_time"``: its trigger, the common time origin that the ISO 18571
+    rating and the phase metrics need)."""
     raw = root / "raw"
     raw.mkdir(parents=True, exist_ok=True)
     text = HEAD.format(wheelbase=wheelbase, height=height) + extra
@@ -90,5 +92,7 @@ def write_campaign(
         text += (
             f'\n[[runs]]\nid = "{run["id"]}"\nspeed_kmh = {run["nominal"]}\nfile = "raw/{name}"\n'
         )
+        if "bump_time" in run:
+            text += f"bump_time = {run['bump_time']!r}\n"
     (root / "campaign.toml").write_text(text, encoding="utf-8")
     return root

@@ -66,34 +66,32 @@ def synthetic_campaign(
     fs: float = FS,
     quiet: bool = False,
     extra: str = "",
+    trigger: bool = False,
 ) -> Path:
     """Write and ingest a campaign of runs generated from ``params`` at random onsets; the
-    manifest holds the Table 5.1 values. ``quiet`` adds a run without any event."""
+    manifest holds the Table 5.1 values. ``quiet`` adds a run without any event; ``trigger``
+    gives each run its onset as ``bump_time`` (the common time origin of the ISO 18571
+    rating)."""
     rng = np.random.default_rng(seed)
     raw = root / "raw"
     raw.mkdir(parents=True, exist_ok=True)
     text = HEAD.format(wheelbase=2.85, height=BUMP.height) + extra
-    records = [
-        (
-            f"v{k}_{v:g}",
-            v,
-            truth_record(
-                params,
-                v,
-                bump_time=rng.uniform(1.0, 1.5),
-                duration=duration,
-                rng=rng,
-                noise=noise,
-                fs=fs,
-            ),
+    records = []
+    for k, v in enumerate(speeds):  # each onset drawn before its record's noise, as ever
+        onset = float(rng.uniform(1.0, 1.5))
+        data = truth_record(
+            params, v, bump_time=onset, duration=duration, rng=rng, noise=noise, fs=fs
         )
-        for k, v in enumerate(speeds)
-    ]
+        records.append((f"v{k}_{v:g}", v, data, onset if trigger else None))
     if quiet:
-        records.append(("quiet", speeds[0], noise * rng.standard_normal(round(duration * fs))))
-    for run_id, v, data in records:
+        records.append(
+            ("quiet", speeds[0], noise * rng.standard_normal(round(duration * fs)), None)
+        )
+    for run_id, v, data, onset in records:
         write_text(raw / f"{run_id}.txt", nvgate_text([data / 9.80665], fs=fs))
         text += f'\n[[runs]]\nid = "{run_id}"\nspeed_kmh = {v}\nfile = "raw/{run_id}.txt"\n'
+        if onset is not None:
+            text += f"bump_time = {onset!r}\n"
     (root / "campaign.toml").write_text(text, encoding="utf-8")
     ingest(root)
     return root
@@ -106,7 +104,9 @@ WINDOW = "\n[processing]\nwindow_post = {post}\n"
 def campaign(tmp_path_factory):
     """Three runs from TRUTH and one without an event."""
     root = tmp_path_factory.mktemp("cal") / "truth"
-    return synthetic_campaign(root, [20, 35, 50], quiet=True, extra=WINDOW.format(post=2.0))
+    return synthetic_campaign(
+        root, [20, 35, 50], quiet=True, extra=WINDOW.format(post=2.0), trigger=True
+    )
 
 
 @pytest.fixture(scope="module")

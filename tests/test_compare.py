@@ -25,8 +25,6 @@ METRICS = [
     "theil_u",
     "sprague_geers_c",
     "russell_c",
-    "iso18571",
-    "iso18571_grade",
     "lag_s",
     "a_w_measured",
     "a_w_simulated",
@@ -77,6 +75,8 @@ def test_every_metric_column_filled(two_hit_campaign):
     assert list(table.columns) == list(RESULT_COLUMNS)
     assert table["run_id"].tolist() == ["v20", "v30", "v40a", "v40b"]
     assert table[METRICS].notna().all().all()
+    # no trigger: the ISO 18571 rating (it holds the phase score E_P) is not assessed
+    assert table[["iso18571", "iso18571_grade"]].isna().all().all()
     assert table["passed"].isna().all()  # no acceptance criteria
     group = next(g for g in result.groups if g.speed_kmh == 40)
     assert group.run_ids == ("v40a", "v40b")
@@ -98,7 +98,7 @@ def test_results_files(two_hit_campaign, tmp_path):
     doc = json.loads(json_path.read_text())
     assert doc["campaign"] == "synthetic"
     assert [r["run_id"] for r in doc["runs"]] == ["v20", "v30", "v40a", "v40b"]
-    assert doc["runs"][0]["iso18571_grade"] in {"excellent", "good", "fair", "poor"}
+    assert doc["runs"][0]["iso18571_grade"] is None  # no trigger: not assessed
     assert doc["runs"][0]["passed"] is None
     groups = {g["speed_kmh"]: g for g in doc["groups"]}
     assert groups[40.0]["n"] == 2 and groups[40.0]["vv20_verdict"] == "inconclusive"
@@ -117,6 +117,7 @@ def test_model_against_itself_scores_perfectly(tmp_path):
             "id": f"r{k}",
             "nominal": v,
             "data": model_record(v, bump_time=2.0 + 0.123 * k, duration=6.0, rng=rng, noise=0.0),
+            "bump_time": 2.0 + 0.123 * k,  # the trigger: the rating needs the common origin
         }
         for k, v in enumerate((20, 35))
     ]
@@ -303,7 +304,7 @@ def test_window_end_at_the_rear_axle(tmp_path):
     rng = np.random.default_rng(31)
     speed = 30.0 * 1.02
     record = model_record(speed, bump_time=2.0, duration=6.0, rng=rng, rear=0.7)
-    runs = [{"id": "v30", "nominal": 30, "data": record}]
+    runs = [{"id": "v30", "nominal": 30, "data": record, "bump_time": 2.0}]
     head = '\n[processing]\nspeed_source = "measured"\n'
     full = write_campaign(tmp_path / "full", runs, extra=head)
     front = write_campaign(tmp_path / "front", runs, extra=head + 'window_end = "rear_axle"\n')

@@ -53,6 +53,7 @@ def campaign(tmp_path_factory):
             "data": model_record(
                 25.5, bump_time=1.7, duration=4.5, rng=rng, height=LOW_BUMP_HEIGHT
             ),
+            "bump_time": 1.7,  # the trigger: the ISO 18571 rating is assessed
         },
         {
             "id": "v45",
@@ -60,6 +61,7 @@ def campaign(tmp_path_factory):
             "data": model_record(
                 39.0, bump_time=2.1, duration=4.5, rng=rng, height=LOW_BUMP_HEIGHT
             ),
+            "bump_time": 2.1,
         },
     ]
     extra = "\n[acceptance]\npeak_error_max = 0.02\niso18571_min = 0.9\n"

@@ -36,7 +36,9 @@ def record():
 
 def _campaign(root: Path, name: str, record, *, runs: int = 1, acceptance: str = "") -> Path:
     extra = FAST + (f"\n[acceptance]\n{acceptance}\n" if acceptance else "")
-    data = [{"id": f"v30{k}", "nominal": 30, "data": record} for k in "abc"[:runs]]
+    data = [
+        {"id": f"v30{k}", "nominal": 30, "data": record, "bump_time": 0.6} for k in "abc"[:runs]
+    ]  # with the trigger at the bump: the ISO 18571 rating (and the overview's mean) assessed
     write_campaign(root, data, extra=extra, height=LOW_BUMP_HEIGHT)
     manifest = root / "campaign.toml"
     manifest.write_text(manifest.read_text().replace('"synthetic"', f'"{name}"', 1))

@@ -261,6 +261,8 @@ def test_phase_metrics_are_not_assessed_after_a_correlation_fit():
     phase = {m.column for m in METRICS if m.phase}
     assert phase == {
         "peak_time_diff_s",
+        "iso18571",  # R holds 0.2 E_P, which the fit makes 1 (the tester's free 0.2)
+        "iso18571_grade",
         "iso18571_phase",
         "iso18571_shift_s",
         "sprague_geers_p",
@@ -272,7 +274,11 @@ def test_phase_metrics_are_not_assessed_after_a_correlation_fit():
         else:
             assert aligned[m.column] == assessed[m.column]
     notes = {r["col"]: r["note"] for r in views.metric_rows(aligned)}
-    assert all(notes[c].startswith("not assessed") for c in phase)
+    assert all(notes[c].startswith("not assessed") for c in phase if c in notes)
+    # a criterion on the rating is then failed, saying why, never passed on E_P = 1
+    (failure,) = failed_criteria(aligned.values, {"iso18571_min": 0.5}, aligned.notes)
+    assert "ISO 18571 rating" in failure and "bump_time" in failure
+    assert failed_criteria(assessed.values, {"iso18571_min": 0.5}, assessed.notes) == ()
 
 
 @settings(max_examples=200, deadline=None)

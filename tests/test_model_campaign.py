@@ -27,8 +27,9 @@ SPEEDS = (30, 40)
 
 
 def _runs(record) -> list[dict]:
+    """One run per speed, the bump met at 1.0 s, with that trigger (every metric assessed)."""
     rng = np.random.default_rng(14)
-    return [{"id": f"v{v}", "nominal": v, "data": record(v, rng)} for v in SPEEDS]
+    return [{"id": f"v{v}", "nominal": v, "data": record(v, rng), "bump_time": 1.0} for v in SPEEDS]
 
 
 def _quarter_car_record(speed, rng):

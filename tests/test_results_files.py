@@ -42,6 +42,7 @@ def test_every_number_of_the_csv_files_is_the_json_files_to_the_last_bit(tmp_pat
             "data": model_record(
                 v * 1.013, bump_time=1.5, duration=4.0, rng=rng, height=LOW_BUMP_HEIGHT
             ),
+            "bump_time": 1.5,  # a trigger: every metric assessed, the ISO 18571 rating too
         }
         for v in (20, 40)
     ]
@@ -52,4 +53,4 @@ def test_every_number_of_the_csv_files_is_the_json_files_to_the_last_bit(tmp_pat
     assert _numbers_agree(files["results.csv"], json.loads(files["results.json"])["runs"]) > 40
     overview = overview_files([campaign_row(comparison, link="c/index.html")])
     doc = json.loads(overview["campaigns.json"])
-    assert _numbers_agree(overview["campaigns.csv"], doc["campaigns"]) >= 2
+    assert _numbers_agree(overview["campaigns.csv"], doc["campaigns"]) == 2  # the two means

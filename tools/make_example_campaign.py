@@ -194,7 +194,8 @@ def main(out: Path) -> None:
         runs.append(
             f'\n[[runs]]\nid = "{run_id}"\nspeed_kmh = {nominal:.1f}\n'
             f'file = "raw/{name}"\nlocation = "strut"  # the strut top: no ISO 2631-1 comfort\n'
-            f"# truth: {actual:.3f} km/h, bump at {bump_time:.4f} s\n"
+            f"bump_time = {bump_time:.4f}  # s: the trigger at the bump, a common time origin\n"
+            f"# truth: {actual:.3f} km/h\n"
         )
     text = MANIFEST.format(seed=SEED, references=references()) + "".join(runs)
     (out / "campaign.toml").write_text(text, encoding="utf-8")

@@ -59,7 +59,9 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-NOT_ASSESSED = "not assessed: the time origin is fit by cross-correlation"
+NOT_ASSESSED = (
+    "not assessed: the time origin is fit by cross-correlation (give the run a bump_time)"
+)
 """The note of a phase metric when the pair was aligned by cross-correlation."""
 
 
@@ -297,8 +299,11 @@ class Metric(Column):
     per_run : bool
         Shown in the report's per-run metrics table (comfort has a table of its own).
     phase : bool
-        A phase or timing metric: not assessed when the pair was aligned by
-        cross-correlation (:attr:`MetricInput.phase_assessed`).
+        A phase or timing metric, or one that holds one: not assessed when the pair was
+        aligned by cross-correlation (:attr:`MetricInput.phase_assessed`). The ISO 18571
+        rating R and its grade are: R holds 0.2·E_P, and E_P, the score of the time shift
+        between the signals, is 1 by construction once the shift is fit (ISO/TS 18571 rates
+        signals on their common time origin).
     note : str
         Dotted attribute path of the text that says why the value is None, when the family
         can leave it so (a mode the data do not determine); empty: none.
@@ -390,10 +395,10 @@ METRICS: tuple[Metric, ...] = (
     ),
     _metric("theil_u", "errors", "theil_u", "Theil's U"),
     _metric(
-        "iso18571", "iso18571", "overall", "ISO 18571 rating R", summary=True,
+        "iso18571", "iso18571", "overall", "ISO 18571 rating R", summary=True, phase=True,
         criterion=Criterion(key="iso18571_min", op=">=", label="ISO 18571 rating", at_most=1.0),
     ),
-    _metric("iso18571_grade", "iso18571", "grade", "grade", text=True, summary=True),
+    _metric("iso18571_grade", "iso18571", "grade", "grade", text=True, summary=True, phase=True),
     _metric("iso18571_corridor", "iso18571", "corridor", "ISO 18571 corridor Z"),
     _metric("iso18571_phase", "iso18571", "phase", "ISO 18571 phase E_P", phase=True),
     _metric("iso18571_magnitude", "iso18571", "magnitude", "ISO 18571 magnitude E_M"),

@@ -220,9 +220,16 @@ def _metrics(comparisons: Sequence[RunComparison]) -> CalibrationMetrics:
         return CalibrationMetrics(peak_error_mean_abs=math.nan, iso18571_mean=math.nan, runs=0)
     return CalibrationMetrics(
         peak_error_mean_abs=float(np.mean([abs(r["peak_error_rel"]) for r in rows])),
-        iso18571_mean=float(np.mean([r["iso18571"] for r in rows])),
+        iso18571_mean=_mean_of_assessed([r["iso18571"] for r in rows]),
         runs=len(rows),
     )
+
+
+def _mean_of_assessed(values: Sequence[float | None]) -> float:
+    """The mean of the values that were assessed (NaN: none was; the ISO 18571 rating is not
+    assessed without a common time origin)."""
+    assessed = [v for v in values if v is not None]
+    return float(np.mean(assessed)) if assessed else math.nan
 
 
 def _fitted(

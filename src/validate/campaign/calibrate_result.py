@@ -45,6 +45,11 @@ CALIBRATION_TABLE = "calibration"
 """File written beside the manifest by :func:`write_calibrated_toml`."""
 
 
+def _rating(value: float) -> str:
+    """A mean rating to 3 decimals, or why there is none."""
+    return f"{value:.3f}" if math.isfinite(value) else "not assessed"
+
+
 def _num(value: float | None) -> float | None:
     """A JSON-safe float: None for NaN, inf or None."""
     if value is None or not math.isfinite(value):
@@ -134,7 +139,8 @@ class CalibrationMetrics:
     peak_error_mean_abs : float
         Mean over runs of ``|peak_error_rel|``.
     iso18571_mean : float
-        Mean over runs of the ISO/TS 18571 rating.
+        Mean over the runs where it was assessed of the ISO/TS 18571 rating (NaN: none, no
+        run with a ``bump_time``).
     runs : int
         Runs compared.
     """
@@ -310,7 +316,7 @@ def summary_lines(result: CalibrationResult) -> list[str]:
     lines += [
         f"  cost {result.cost_before:.6g} -> {result.cost_after:.6g} (1/2 sum r^2, m^2/s^4)",
         f"  mean |peak error| {b.peak_error_mean_abs:.4f} -> {a.peak_error_mean_abs:.4f}; "
-        f"mean ISO 18571 {b.iso18571_mean:.3f} -> {a.iso18571_mean:.3f}",
+        f"mean ISO 18571 {_rating(b.iso18571_mean)} -> {_rating(a.iso18571_mean)}",
         f"  {result.evaluations} model evaluations, {result.iterations} iterations",
         "  converged" if result.converged else f"  did not converge: {result.message}",
     ]
