@@ -250,6 +250,14 @@ def refusal(text: str) -> str:
             SPRING_MASS[1],
             "junction 'z' is not connected: no bond reaches it",
         ),
+        (  # a mass on a spring joined to nothing else: no input moves it, yet its mode
+            # was the "wheel hop" of the Nyquist check (the tester's 1.59 kHz I99-C99)
+            SPRING_MASS[0]
+            + '\nI9 = { type = "I", inertia = "m" }\nC9 = { type = "C", stiffness = "k" }'
+            + '\nj9 = { type = "1" }',
+            SPRING_MASS[1] + ', ["j9", "I9"], ["j9", "C9"]',
+            "the graph falls apart into 2 parts joined by no bond: C9, I9, j9 is not joined to",
+        ),
         (
             SPRING_MASS[0],
             SPRING_MASS[1] + ', ["j", "Q"]',

@@ -165,6 +165,38 @@ def _topology(source: str, elements: tuple[Element, ...], bonds: tuple[Bond, ...
                     f"{e.kind} {e.name!r} needs two bonds, one pointing in (port 1) and one "
                     f"out (port 2); it has {len(mine)} with {ins} pointing in",
                 )
+    parts = _parts(elements, bonds)
+    if len(parts) > 1:  # a part joined to nothing else is moved by nothing (or is a 2nd model)
+        main, *rest = sorted(parts, key=len, reverse=True)
+        loose = "; ".join(", ".join(sorted(part)) for part in rest)
+        _fail(
+            source,
+            f"the graph falls apart into {len(parts)} parts joined by no bond: {loose} "
+            f"{'is' if len(rest) == 1 else 'are'} not joined to {', '.join(sorted(main)[:4])}"
+            f"{', ...' if len(main) > 4 else ''} (one graph is one system)",
+        )
+
+
+def _parts(elements: tuple[Element, ...], bonds: tuple[Bond, ...]) -> list[set[str]]:
+    """The connected parts of the graph (elements and junctions joined by bonds)."""
+    links: dict[str, set[str]] = {e.name: set() for e in elements}
+    for b in bonds:
+        links[b.tail].add(b.head)
+        links[b.head].add(b.tail)
+    parts: list[set[str]] = []
+    seen: set[str] = set()
+    for name in links:
+        if name in seen:
+            continue
+        part, todo = set(), [name]
+        while todo:
+            here = todo.pop()
+            if here not in part:
+                part.add(here)
+                todo.extend(links[here] - part)
+        seen |= part
+        parts.append(part)
+    return parts
 
 
 _QUANTITY_OF = {
