@@ -21,6 +21,7 @@ from validate.campaign.compare import compare
 from validate.errors import ManifestError, ValidateError
 from validate.model import HalfSineBump, simulate
 from validate.report import render
+from validate.signal import Signal
 
 SEAT = files("validate") / "examples" / "models" / "quarter_car_seat.toml"
 SPEEDS = (30, 40)
@@ -158,15 +159,49 @@ def test_calibrate_fits_a_bond_graphs_parameters(tmp_path):
         ('bond_graph = "../elsewhere.toml"', "leaves the campaign folder"),
         ('bond_graph = "builtin:tricycle"', "tricycle"),
         ('output = "sprung_acceleration"', "needs bond_graph"),
+        # what every run would fail on is refused with the manifest (was: each run
+        # not_compared, exit 1, and calibrate blamed "no event found in any record")
+        ('bond_graph = "builtin:quarter-car"\n[model.parameters]\nK6 = 0.0', "no static equi"),
+        ('bond_graph = "models/still.toml"', "no road input, so the bump moves nothing"),
     ],
 )
 def test_bad_model_sections_are_refused(tmp_path, model, match):
+    models = tmp_path / "c" / "models"
+    models.mkdir(parents=True)
+    graph = (files("validate") / "bondgraph" / "models" / "quarter_car.toml").read_text()
+    road = 'SF10 = { type = "Sf", input = "road" }'
+    assert road in graph
+    (models / "still.toml").write_text(graph.replace(road, 'SF10 = { type = "Sf", flow = 0.0 }'))
     root = write_campaign(
         tmp_path / "c", _runs(_quarter_car_record)[:1], extra=f"\n[model]\n{model}\n"
     )
     with pytest.raises(ManifestError, match=match) as err:
         load_manifest(root)
     assert "[model]" in str(err.value) and "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("tire", ["", "-unilateral"])
+def test_the_rate_is_checked_against_the_graphs_own_wheel_hop_linear_or_not(tmp_path, tire):
+    """Was: a nonlinear graph's wheel hop was not checked (the [vehicle] quarter car's or
+    none): a 32 Hz record passed against the tester's 31.6 Hz wheel hop (K11 = 1.5e6). About
+    rest the unilateral tire is in contact: the same modes as the linear graph's."""
+    from validate.campaign.compare_run import _rate_model
+    from validate.campaign.record_checks import highest_natural_frequency, nyquist_shortfall
+
+    extra = f'\n[model]\nbond_graph = "builtin:quarter-car{tire}"\n[model.parameters]\n'
+    root = write_campaign(
+        tmp_path / "c", _runs(_quarter_car_record)[:1], extra=extra + "K11 = 1.5e6\n"
+    )
+    manifest = load_manifest(root)
+    m_s, m_us, k_s, k_t = 378.25, 38.42, 14900.0, 1.5e6
+    # the two-mass model's eigenfrequencies, undamped (the damping moves them by < 1 %)
+    trace, det = k_s / m_s + (k_s + k_t) / m_us, k_s * k_t / (m_s * m_us)
+    hop = np.sqrt((trace + np.sqrt(trace**2 - 4 * det)) / 2) / (2 * np.pi)
+    f_max = highest_natural_frequency(_rate_model(manifest))
+    assert f_max == pytest.approx(hop, rel=0.01) and 31 < f_max < 32.5
+    for fs, short in ((32.0, True), (100.0, False)):
+        record = Signal(data=np.zeros(64), fs=fs, name="a", unit="m/s^2")
+        assert (nyquist_shortfall(record, _rate_model(manifest)) is not None) is short
 
 
 def test_model_check_lines_describe_the_graph():

@@ -208,6 +208,38 @@ class BondGraph:
             input_kind="road_velocity",
         )
 
+    def rest_state_space(self) -> StateSpace:
+        """The state matrices that hold about the static equilibrium: :meth:`state_space` for
+        a linear graph; for a nonlinear one the affine mode at rest (each curve on its segment
+        at the equilibrium, a unilateral C in contact), without outputs. Its eigenvalues are
+        the small motions' modes about rest, e.g. the wheel hop the record's rate must
+        resolve.
+
+        Raises
+        ------
+        ModelError
+            When the graph has no static equilibrium.
+        """
+        if self.is_linear:
+            return self.state_space()
+        system = self.dynamics()
+        if not isinstance(system, PiecewiseSystem):
+            msg = "internal error: a nonlinear graph without a piecewise system"
+            raise ModelError(msg)
+        road = np.zeros(len(self.structure.road))
+        maps = system.maps(system.mode(system.x_rest, road))
+        n, m = maps.a.shape[0], road.size
+        return StateSpace(
+            A=maps.a,
+            B=maps.b,
+            C=np.zeros((0, n)),
+            D=np.zeros((0, m)),
+            states=self.structure.states,
+            inputs=tuple(e.name for e in self.structure.road),
+            outputs=(),
+            input_kind="road_velocity",
+        )
+
     def equations(self) -> tuple[str, ...]:
         """Readable state equations ``d(p_I3) = ...``, then definitions and loop equations."""
         loops = self.causality.notes if self.causality.arbitrary else ()

@@ -16,7 +16,13 @@ from typing import Any
 import numpy as np
 
 from validate.axle import AxleDelay
-from validate.campaign.compared_model import eigen_model, lift_off, model_name, model_tire
+from validate.campaign.compared_model import (
+    eigen_model,
+    lift_off,
+    model_name,
+    model_tire,
+    rest_model,
+)
 from validate.campaign.manifest import Manifest, RunSpec
 from validate.campaign.record_checks import (
     QUARTER_CAR_COMPARED,
@@ -72,9 +78,10 @@ def _record_warnings(raw: Signal, rate_model: Any) -> list[str]:
 
 
 def _rate_model(manifest: Manifest) -> Any:
-    """The model whose wheel hop a record's rate must resolve: the compared model (a
-    nonlinear graph has no eigenvalues: the quarter car's; without one, None: not checked)."""
-    return eigen_model(manifest) or manifest.quarter_car
+    """The model whose wheel hop a record's rate must resolve: the compared model, a
+    nonlinear graph's about rest (:func:`rest_model`). Was: the ``[vehicle]`` quarter car, or
+    none, for a nonlinear graph: a 32 Hz record passed against a 31.6 Hz wheel hop."""
+    return rest_model(manifest)
 
 
 def detect(raw: Signal, manifest: Manifest, warnings: list[str]) -> tuple[Detected, Event]:

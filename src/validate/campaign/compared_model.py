@@ -37,6 +37,7 @@ __all__ = [
     "model_tire",
     "parameter_value",
     "quarter_car",
+    "rest_model",
     "with_values",
 ]
 
@@ -154,6 +155,16 @@ def _static_load(graph: Any, tire: str) -> float:
     """|effort| of the tire C at the graph's equilibrium (solved once per graph: a run checks
     its contact up to three times)."""
     return abs(float(graph.equilibrium().efforts[tire]))
+
+
+def rest_model(manifest: Manifest) -> StateSpace:
+    """The compared model's state space about rest (:meth:`BondGraph.rest_state_space`: a
+    nonlinear graph's mode at the static equilibrium), whose highest natural frequency a
+    record's rate must resolve."""
+    graph = manifest.model.graph
+    if graph is None:
+        return state_space(quarter_car(manifest))
+    return graph.rest_state_space()
 
 
 def eigen_model(manifest: Manifest) -> StateSpace | None:

@@ -71,7 +71,7 @@ def nyquist_shortfall(
     """``(content rate, resampled, f_max)`` when the record's Nyquist frequency (of its content
     rate, :func:`content_rate`) is below the model's highest natural frequency ``f_max``
     (:func:`highest_natural_frequency`), which it then cannot resolve; None when it is not,
-    or when ``params`` is None (a nonlinear graph without a quarter car). The one test behind
+    or when ``params`` is None (no model given). The one test behind
     the warning of :func:`record_warnings` and the limit of :func:`record_limits`."""
     if params is None:
         return None

@@ -440,6 +440,17 @@ def parse_model(
         raise fail(
             path, where, f"output {output!r} is not one of the graph's: {', '.join(graph.outputs)}"
         )
+    # what every run would fail on, refused here (was: each run not_compared, exit 1)
+    if not graph.structure.road:
+        raise fail(
+            path,
+            f"{where} bond_graph {source!r}",
+            'it has no road input, so the bump moves nothing; add an Sf with input = "road"',
+        )
+    try:
+        graph.equilibrium()  # with the overrides
+    except ValidateError as exc:
+        raise fail(path, f"{where} bond_graph {source!r}", str(exc)) from None
     return ModelSpec(tire=tire, bond_graph=source, graph=graph, output=output)
 
 
