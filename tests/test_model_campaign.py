@@ -275,3 +275,38 @@ def test_worker_processes_compare_with_the_graph_they_are_given(tmp_path):
     assert [r.row for r in parallel] == [r.row for r in serial]
     peak = serial[0].compared.peak.simulated_peak
     assert peak != pytest.approx(file_graph[0].compared.peak.simulated_peak, rel=1e-3)
+
+
+@pytest.mark.parametrize(
+    ("curve", "pulls"),
+    [
+        ("[[-1.0, 0.0], [0.0, 0.0], [1.0, 150000.0]]", False),  # the tester's: pushes only
+        ("[[-1.0, 0.0], [0.0, 0.0], [0.01, 1500.0], [1.0, 300000.0]]", False),  # progressive
+        ("[[-1.0, -150000.0], [1.0, 150000.0]]", True),  # a linear spring written as a curve
+        ("[[-1.0, 10.0], [0.0, 0.0], [1.0, 150000.0]]", False),  # pushes on both sides
+        ("[[0.0, 0.0], [1.0, 150000.0]]", True),  # extrapolated below 0 with its slope
+    ],
+)
+def test_a_tire_curve_that_cannot_pull_is_a_tire_that_can_leave_the_road(tmp_path, curve, pulls):
+    """Was: only `unilateral = true` counted, so a tire written as a curve with no force in
+    extension, which simulates the same contact loss, read as a linear tire lifting off:
+    outside_validity where builtin:quarter-car-unilateral passes."""
+    from validate.campaign.compared_model import cannot_pull, model_tire
+
+    text = (files("validate") / "bondgraph" / "models" / "quarter_car_unilateral.toml").read_text()
+    tire = 'C11  = { type = "C", stiffness = "K11", unilateral = true }'
+    assert tire in text
+    models = tmp_path / "c" / "models"
+    models.mkdir(parents=True)
+    (models / "tire.toml").write_text(
+        text.replace(tire, f'C11 = {{ type = "C", curve = {curve} }}')
+    )
+    extra = '\n[model]\nbond_graph = "models/tire.toml"\n'
+    root = write_campaign(tmp_path / "c", _runs(_quarter_car_record)[:1], extra=extra)
+    manifest = load_manifest(root)
+    graph = manifest.model.graph
+    (element,) = [e for e in graph.spec.elements if e.name == "C11"]
+    rest = graph.equilibrium().efforts["C11"]
+    assert rest > 0  # compressed by the weights at rest
+    assert cannot_pull(element, rest) is not pulls
+    assert model_tire(manifest, None) == ("linear" if pulls else "unilateral")

@@ -12,6 +12,7 @@ do). Without it the contact is not checked, and the run says so.
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
@@ -30,6 +31,7 @@ from validate.model import (
 
 __all__ = [
     "TIRE_OUTPUT",
+    "cannot_pull",
     "eigen_model",
     "lift_off",
     "model_name",
@@ -109,12 +111,37 @@ def model_name(manifest: Manifest) -> str:
 
 def model_tire(manifest: Manifest, frame: Any) -> str:
     """``unilateral`` when the simulation let the tire leave the road (the quarter car's
-    unilateral tire, or a bond graph whose tire C is ``unilateral = true``), else ``linear``."""
+    unilateral tire, or a bond graph each of whose tires cannot pull: :func:`cannot_pull`),
+    else ``linear``."""
     graph = manifest.model.graph
     if graph is None:
         return "unilateral" if frame.attrs.get("unilateral_tire") else "linear"
     tires = _tires(graph)
-    return "unilateral" if tires and all(e.unilateral for _, e in tires) else "linear"
+    if not tires:
+        return "linear"
+    rest = graph.equilibrium().efforts
+    return "unilateral" if all(cannot_pull(e, rest[e.name]) for _, e in tires) else "linear"
+
+
+def cannot_pull(tire: Any, static_effort: float) -> bool:
+    """Whether the tire C's law never gives an effort of the other sign than at rest: it can
+    leave the road, not pull the wheel down. ``unilateral = true``, or a ``curve`` whose
+    points are all on the side of rest (zero allowed) and that is extrapolated away from the
+    other side (the first and last segments' slopes, :mod:`validate.bondgraph.piecewise`).
+    Was: only ``unilateral``, so a tire written as ``curve = [[-1, 0], [0, 0], [1, 150000]]``,
+    which simulates the same contact loss, read as a linear tire lifting off."""
+    if tire.unilateral:
+        return True
+    if not tire.curve or static_effort == 0.0:
+        return False
+    sign = math.copysign(1.0, static_effort)
+    points = tire.curve
+    efforts = [sign * e for _, e in points]
+    (q0, e0), (q1, e1) = points[0], points[1]
+    (qa, ea), (qb, eb) = points[-2], points[-1]
+    first = sign * (e1 - e0) / (q1 - q0)  # the slope toward -inf
+    last = sign * (eb - ea) / (qb - qa)  # toward +inf
+    return min(efforts) >= 0.0 and first <= 0.0 and last >= 0.0
 
 
 def lift_off(manifest: Manifest, frame: Any, warnings: list[str] | None = None) -> LiftOff:
