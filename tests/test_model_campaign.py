@@ -310,3 +310,34 @@ def test_a_tire_curve_that_cannot_pull_is_a_tire_that_can_leave_the_road(tmp_pat
     assert rest > 0  # compressed by the weights at rest
     assert cannot_pull(element, rest) is not pulls
     assert model_tire(manifest, None) == ("linear" if pulls else "unilateral")
+
+
+def test_simulate_with_a_campaign_uses_its_models_parameters(tmp_path, capsys):
+    """Was: `simulate --model FILE --params CAMPAIGN` took only the campaign's road and ran
+    the file's own values, while the campaign's report simulated its [model.parameters]."""
+    from validate.cli import main
+
+    models = tmp_path / "c" / "models"
+    models.mkdir(parents=True)
+    graph_file = models / "car.toml"
+    graph_file.write_text(
+        (files("validate") / "bondgraph" / "models" / "quarter_car.toml").read_text()
+    )
+    extra = '\n[model]\nbond_graph = "models/car.toml"\n[model.parameters]\nK6 = 30000.0\n'
+    root = write_campaign(
+        tmp_path / "c", _runs(_quarter_car_record)[:1], extra=extra, height=LOW_BUMP_HEIGHT
+    )
+    out = tmp_path / "runs.csv"
+    argv = ["simulate", "--model", str(graph_file), "--params", str(root), "--speed", "20"]
+    assert main([*argv, "--out", str(out)]) == 0
+    assert "with its [model.parameters]" in capsys.readouterr().out
+    bump = HalfSineBump(height=LOW_BUMP_HEIGHT, length=0.4)
+    peaks = {}
+    for k6 in (14900.0, 30000.0):
+        frame = simulate(
+            load_bond_graph(graph_file, parameters={"K6": k6}), bump, 20.0, fs=1000.0, duration=3.0
+        )
+        peaks[k6] = float(np.max(np.abs(frame["sprung_acceleration"])))
+    written = np.loadtxt(out, delimiter=",", skiprows=1, usecols=2)  # sprung_acceleration
+    assert float(np.max(np.abs(written))) == pytest.approx(peaks[30000.0], rel=1e-9)
+    assert abs(peaks[30000.0] - peaks[14900.0]) > 0.1 * peaks[14900.0]  # the test can tell

@@ -437,6 +437,15 @@ def _load_graph(source: str) -> Any:
     return load_bond_graph(source if source.startswith(BUILTIN_PREFIX) else Path(source))
 
 
+def _same_graph(given: str, source: str, root: Path) -> bool:
+    """Whether ``--model given`` is the campaign's ``bond_graph = source`` (in ``root``)."""
+    from validate.bondgraph import BUILTIN_PREFIX
+
+    if given.startswith(BUILTIN_PREFIX) or source.startswith(BUILTIN_PREFIX):
+        return given == source
+    return Path(given).resolve() == (root / source).resolve()
+
+
 def _simulate_graph(args: argparse.Namespace) -> int:
     """``validate simulate --model FILE.toml``: the graph's declared outputs at each speed."""
     import numpy as np
@@ -445,11 +454,24 @@ def _simulate_graph(args: argparse.Namespace) -> int:
     from validate.errors import CampaignError
     from validate.model import HalfSineBump, simulate
 
+    if args.out and args.out.suffix.lower() != ".csv":  # before anything is simulated
+        msg = f"{args.out}: --out must end in .csv for a bond graph"
+        raise CampaignError(msg)
     graph = _load_graph(args.model)
     if args.params:
         from validate.campaign import load_manifest
 
-        road = load_manifest(args.params).road_model
+        manifest = load_manifest(args.params)
+        road = manifest.road_model
+        own = manifest.model.graph
+        if own is not None and _same_graph(args.model, manifest.model.bond_graph, manifest.root):
+            graph = own  # with its [model.parameters] (was: the file's values, silently)
+            print(f"the model of {manifest.path} with its [model.parameters], and its road")
+        elif own is not None:
+            print(
+                f"note: the model of {manifest.path} is {manifest.model.bond_graph!r}, not "
+                f"{args.model}: its [model.parameters] are not applied; its road is"
+            )
     else:
         road = HalfSineBump(height=0.05, length=0.4)
         print("no --params given: the seed thesis' 50 mm x 0.4 m half-sine bump")
@@ -471,9 +493,6 @@ def _simulate_graph(args: argparse.Namespace) -> int:
     if args.out:
         from validate.campaign.outputs import check_output_file, simulated_histories, write_file
 
-        if args.out.suffix.lower() != ".csv":
-            msg = f"{args.out}: --out must end in .csv for a bond graph"
-            raise CampaignError(msg)
         history = pd.concat(
             [f.reset_index().assign(speed_kmh=v) for v, f in frames.items()], ignore_index=True
         )
