@@ -341,3 +341,61 @@ def test_simulate_with_a_campaign_uses_its_models_parameters(tmp_path, capsys):
     written = np.loadtxt(out, delimiter=",", skiprows=1, usecols=2)  # sprung_acceleration
     assert float(np.max(np.abs(written))) == pytest.approx(peaks[30000.0], rel=1e-9)
     assert abs(peaks[30000.0] - peaks[14900.0]) > 0.1 * peaks[14900.0]  # the test can tell
+
+
+LEVER = """\
+[bond_graph]
+name = "lever"
+[parameters]
+M3 = 378.25
+M9 = 38.42
+n = 0.6                 # lever ratio; the wheel rates n^2*K6 and n^2*R7 do not depend on it
+K6 = "14900.0 / n**2"
+R7 = "475.0 / n**2"
+K11 = 150000.0
+[elements]
+SE2  = { type = "Se", effort = "-M3 * g" }
+SE8  = { type = "Se", effort = "-M9 * g" }
+I3   = { type = "I", inertia = "M3" }
+C6   = { type = "C", stiffness = "K6" }
+R7   = { type = "R", resistance = "R7" }
+I9   = { type = "I", inertia = "M9" }
+C11  = { type = "C", stiffness = "K11" }
+SF10 = { type = "Sf", input = "road" }
+TF1  = { type = "TF", modulus = "n" }
+s1   = { type = "1" }
+u1   = { type = "1" }
+d0   = { type = "0" }
+r1   = { type = "1" }
+r2   = { type = "1" }
+t0   = { type = "0" }
+[bonds]
+list = [
+  ["SE2", "s1"], ["s1", "I3"], ["d0", "s1"],
+  ["SE8", "u1"], ["u1", "d0"], ["d0", "r1"], ["r1", "TF1"], ["TF1", "r2"],
+  ["r2", "C6"], ["r2", "R7"],
+  ["t0", "u1"], ["u1", "I9"], ["SF10", "t0"], ["t0", "C11"],
+]
+[outputs]
+sprung_acceleration = "acceleration:I3"
+tire_force = "effort:C11"
+"""
+"""A quarter car whose suspension acts through a lever of ratio n, with its rates written as
+n-independent wheel rates: the runs barely inform n (the tester's graph)."""
+
+
+def test_calibrating_a_parameter_the_runs_barely_inform_says_so(tmp_path):
+    """Was: an OverflowError traceback (exit 1): e^(1.96 sigma) of its 95 % interval
+    overflowed, sigma being in the hundreds."""
+    models = tmp_path / "c" / "models"
+    models.mkdir(parents=True)
+    (models / "lever.toml").write_text(LEVER)
+    extra = '\n[model]\nbond_graph = "models/lever.toml"\n'
+    root = write_campaign(
+        tmp_path / "c", _runs(_quarter_car_record), extra=extra, height=LOW_BUMP_HEIGHT
+    )
+    ingest(root)
+    result = calibrate(root, params=["n"])
+    (n,) = result.parameters
+    assert not n.identified and n.ci95[1] > 100 * n.value
+    assert any(w.startswith("n ") for w in result.warnings)  # not identified, or at a bound

@@ -225,6 +225,12 @@ def _metrics(comparisons: Sequence[RunComparison]) -> CalibrationMetrics:
     )
 
 
+def _exp(z: float) -> float:
+    """e^z, inf past the largest float (a parameter the data hardly inform has a log-sigma in
+    the hundreds: was an OverflowError traceback)."""
+    return math.exp(z) if z < 709.0 else math.inf
+
+
 def _mean_of_assessed(values: Sequence[float | None]) -> float:
     """The mean of the values that were assessed (NaN: none was; the ISO 18571 rating is not
     assessed without a common time origin)."""
@@ -265,7 +271,7 @@ def _fitted(
     for i, name in enumerate(names):
         value = parameter_value(fitted_params, name)
         unit = VEHICLE_PARAMETERS[name].unit if name in VEHICLE_PARAMETERS else ""
-        ci = (value * math.exp(-Z95 * sigma[i]), value * math.exp(Z95 * sigma[i]))
+        ci = (value * _exp(-Z95 * sigma[i]), value * _exp(Z95 * sigma[i]))
         at_bound = bool(min(x[i] - lower[i], upper[i] - x[i]) < AT_BOUND * (upper[i] - lower[i]))
         ok = name not in undetermined
         if at_bound:
