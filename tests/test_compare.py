@@ -13,6 +13,7 @@ from _campaigns import FS, model_record, write_campaign
 from validate.campaign import ingest
 from validate.campaign.compare import compare
 from validate.campaign.results import RESULT_COLUMNS
+from validate.comfort import comfort_label
 from validate.errors import CampaignError
 
 METRICS = [
@@ -393,21 +394,46 @@ def test_a_trigger_places_the_window_and_the_phase_is_assessed(tmp_path):
 
 
 @pytest.mark.parametrize(
-    ("axis", "weighting", "warned"),
-    [("z", "Wk", False), ("x", "Wk", True), ("z", "Wd", True), ("y", "Wd", False)],
+    ("location", "axis", "weighting", "k"),
+    [
+        ("seat", "z", "Wk", 1.0),
+        ("seat", "x", "Wd", 1.0),
+        ("", "", "Wk", 1.0),  # not stated: the seat surface's z
+        ("seat", "x", "Wk", None),
+        ("", "y", "Wk", None),
+        ("floor", "x", "Wk", 0.25),  # the feet: W_k on every axis (was: warned of)
+        ("floor", "x", "Wd", None),  # (was: passed)
+        ("floor", "z", "Wk", 0.4),
+        ("backrest", "z", "Wd", 0.4),  # the seat-back: W_d on y and z (was: warned of)
+        ("backrest", "z", "Wk", None),  # (was: passed)
+        ("backrest", "x", "Wd", None),  # W_c, not implemented
+    ],
 )
-def test_the_weighting_is_checked_against_the_axis(tmp_path, axis, weighting, warned):
-    """ISO 2631-1 Table 3: W_k for the vertical axis, W_d for the horizontal ones."""
+def test_the_weighting_and_k_follow_the_place_and_the_axis(tmp_path, location, axis, weighting, k):
+    """ISO 2631-1 Table 1 (and Table 2 for W_c) gives the weighting of each axis at the seat
+    surface, the seat-back and the feet, 8.2.2 the factor k of each for comfort. Another
+    weighting gives no comfort figures (was: a warning, with the figures filled in, and only
+    the axis was looked at: W_k on z, W_d on x and y whatever the place)."""
     record = model_record(30.0, bump_time=1.5, duration=4.0, rng=np.random.default_rng(61))
     extra = f'\n[processing]\ncomfort_weighting = "{weighting}"\n'
     root = write_campaign(
         tmp_path / "c", [{"id": "v30", "nominal": 30, "data": record}], extra=extra
     )
     manifest = root / "campaign.toml"
-    manifest.write_text(manifest.read_text() + f'axis = "{axis}"\n')
+    keys = (f'location = "{location}"\n' if location else "") + (
+        f'axis = "{axis}"\n' if axis else ""
+    )
+    manifest.write_text(manifest.read_text() + keys)
     ingest(root)
     (run,) = compare(root).runs
-    assert any("Table 3" in w for w in run.warnings) == warned
+    comfort = run.compared.metrics.results["comfort"]
+    if k is None:
+        assert comfort is None and run.row["a_w_measured"] is None
+        assert any("ISO 2631-1 Table 1 weights" in w for w in run.warnings)
+    else:
+        assert comfort.measured.k == k and run.row["a_w_measured"] == comfort.measured.a_w
+        assert comfort.measured.comfort == comfort_label(k * comfort.measured.a_w)
+        assert not any("Table 1" in w for w in run.warnings)
 
 
 def test_the_trend_sweep_equals_one_simulation_per_speed(two_hit_campaign):

@@ -32,13 +32,13 @@ from validate.signal import Signal, Step
 
 __all__ = [
     "AXES",
+    "COMFORT_AXES",
     "COMFORT_BANDS",
     "EVDV_CREST_LIMIT",
     "EXPOSURE_S",
     "ISO_LOCATIONS",
     "LOCATIONS",
     "WEIGHTINGS",
-    "WEIGHTING_AXES",
     "ComfortResult",
     "ExposureComfort",
     "WeightingParameters",
@@ -59,9 +59,23 @@ LOCATIONS = ("seat", "backrest", "floor", "strut", "body", "wheel", "other")
 AXES = ("x", "y", "z")
 """Sensor axes (``[[runs]] axis``): x fore-aft, y lateral, z vertical (ISO 2631-1 Figure 1)."""
 
-WEIGHTING_AXES: dict[str, tuple[str, ...]] = {"Wk": ("z",), "Wd": ("x", "y"), "band": AXES}
-"""ISO 2631-1 Table 3 (health and comfort, seated): W_k for the vertical axis z, W_d for the
-horizontal axes x and y; the plain band limit fits any axis."""
+COMFORT_AXES: dict[tuple[str, str], tuple[str, float]] = {
+    ("seat", "x"): ("Wd", 1.0),
+    ("seat", "y"): ("Wd", 1.0),
+    ("seat", "z"): ("Wk", 1.0),
+    ("backrest", "x"): ("Wc", 0.8),
+    ("backrest", "y"): ("Wd", 0.5),
+    ("backrest", "z"): ("Wd", 0.4),
+    ("floor", "x"): ("Wk", 0.25),
+    ("floor", "y"): ("Wk", 0.25),
+    ("floor", "z"): ("Wk", 0.4),
+}
+"""(location, axis) → (weighting, k) for comfort, seated: ISO 2631-1 Table 1 (the principal
+weightings: W_k on the seat surface's z and on the feet's x, y, z; W_d on the seat surface's
+x, y and the seat-back's y, z) and Table 2 (W_c on the seat-back's x), with the multiplying
+factors k of 8.2.2 for comfort (seat surface 1, 1, 1; seat-back 0.8, 0.5, 0.4; feet 0.25,
+0.25, 0.4). The floor is where the feet rest. k scales a_w where the axes are combined into
+the vibration total value, which the comfort reactions of Annex C refer to."""
 
 ISO_LOCATIONS = ("seat", "backrest", "floor")
 """Where ISO 2631-1 (§5.3) evaluates whole-body vibration for comfort: the interfaces between
@@ -258,9 +272,13 @@ class ComfortResult:
     mtvv_exceeded, vdv_exceeded : bool
         The ratio limits of 6.3.3 exceeded.
     comfort : str
-        Annex C label(s) for ``a_w``; overlapping bands joined by ``" / "``. They refer to
+        Annex C label(s) for ``k a_w``; overlapping bands joined by ``" / "``. They refer to
         a whole exposure: meaningful when this record is one (:func:`evaluate_exposure`),
         not for an event's window.
+    k : float
+        The multiplying factor of 8.2.2 for the axis and place (:data:`COMFORT_AXES`; 1 on
+        the seat surface): the label is of ``k a_w``, the axis' share of the vibration total
+        value.
     duration : float
         ``T`` in seconds.
     fs : float
@@ -281,6 +299,7 @@ class ComfortResult:
     comfort: str
     duration: float
     fs: float
+    k: float = 1.0
 
 
 def comfort_label(a_w: float) -> str:
@@ -303,7 +322,13 @@ def comfort_label(a_w: float) -> str:
 
 
 def evaluate(
-    x: Any, fs: float, weighting: Weighting = "Wk", *, tau: float = 1.0, weighted: bool = False
+    x: Any,
+    fs: float,
+    weighting: Weighting = "Wk",
+    *,
+    tau: float = 1.0,
+    weighted: bool = False,
+    k: float = 1.0,
 ) -> ComfortResult:
     """Weighted r.m.s., MTVV, VDV, crest factor and comfort label (ISO 2631-1).
 
@@ -319,6 +344,9 @@ def evaluate(
         Integration time of the running r.m.s. in seconds (1 s for MTVV).
     weighted : bool
         ``x`` is already weighted; skip :func:`weight`.
+    k : float
+        The multiplying factor of the axis and place (:data:`COMFORT_AXES`), for the comfort
+        label (of ``k a_w``).
 
     Returns
     -------
@@ -378,9 +406,10 @@ def evaluate(
         crest_exceeded=crest > CREST_LIMIT,
         mtvv_exceeded=mtvv_ratio > MTVV_RATIO_LIMIT,
         vdv_exceeded=vdv_ratio > VDV_RATIO_LIMIT,
-        comfort=comfort_label(a_rms),
+        comfort=comfort_label(k * a_rms),
         duration=duration,
         fs=fs,
+        k=k,
     )
 
 
@@ -415,8 +444,9 @@ class ExposureComfort:
 
     @property
     def comfort(self) -> str:
-        """ISO 2631-1 Annex C comfort reaction(s) to :attr:`a_w` (an indication, not a limit)."""
-        return comfort_label(self.a_w)
+        """ISO 2631-1 Annex C comfort reaction(s) to ``k`` :attr:`a_w` (an indication, not a
+        limit; k of :data:`COMFORT_AXES`)."""
+        return comfort_label(self.record.k * self.a_w)
 
     @property
     def evdv_valid(self) -> bool:
@@ -447,7 +477,12 @@ class ExposureComfort:
 
 
 def evaluate_exposure(
-    x: Any, fs: float, weighting: Weighting = "Wk", *, exposure_s: float | None = None
+    x: Any,
+    fs: float,
+    weighting: Weighting = "Wk",
+    *,
+    exposure_s: float | None = None,
+    k: float = 1.0,
 ) -> ExposureComfort:
     """ISO 2631-1 values of a whole exposure from a record that represents it.
 
@@ -462,6 +497,8 @@ def evaluate_exposure(
     exposure_s : float, optional
         The exposure ``T_e`` the record stands for, s (within :data:`EXPOSURE_S`); default:
         the record's own duration.
+    k : float
+        As for :func:`evaluate`.
 
     Returns
     -------
@@ -493,7 +530,7 @@ def evaluate_exposure(
         exposure_s = check_range(
             exposure_s, EXPOSURE_S, "exposure_s", "evaluate exposure", error=ProcessingError
         )
-    record = evaluate(x, fs, weighting)
+    record = evaluate(x, fs, weighting, k=k)
     t_e = record.duration if exposure_s is None else float(exposure_s)
     return ExposureComfort(
         record=record,

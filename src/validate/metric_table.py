@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from validate.comfort import (
+    COMFORT_AXES,
     ISO_LOCATIONS,
     ComfortResult,
     ExposureComfort,
@@ -79,7 +80,12 @@ class MetricInput:
         ISO 2631-1 frequency weighting for the ride-comfort family.
     location : str
         Where the sensor sits (``[[runs]] location``; empty: not stated): the ride-comfort
-        family is evaluated only at the seat, backrest or floor, or when not stated.
+        family is evaluated only at the seat, backrest or floor, or when not stated (then
+        as on the seat surface).
+    axis : str
+        The sensor's axis (``[[runs]] axis``; empty: not stated, taken as z): with the
+        location it decides the weighting and the factor k (:data:`~validate.comfort.
+        COMFORT_AXES`); a ``comfort_weighting`` other than that one is not evaluated.
     phase_assessed : bool
         False when the time origin of the pair was fit by cross-correlation (the comparison's
         alignment): the phase of the simulation was then removed before it could be scored,
@@ -105,6 +111,7 @@ class MetricInput:
     fs: float
     comfort_weighting: Weighting = "Wk"
     location: str = ""
+    axis: str = ""
     phase_assessed: bool = True
     t0: float = 0.0
     free_decay_start: float | None = None
@@ -135,16 +142,44 @@ def _comfort(pair: MetricInput) -> ComfortPair:
             f"the {', '.join(ISO_LOCATIONS)}"
         )
         raise ProcessingError(msg)
+    k = comfort_factor(pair.comfort_weighting, pair.location, pair.axis)
     exposure = None
     if pair.record is not None:
         exposure = evaluate_exposure(
-            pair.record, pair.fs, pair.comfort_weighting, exposure_s=pair.exposure_s
+            pair.record, pair.fs, pair.comfort_weighting, exposure_s=pair.exposure_s, k=k
         )
     return ComfortPair(
-        measured=evaluate(pair.measured, pair.fs, pair.comfort_weighting),
-        simulated=evaluate(pair.simulated, pair.fs, pair.comfort_weighting),
+        measured=evaluate(pair.measured, pair.fs, pair.comfort_weighting, k=k),
+        simulated=evaluate(pair.simulated, pair.fs, pair.comfort_weighting, k=k),
         exposure=exposure,
     )
+
+
+def comfort_factor(weighting: str, location: str, axis: str) -> float:
+    """The factor k of ISO 2631-1 8.2.2 for the sensor's ``location`` and ``axis`` (not
+    stated: the seat surface, z), once the weighting is the one its Table 1 gives there
+    (:data:`~validate.comfort.COMFORT_AXES`); 1 for the plain band limit (``"band"``).
+
+    Raises
+    ------
+    ProcessingError
+        When ``weighting`` is not the one Table 1 gives (W_c, the seat-back's x, is not
+        implemented): the comfort figures are then not evaluated. Was: W_d on a floor's x
+        axis passed, and a wrong weighting was warned of but its figures filled in.
+    """
+    if weighting == "band":
+        return 1.0
+    place, direction = location or "seat", axis or "z"
+    wanted, k = COMFORT_AXES[(place, direction)]
+    if wanted != weighting:
+        unstated = " (where not stated: the seat surface's z)" if not (location and axis) else ""
+        msg = (
+            f"ISO 2631-1 Table 1 weights the {direction} axis at the {place} with {wanted}"
+            f"{unstated}, and [processing] comfort_weighting is {weighting}"
+            + (" (W_c is not implemented)" if wanted == "Wc" else "")
+        )
+        raise ProcessingError(msg)
+    return k
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -42,7 +42,6 @@ from validate.campaign.results import (
 )
 from validate.campaign.simulated import condition, simulated_signal, simulation_duration
 from validate.campaign.speed import full_car_speed, rear_axle_delay
-from validate.comfort import WEIGHTING_AXES
 from validate.errors import ProcessingError, ValidateError
 from validate.events import Event, detect_events, event_peaks, passes
 from validate.metric_table import MetricInput, MetricResults, evaluate_metrics, failed_criteria
@@ -393,6 +392,7 @@ def measure(
         fs=windows.measured.fs,
         comfort_weighting=manifest.processing["comfort_weighting"],
         location=run.location,
+        axis=run.axis,
         # the time origin fit by cross-correlation removes the phase error before it is scored
         phase_assessed=run.bump_time is not None,
         t0=windows.measured.t0,
@@ -494,13 +494,6 @@ def compare_run(
     """
     rate_model = _rate_model(manifest)  # once: a graph's state space is built for it
     warnings = _record_warnings(raw, rate_model)
-    weighting = manifest.processing["comfort_weighting"]
-    if run.axis and run.axis not in WEIGHTING_AXES[weighting]:
-        warnings.append(
-            f"comfort weighting {weighting} is for the {'/'.join(WEIGHTING_AXES[weighting])} "
-            f"axis, but this sensor's axis is {run.axis} (ISO 2631-1 Table 3: W_k vertical, "
-            "W_d horizontal)"
-        )
     detected: Detected | None = None
     speed: SpeedEstimate | None = None
 
