@@ -14,14 +14,18 @@ from html.parser import HTMLParser
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from _report_fixture import HOSTILE, default_specs, make_comparison
 from validate.campaign.results import VERDICTS, CampaignComparison
 from validate.report import MISSING, SIGNIFICANT_DIGITS, format_number, render, run_anchor
 from validate.report.format import (
     anchor_ids,
+    format_at,
     format_percent,
     format_uncertain,
+    format_uncertainty,
     format_value,
     verdict,
 )
@@ -228,6 +232,20 @@ def test_verdicts(comparison: CampaignComparison, page: Page) -> None:
 )
 def test_format_uncertain_follows_gum_7_2_6(value, u, text) -> None:
     assert format_uncertain(value, u) == text
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(1e-6, 1e6), st.floats(-1e6, 1e6))
+def test_an_uncertainty_alone_and_an_interval_keep_gum_7_2_6(u, value) -> None:
+    """Was: u_D and u_val printed `.2g` (0.040 as 0.04), the interval's bounds to 3
+    significant digits. An uncertainty alone keeps two significant digits, trailing zeros
+    too; a bound is at the uncertainty's place, as in ``value ± u``."""
+    text = format_uncertainty(u)
+    digits = text.replace(".", "").lstrip("0")
+    if "." not in text:  # 120 or 1300: the zeros before the point only hold the place
+        digits = digits.rstrip("0").ljust(2, "0")
+    assert len(digits) == 2 and abs(float(text) - u) <= 0.05 * u * (1 + 1e-12)
+    assert format_uncertain(value, u) == f"{format_at(value, u)} ± {text}"
 
 
 def test_format_number() -> None:

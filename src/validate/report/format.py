@@ -20,9 +20,11 @@ __all__ = [
     "anchor_ids",
     "clean_text",
     "css_string",
+    "format_at",
     "format_number",
     "format_percent",
     "format_uncertain",
+    "format_uncertainty",
     "format_value",
     "is_missing",
     "merge_texts",
@@ -103,6 +105,41 @@ def format_percent(value: Any, *, signed: bool = True) -> str:
     return f"+{text}" if signed and float(value) > 0 and text[0].isdigit() else text
 
 
+def _gum_place(u: float, digits: int) -> tuple[int, float]:
+    """The decimal place that keeps ``digits`` significant digits of ``u`` (GUM 7.2.6), and
+    ``u`` rounded there."""
+    place = digits - 1 - math.floor(math.log10(abs(u)))
+    u_rounded = round(u, place)
+    if u_rounded and math.floor(math.log10(abs(u_rounded))) > math.floor(math.log10(abs(u))):
+        place -= 1  # 0.0996 -> 0.10: still two significant digits
+        u_rounded = round(u, place)
+    return place, u_rounded
+
+
+def format_uncertainty(uncertainty: Any, digits: int = 2) -> str:
+    """An uncertainty printed alone, to ``digits`` significant digits as GUM 7.2.6 asks,
+    trailing zeros kept (``0.0400`` prints as ``0.040``, not ``0.04``), or :data:`MISSING`."""
+    if is_missing(uncertainty):
+        return MISSING
+    u = float(uncertainty)
+    if u == 0 or not math.isfinite(u):
+        return format_number(u)
+    place, u_rounded = _gum_place(u, digits)
+    return f"{u_rounded:.{max(place, 0)}f}"
+
+
+def format_at(value: Any, uncertainty: Any, digits: int = 2) -> str:
+    """``value`` rounded to the decimal place of ``uncertainty`` at ``digits`` significant
+    digits (GUM 7.2.6: the bounds of an interval ``E ± U`` at the place of ``U``)."""
+    if is_missing(value) or is_missing(uncertainty):
+        return format_number(value)
+    u = float(uncertainty)
+    if u == 0 or not math.isfinite(u):
+        return format_number(value)
+    place, _ = _gum_place(u, digits)
+    return f"{round(float(value), place) + 0.0:.{max(place, 0)}f}"
+
+
 def format_uncertain(value: Any, uncertainty: Any, digits: int = 2) -> str:
     """``value ± uncertainty`` rounded as GUM 7.2.6 asks: the uncertainty to ``digits``
     significant digits, the value to the same decimal place (``5.045 ± 0.08719`` prints as
@@ -118,11 +155,7 @@ def format_uncertain(value: Any, uncertainty: Any, digits: int = 2) -> str:
     u = float(uncertainty)
     if u == 0 or not math.isfinite(u):
         return f"{format_number(value)} ± {format_number(u)}"
-    place = digits - 1 - math.floor(math.log10(abs(u)))
-    u_rounded = round(u, place)
-    if u_rounded and math.floor(math.log10(abs(u_rounded))) > math.floor(math.log10(abs(u))):
-        place -= 1  # 0.0996 -> 0.10: still two significant digits
-        u_rounded = round(u, place)
+    place, u_rounded = _gum_place(u, digits)
     decimals = max(place, 0)
     x = round(float(value), place) + 0.0  # + 0.0: no "-0"
     if x == 0:
