@@ -170,6 +170,18 @@ def test_bad_uncertainty_tables_are_refused(tmp_path, table, match):
     assert "campaign.toml: [uncertainty]" in str(err.value)
 
 
+def test_a_lognormal_of_a_negative_value_is_refused_naming_the_manifest(tmp_path):
+    """Was: "uncertain input height: a lognormal needs a value > 0", no file named."""
+    from validate.campaign.input_uncertainty import uncertain_inputs
+
+    manifest = _manifest(
+        tmp_path / "c", '\n[uncertainty]\nheight = { u = 0.002, dist = "lognormal" }\n', -0.03
+    )
+    with pytest.raises(CampaignError, match="a lognormal needs a value > 0") as err:
+        uncertain_inputs(manifest, [])
+    assert str(err.value).startswith(f"{manifest.path}: [uncertainty] ")
+
+
 def test_a_good_table_parses_every_form(tmp_path):
     spec = _manifest(
         tmp_path / "c",

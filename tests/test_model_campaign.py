@@ -399,3 +399,13 @@ def test_calibrating_a_parameter_the_runs_barely_inform_says_so(tmp_path):
     (n,) = result.parameters
     assert not n.identified and n.ci95[1] > 100 * n.value
     assert any(w.startswith("n ") for w in result.warnings)  # not identified, or at a bound
+
+
+def test_a_graphs_lift_off_names_the_remedy_a_graph_has(tmp_path):
+    """Was: "choose [model] tire = 'unilateral' or 'auto'", which a graph campaign refuses."""
+    extra = '\n[model]\nbond_graph = "builtin:quarter-car"\n'
+    root = write_campaign(tmp_path / "c", _runs(_quarter_car_record)[:1], extra=extra)
+    ingest(root)  # over the 5 cm bump the linear tire would leave the road
+    (run,) = compare(root).runs
+    (assumption,) = run.compared.extras.assumptions
+    assert assumption.endswith("(give the graph's tire C unilateral = true)")

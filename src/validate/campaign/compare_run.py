@@ -433,9 +433,14 @@ def model_extras(
             f" N) {where} the compared window: the linear model is outside its assumptions"
         )
         if inside:
+            remedy = (
+                "give the graph's tire C unilateral = true"
+                if manifest.model.graph is not None  # [model] tire is refused with a graph
+                else "choose [model] tire = 'unilateral' or 'auto'"
+            )
             assumptions = (
                 f"linear tire: the wheel would leave the road at {inside[0]:.3f} s, inside "
-                "the compared window (choose [model] tire = 'unilateral' or 'auto')",
+                f"the compared window ({remedy})",
             )
     elif lift.lifted:
         warnings.append(

@@ -280,8 +280,8 @@ def uncertain_inputs(
             if not u > 0:
                 missing.append(f"{p.label}: {declared.text} of {value:g} is 0")
                 continue
-            inputs.append(
-                UncertainInput(
+            try:
+                declared_input = UncertainInput(
                     name=p.name,
                     label=p.label,
                     unit=p.unit,
@@ -290,7 +290,9 @@ def uncertain_inputs(
                     dist=declared.dist,
                     source=f"declared {declared.text}",
                 )
-            )
+            except ValidateError as exc:  # a lognormal of a value <= 0: named with its file
+                raise CampaignError(f"{manifest.path}: [uncertainty] {exc}") from None
+            inputs.append(declared_input)
         speeds, missing_speeds = _speed_inputs(spec.speed, runs)
         inputs += speeds
         missing += missing_speeds
