@@ -228,7 +228,7 @@ def _metrics(comparisons: Sequence[RunComparison]) -> CalibrationMetrics:
 def _exp(z: float) -> float:
     """e^z, inf past the largest float (a parameter the data hardly inform has a log-sigma in
     the hundreds: was an OverflowError traceback)."""
-    return math.exp(z) if z < 709.0 else math.inf
+    return math.inf if z >= 709.0 else math.exp(z)  # NaN (undetermined) stays NaN
 
 
 def _mean_of_assessed(values: Sequence[float | None]) -> float:
