@@ -59,12 +59,25 @@ class AxleDelay:
 
     @property
     def rear_seen(self) -> bool:
-        """True when the rear copy is at least 10 % of the front and explains 1 % more."""
+        """True when the rear copy is at least 10 % of the front, explains 1 % more of the
+        window's energy, and more than the fit leaves unexplained (:attr:`misfit`): else
+        what the two copies do not describe (a rear hit of another shape, noise) could move
+        the delay as much as the rear hit fixes it. Was: the first two only, so at a full
+        car's front strut top, where the rear hit arrives through the body and explains
+        1.5-5 % against 4-33 % unexplained, speeds 8-20 % off (up to 12 of their standard
+        uncertainties) were used (tester)."""
+        gained = self.explained - self.explained_single
         return (
             abs(self.rear_gain) >= 0.1 * abs(self.front_gain)
-            and self.explained - self.explained_single >= 0.01
+            and gained >= 0.01
+            and gained > self.misfit
             and not self.at_search_limit
         )
+
+    @property
+    def misfit(self) -> float:
+        """The fraction of the window's energy the two-hit fit leaves unexplained."""
+        return 1.0 - self.explained
 
 
 def two_hit_delay(
