@@ -219,3 +219,22 @@ def test_the_units_of_a_dataset_164_apply_where_no_label_says(tmp_path, label, s
     np.testing.assert_allclose(signal.data, data * scale, rtol=1e-6)
     if label == "NONE":
         assert "dataset 164 ('mm (milli-newton)')" in signal.meta["unit_source"]
+
+
+def test_a_negative_response_direction_turns_the_data_to_the_positive_axis(tmp_path):
+    """Record 6's response direction -3 is a measurement along -Z (an accelerometer mounted
+    upside down and declared so): the data are turned to +Z, as the model's upward
+    acceleration is, and the metadata and the run say so. Was: stored as written, so the bump
+    read upside down (correlation -1) with no word."""
+    from validate.campaign.record_checks import record_warnings
+
+    wave = np.sin(np.linspace(0.0, 6.0, 512))
+    up = validate.read(write_uff(tmp_path / "up.uff", [uff58_dict(wave, fs=1024.0)]))
+    d = uff58_dict(wave, fs=1024.0)
+    d["rsp_dir"] = -3
+    (down,) = validate.read(write_uff(tmp_path / "down.uff", [d]))
+    np.testing.assert_array_equal(down.data, -up[0].data)
+    assert down.meta["rsp_dir"] == -3 and down.meta["sign"] == -1.0
+    assert up[0].meta["sign"] == 1.0 and record_warnings(up[0], None) == []
+    (said,) = record_warnings(down, None)
+    assert "UFF response direction -3 (the negative axis)" in said and "+3" in said

@@ -97,11 +97,11 @@ def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace | None) -
       file declares no input range: the sensor saturated, its peaks are cut;
     - a sampling rate whose Nyquist frequency ``fs/2`` is below the compared model's highest
       natural frequency (:func:`highest_natural_frequency`): that mode cannot be resolved and
-      the peaks cannot be compared (not checked when ``params`` is None: a nonlinear graph
-      without a quarter car);
+      the peaks cannot be compared (not checked when ``params`` is None);
     - resampling of irregular time stamps (the original step statistics);
     - a conversion the reader doubts (``conversion_warning``: an NVGate ``Coef_A`` that is
       not the one its unit implies; was: kept in the metadata, said nowhere);
+    - a UFF dataset measured along a negative axis, turned to the positive one (``sign``);
     - invalid values in the speed channel (skipped).
     """
     warnings = []
@@ -135,6 +135,12 @@ def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace | None) -
     conversion = raw.meta.get("conversion_warning")  # the reader's (an NVGate Coef_A off)
     if conversion:
         warnings.append(f"unit conversion: {conversion}")
+    if raw.meta.get("sign") == -1.0:  # validate.io.uff: a negative response direction
+        direction = int(raw.meta.get("rsp_dir", 0))
+        warnings.append(
+            f"UFF response direction {direction:+d} (the negative axis): the data are turned "
+            f"to {-direction:+d} for the comparison"
+        )
     track = raw.meta.get("speed_channel")
     if track and int(track["invalid"]):
         warnings.append(

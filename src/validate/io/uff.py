@@ -48,7 +48,9 @@ from validate.units import to_si
 __all__ = ["NAME", "OPTIONS", "VERSION", "read", "read_timed", "sniff", "write"]
 
 NAME = "uff"
-VERSION = f"1.0+pyuff{metadata.version('pyuff')}"
+VERSION = f"1.1+pyuff{metadata.version('pyuff')}"
+"""1.1: a negative response direction turns the data to the positive axis (was stored as
+written: an accelerometer declared -Z read the bump upside down)."""
 OPTIONS: frozenset[str] = frozenset()
 """Keyword options of :func:`read` (none: the file gives its units);
 :func:`validate.io.read` refuses others."""
@@ -597,6 +599,8 @@ def _dataset(
     node = int(dset.get("rsp_node", 0))
     direction = int(dset.get("rsp_dir", 0))
     name = _label(dset.get("id1")) or f"node {node} dir {direction:+d}"
+    if direction < 0:  # record 6: measured along the negative axis; the model's is positive
+        data = -data
     meta: dict[str, object] = {
         "format": NAME,
         "dataset": index + 1,
@@ -609,6 +613,7 @@ def _dataset(
         "date": _label(dset.get("id3")),
         "rsp_node": node,
         "rsp_dir": direction,
+        "sign": -1.0 if direction < 0 else 1.0,  # applied: the data are along +|rsp_dir|
         "func_type": func_type,
         "abscissa_inc_written": increment,
         "ordinate_axis_lab": _label(dset.get("ordinate_axis_lab")),
