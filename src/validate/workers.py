@@ -63,8 +63,10 @@ def workers_draw(jobs: int) -> bool:
     run's section as its comparison arrives: with one worker (``jobs=2``) this process draws
     them all. A section is about a sixth of a run's work, and the report's import (~0.5 s,
     matplotlib) is the largest part of what a worker would import for it: this process
-    imports it anyway, for the campaign's figures. Measured on 2 cores, 40 runs: the worker
-    starts ~0.5 s sooner and the command ends ~0.3 s sooner. With two workers or more, this
+    imports it anyway, for the campaign's figures. Measured on 2 cores, the 40 runs of
+    ``benchmarks/bench_parallel.py``, 4 alternated pairs: the fork server's CPU 2.0-2.6 s
+    without, 1.6-2.0 s with; the CPU that ``--jobs 2`` spends beyond ``--jobs 1``, median
+    3.4 s without, 2.2 s with. With two workers or more, this
     process drawing every section would become the one that finishes last, so each process
     draws the sections of its own runs."""
     return jobs > 2
