@@ -159,19 +159,7 @@ def test_a_run_whose_record_cannot_give_the_quantity_stays_out_of_every_aggregat
     from validate.report.overview import campaign_row
     from validate.report.views import campaign_metrics
 
-    rng = np.random.default_rng(11)
-    sound = [
-        model_record(30.0, bump_time=1.5, duration=4.0, rng=rng, height=LOW_BUMP_HEIGHT)
-        for _ in range(3)
-    ]
-    top = float(np.max(np.abs(sound[0])))
-    cut = np.clip(sound[0], -0.6 * top, 0.6 * top)
-    runs = [
-        {"id": f"v30{k}", "nominal": 30, "data": d}
-        for k, d in zip("abcd", [*sound, cut], strict=True)
-    ]
-    root = write_campaign(tmp_path / "c", runs, height=LOW_BUMP_HEIGHT, extra=CRITERIA)
-    ingest(root)
+    root = _three_sound_runs_and_a_cut_one(tmp_path / "c", 0.6)
     comparison = compare(root)
     by_id = {r.run_id: r for r in comparison.runs}
     assert by_id["v30d"].verdict == "outside_validity" and by_id["v30d"].compared.record_limits
@@ -185,3 +173,35 @@ def test_a_run_whose_record_cannot_give_the_quantity_stays_out_of_every_aggregat
     assert peak_error["n"] == 3 and peak_error["mean"] == pytest.approx(np.mean(errors))
     (mean,) = [m for m in campaign_row(comparison, link="c").means if m.column == "peak_error_rel"]
     assert mean.runs == 3 and mean.mean == pytest.approx(np.mean(errors))
+
+
+def _three_sound_runs_and_a_cut_one(root: Path, fraction: float) -> Path:
+    """Three runs of the quarter car at 30 km/h, and v30d: the first one clipped at
+    ``fraction`` of its peak (a record limit); ingested."""
+    rng = np.random.default_rng(11)
+    sound = [
+        model_record(30.0, bump_time=1.5, duration=4.0, rng=rng, height=LOW_BUMP_HEIGHT)
+        for _ in range(3)
+    ]
+    top = float(np.max(np.abs(sound[0])))
+    cut = np.clip(sound[0], -fraction * top, fraction * top)
+    runs = [
+        {"id": f"v30{k}", "nominal": 30, "data": d}
+        for k, d in zip("abcd", [*sound, cut], strict=True)
+    ]
+    write_campaign(root, runs, height=LOW_BUMP_HEIGHT, extra=CRITERIA)
+    ingest(root)
+    return root
+
+
+def test_calibration_leaves_out_a_run_whose_record_cannot_give_the_quantity(tmp_path):
+    """Was: a run clipped at 30 % of its peak entered the fit: k_s 13993 N/m with a 95 %
+    interval [13494, 14510] that missed the true 14900, no warning (the reviewer's case)."""
+    from validate.campaign.calibrate import calibrate
+
+    root = _three_sound_runs_and_a_cut_one(tmp_path / "c", 0.3)
+    result = calibrate(root)
+    assert any(w.startswith("run 'v30d' left out of the fit: ") for w in result.warnings)
+    stiffness = result.parameter("suspension_stiffness")
+    assert stiffness.ci95[0] < 14900.0 < stiffness.ci95[1]
+    assert result.metrics_before.runs == 3

@@ -215,7 +215,7 @@ def _vehicle_as_written(manifest: Manifest) -> dict[str, float]:
 
 
 def _metrics(comparisons: Sequence[RunComparison]) -> CalibrationMetrics:
-    rows = [c.row for c in comparisons if c.compared is not None]
+    rows = [c.row for c in comparisons if c.aggregated]  # as the fit's runs (prepare_run)
     if not rows:
         return CalibrationMetrics(peak_error_mean_abs=math.nan, iso18571_mean=math.nan, runs=0)
     return CalibrationMetrics(

@@ -83,6 +83,10 @@ def prepare_run(manifest: Manifest, comparison: RunComparison, warnings: list[st
         why = "; ".join(w for w in comparison.warnings if "compared" in w) or "not compared"
         warnings.append(f"run {comparison.run_id!r} left out of the fit: {why}")
         return None
+    if not comparison.aggregated:  # its record cannot give the quantity (a cut peak, ...)
+        why = "; ".join(comparison.compared.record_limits)
+        warnings.append(f"run {comparison.run_id!r} left out of the fit: {why}")
+        return None
     alignment = comparison.compared.alignment
     proc = manifest.processing
     m = comparison.detected.conditioned.data
