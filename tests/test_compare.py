@@ -458,3 +458,14 @@ def test_the_trend_sweep_equals_one_simulation_per_speed(two_hit_campaign):
         manifest, manifest.compared_model, np.array([30.0, 2000.0]), FS, unilateral_tire=False
     )
     assert np.isfinite(mixed[0]) and np.isnan(mixed[1])
+
+
+def test_the_iso_figure_says_the_rating_is_not_assessed_without_a_trigger(two_hit_campaign):
+    """Was: its caption printed R and its grade from the ISO 18571 result (with E_P = 1)
+    where the metric table and the verdict said not assessed (the reviewer's case)."""
+    from validate.report import figure_text
+
+    _, _, result = two_hit_campaign
+    text = " ".join(figure_text.iso(result.runs[0]).values())
+    assert "overall rating R not assessed: the time origin is fit" in text
+    assert "rating R =" not in text

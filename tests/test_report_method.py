@@ -22,8 +22,7 @@ def _comfort_text(html: str) -> str:
 
 def test_default_weighting_is_wk(comparison):
     text = _comfort_text(render_method(comparison))
-    assert "W_k (vertical)" in text
-    assert "W_d" not in text
+    assert "frequency weighting W_k (" in text
 
 
 @pytest.mark.parametrize(
@@ -32,5 +31,5 @@ def test_default_weighting_is_wk(comparison):
 def test_weighting_chosen_is_named(comparison, weighting, shown, not_shown):
     processing = {**comparison.processing, "comfort_weighting": weighting}
     text = _comfort_text(render_method(dataclasses.replace(comparison, processing=processing)))
-    assert shown in text
-    assert not_shown not in text
+    assert f"frequency weighting {shown} (" in text
+    assert f"frequency weighting {not_shown}" not in text

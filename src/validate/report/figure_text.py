@@ -76,12 +76,17 @@ def iso(run: RunComparison) -> dict[str, str]:
     if run.compared is None:
         return _text("ISO/TS 18571 corridors")
     r = run.compared.iso18571
+    values = run.compared.metrics.values  # the metric table's: R not assessed without a trigger
+    rating = (
+        f"overall rating R = {format_number(values['iso18571'])} ({values['iso18571_grade']})"
+        if values["iso18571"] is not None
+        else f"overall rating R {run.compared.metrics.notes.get('iso18571', 'not assessed')}"
+    )
     return _text(
         "ISO/TS 18571 corridors",
         "Measured (reference) and simulated (comparison) signals resampled to 10 kHz, with the "
         "inner (±5 % of max|T|) and outer (±50 %) corridors.",
-        f"Corridor score Z = {format_number(r.corridor)}; overall rating R = "
-        f"{format_number(r.overall)} ({r.grade}).",
+        f"Corridor score Z = {format_number(r.corridor)}; {rating}.",
     )
 
 
