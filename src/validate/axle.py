@@ -65,7 +65,15 @@ class AxleDelay:
         the delay as much as the rear hit fixes it. Was: the first two only, so at a full
         car's front strut top, where the rear hit arrives through the body and explains
         1.5-5 % against 4-33 % unexplained, speeds 8-20 % off (up to 12 of their standard
-        uncertainties) were used (tester)."""
+        uncertainties) were used (tester).
+
+        Noise counts as unexplained too, so a real rear hit in a noisy record is sometimes
+        refused (the nominal speed is then used, with a warning): a rear copy of half the
+        front, 100 records each, is kept 100 times at a noise r.m.s. of 3.4 % of the peak and
+        89 times at 6.8 % (where its speed is right to 0.2 km/h). The noise of the record
+        cannot stand in for it: before the bump it holds road roughness and engine tones,
+        5-38 % of the window's energy on the example, which would pass those wrong speeds
+        again."""
         gained = self.explained - self.explained_single
         return (
             abs(self.rear_gain) >= 0.1 * abs(self.front_gain)
