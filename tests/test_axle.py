@@ -80,3 +80,17 @@ def test_delay_uncertainty_matches_the_spread_over_noise():
     assert np.mean(predicted) == pytest.approx(spread, rel=0.3)
     assert abs(np.mean(estimates) - tau) < 0.2 * spread  # unbiased
     assert fit.speed_std_kmh == pytest.approx(fit.speed_kmh * fit.delay_std_s / fit.delay_s)
+
+
+def test_a_rear_hit_of_another_shape_than_the_copy_is_not_seen():
+    """The rear hit arrives through the body as a slow heave, not as a delayed copy of the
+    front response: the two-copy fit explains less than it leaves unexplained, and the delay
+    it finds is not used (was: used, with an uncertainty far below its error)."""
+    n = 2000
+    template = _pulse(n, 0.1)
+    t = np.arange(n) / FS - 0.4
+    heave = np.where(t >= 0, 0.4 * np.exp(-2 * t) * np.sin(2 * np.pi * 1.3 * t), 0.0)
+    measured = template + heave + 0.005 * np.random.default_rng(3).standard_normal(n)
+    result = two_hit_delay(measured, template, FS, wheelbase=2.85, expected_delay=0.3)
+    assert result.misfit > result.explained - result.explained_single
+    assert not result.rear_seen

@@ -52,12 +52,12 @@ def test_the_criteria_reject_a_wrong_model(tmp_path, key, factor, failing):
     assert {r.verdict for r in result.runs} == {"outside_validity"}
 
 
-def test_without_the_full_car_a_speed_from_the_axle_hits_is_right_or_not_used(tmp_path):
+def test_without_the_full_car_no_speed_comes_from_axle_hits_the_fit_cannot_time(tmp_path):
     """Was: without [full_car], the speed from the rear-axle delay (a fit of two copies of
     the quarter car's response) was used at the strut top of the example's full car, where
     the rear hit arrives through the body: 18.4 +- 0.14 km/h for a truth of 20.1, 46.9 +- 1.5
-    for 39.1. A speed the fit cannot time is now not used (the nominal one is, with a
-    warning); one that is used is within 3 of its standard uncertainties of the truth."""
+    for 39.1, and four more 2-15 % off. Every one of them explains less of the window than
+    it leaves unexplained: none is used now (the nominal speed is, with a warning)."""
     root = tmp_path / "c"
     with as_file(files("validate") / "examples" / "xuv500") as source:
         shutil.copytree(source, root, ignore=shutil.ignore_patterns(".validate"))
@@ -65,14 +65,9 @@ def test_without_the_full_car_a_speed_from_the_axle_hits_is_right_or_not_used(tm
     text = manifest.read_text(encoding="utf-8")
     head, tail = text.split("[full_car]", 1)
     manifest.write_text(head + "[sensor]" + tail.split("[sensor]", 1)[1], encoding="utf-8")
-    truths = [float(v) for v in re.findall(r"# truth: ([0-9.]+) km/h", text)]
     ingest(root)
     runs = compare(root).runs
-    assert len(runs) == len(truths) == 8
-    for run, truth in zip(runs, truths, strict=True):
-        if run.speed_measured_kmh is None:
-            assert run.speed_used_kmh == run.speed_kmh
-            assert any("rear-axle hit is not seen" in w for w in run.warnings)
-        else:
-            u = run.speed.measured_u_kmh
-            assert abs(run.speed_measured_kmh - truth) <= 3 * u, (run.run_id, truth)
+    assert len(runs) == 8
+    for run in runs:
+        assert run.speed_measured_kmh is None and run.speed_used_kmh == run.speed_kmh
+        assert any("rear-axle hit is not seen" in w for w in run.warnings)
