@@ -83,14 +83,16 @@ def test_delay_uncertainty_matches_the_spread_over_noise():
 
 
 def test_a_rear_hit_of_another_shape_than_the_copy_is_not_seen():
-    """The rear hit arrives through the body as a slow heave, not as a delayed copy of the
-    front response: the two-copy fit explains less than it leaves unexplained, and the delay
+    """The rear hit arrives through the body as a slower oscillation, not as a delayed copy
+    of the front response: the two-copy fit explains less than it leaves unexplained, and the delay
     it finds is not used (was: used, with an uncertainty far below its error)."""
     n = 2000
     template = _pulse(n, 0.1)
     t = np.arange(n) / FS - 0.4
-    heave = np.where(t >= 0, 0.4 * np.exp(-2 * t) * np.sin(2 * np.pi * 1.3 * t), 0.0)
+    heave = np.where(t >= 0, 0.4 * np.exp(-2 * t) * np.sin(2 * np.pi * 4.0 * t), 0.0)
     measured = template + heave + 0.005 * np.random.default_rng(3).standard_normal(n)
     result = two_hit_delay(measured, template, FS, wheelbase=2.85, expected_delay=0.3)
-    assert result.misfit > result.explained - result.explained_single
+    # the copy's gain and share pass the older tests: only the misfit refuses it
+    assert result.rear_gain > 0.1 * result.front_gain and not result.at_search_limit
+    assert result.misfit > result.explained - result.explained_single > 0.01
     assert not result.rear_seen
