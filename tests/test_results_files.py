@@ -54,3 +54,23 @@ def test_every_number_of_the_csv_files_is_the_json_files_to_the_last_bit(tmp_pat
     overview = overview_files([campaign_row(comparison, link="c/index.html")])
     doc = json.loads(overview["campaigns.json"])
     assert _numbers_agree(overview["campaigns.csv"], doc["campaigns"]) == 2  # the two means
+
+
+def test_the_overview_files_have_the_same_columns_with_or_without_a_rating(tmp_path):
+    """Was: a campaign without a trigger (no ISO 18571 rating) had no iso18571_grade key in
+    campaigns.json, and the column moved past `report` in campaigns.csv, or went missing."""
+    rng = np.random.default_rng(4)
+    record = model_record(30.0, bump_time=1.5, duration=4.0, rng=rng, height=LOW_BUMP_HEIGHT)
+    rows = []
+    for name, trigger in (("alpha", {}), ("beta", {"bump_time": 1.5})):
+        runs = [{"id": "v30", "nominal": 30, "data": record, **trigger}]
+        root = write_campaign(tmp_path / name, runs, height=LOW_BUMP_HEIGHT)
+        ingest(root)
+        rows.append(campaign_row(compare(root), link=f"{name}/index.html"))
+    files = overview_files(rows)
+    header = files["campaigns.csv"].decode().splitlines()[0]
+    assert header.split(",")[-1] == "report" and "iso18571_grade" in header.split(",")
+    records = json.loads(files["campaigns.json"])["campaigns"]
+    assert [r["iso18571_grade"] for r in records] == [None, records[1]["iso18571_grade"]]
+    assert records[1]["iso18571_grade"] in {"excellent", "good", "fair", "poor"}
+    assert list(records[0]) == list(records[1])

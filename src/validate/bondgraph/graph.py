@@ -226,9 +226,8 @@ class BondGraph:
         if not isinstance(system, PiecewiseSystem):
             msg = "internal error: a nonlinear graph without a piecewise system"
             raise ModelError(msg)
-        road = np.zeros(len(self.structure.road))
-        maps = system.maps(system.mode(system.x_rest, road))
-        n, m = maps.a.shape[0], road.size
+        maps = system.maps(system.rest_mode())
+        n, m = maps.a.shape[0], len(self.structure.road)
         return StateSpace(
             A=maps.a,
             B=maps.b,
@@ -268,7 +267,7 @@ class BondGraph:
         if not isinstance(system, PiecewiseSystem):
             msg = "internal error: a nonlinear graph without a piecewise system"
             raise ModelError(msg)
-        maps = system.maps(system.mode(system.x_rest, np.zeros(len(st.road))))
+        maps = system.maps(system.rest_mode())
         w = maps.wx @ system.x_rest + maps.w0
         return equilibrium_of(st, system.x_rest, w)
 

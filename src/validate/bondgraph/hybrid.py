@@ -152,6 +152,10 @@ class PiecewiseSystem:
             w[j] = float(st.laws[j](np.array(vj)))
         return tuple(seg)
 
+    def rest_mode(self) -> tuple[int, ...]:
+        """The mode at the static equilibrium :attr:`x_rest` on a flat road."""
+        return self.mode(self.x_rest, np.zeros(len(self.road_inputs)))
+
     def rhs(self, x: np.ndarray, u: np.ndarray, mode: Hashable) -> np.ndarray:
         """``ẋ = A_m x + B_m ṙ + b_m``."""
         m = self.maps(mode)

@@ -66,7 +66,7 @@ def choose_solver(dyn: HybridDynamics, duration: float) -> Literal["DOP853", "Ra
     """The integrator for ``dyn``: its own choice, or by stiffness at rest for ``auto``."""
     if dyn.solver in ("DOP853", "Radau"):
         return dyn.solver
-    jac = dyn.jacobian(dyn.mode(dyn.x_rest, np.zeros(len(dyn.road_inputs))))
+    jac = dyn.jacobian(dyn.rest_mode())
     lam = np.linalg.eigvals(jac) if jac.size else np.zeros(1)
     return "Radau" if float(np.abs(lam).max()) * duration > STIFF_LIMIT else "DOP853"
 

@@ -61,7 +61,10 @@ class CampaignMean:
     percent: bool
     """Shown ×100 in % (a relative error); the files keep the fraction."""
     grade: str | None
-    """The ISO 18571 grade of the mean rating (None for other metrics)."""
+    """The ISO 18571 grade of the mean rating (None for other metrics, or without a mean)."""
+    graded: bool = False
+    """The metric's mean has a grade (:func:`~validate.report.views.graded`): its column is
+    in the files whether or not this campaign has one."""
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -102,6 +105,7 @@ def campaign_row(comparison: CampaignComparison, *, link: str) -> CampaignRow:
                 runs=m["n"] if m else 0,
                 percent=bool(m and m["percent"]),
                 grade=m["grade"] if m else None,
+                graded=views.graded(metric),
             )
         )
     verdicts = [run.verdict for run in comparison.runs]
@@ -151,7 +155,7 @@ def _record(row: CampaignRow) -> dict[str, Any]:
         mean = m.mean if m.mean is not None and math.isfinite(m.mean) else None
         record[f"mean_{'abs_' if m.absolute else ''}{m.column}"] = mean
         record[f"{m.column}_runs"] = m.runs
-        if m.grade is not None:
+        if m.graded:  # every campaign has the column (was: only one with a rating)
             record[f"{m.column}_grade"] = m.grade
     record["report"] = row.link
     return record

@@ -29,6 +29,7 @@ __all__ = [
     "SUMMARY_COLUMNS",
     "campaign_metrics",
     "display_unit",
+    "graded",
     "group_runs",
     "header",
     "in_percent",
@@ -303,9 +304,14 @@ def campaign_metrics(
     return out
 
 
+def graded(metric: Metric) -> bool:
+    """Whether the metric's mean has a grade: the ISO 18571 rating (not its text grade)."""
+    return metric.family == "iso18571" and not metric.text
+
+
 def _grade(metric: Metric, mean: float | None) -> str | None:
-    """The ISO 18571 grade of a mean overall rating (the rating of the ``iso18571`` family)."""
-    if mean is None or metric.family != "iso18571" or metric.text:
+    """The ISO 18571 grade of a mean overall rating (:func:`graded`; None without a mean)."""
+    if mean is None or not graded(metric):
         return None
     return iso18571_grade(mean)
 

@@ -154,6 +154,9 @@ class HybridDynamics(Protocol):
     def mode(self, x: np.ndarray, u: np.ndarray) -> Hashable:
         """The mode the state ``x`` is in with inputs ``u``."""
 
+    def rest_mode(self) -> Hashable:
+        """The mode at :attr:`x_rest` on a flat road (zero road velocities)."""
+
     def rhs(self, x: np.ndarray, u: np.ndarray, mode: Hashable) -> np.ndarray:
         """``ẋ`` in ``mode`` (smooth in x and u, extended past the mode's guards)."""
 
