@@ -245,7 +245,11 @@ def test_an_uncertainty_alone_and_an_interval_keep_gum_7_2_6(u, value) -> None:
     if "." not in text:  # 120 or 1300: the zeros before the point only hold the place
         digits = digits.rstrip("0").ljust(2, "0")
     assert len(digits) == 2 and abs(float(text) - u) <= 0.05 * u * (1 + 1e-12)
-    assert format_uncertain(value, u) == f"{format_at(value, u)} ± {text}"
+    bound = format_at(value, u)  # at the uncertainty's decimal place, rounded to it
+    decimals = len(text.split(".")[1]) if "." in text else 0
+    assert (len(bound.split(".")[1]) if "." in bound else 0) == decimals
+    place = 10.0**-decimals if "." in text else 10.0 ** (len(text) - len(text.rstrip("0")))
+    assert abs(float(bound) - value) <= 0.5 * place * (1 + 1e-9) + 1e-9 * abs(value)
 
 
 def test_format_number() -> None:

@@ -152,15 +152,7 @@ def format_uncertain(value: Any, uncertainty: Any, digits: int = 2) -> str:
         return MISSING
     if is_missing(uncertainty):
         return format_number(value)
-    u = float(uncertainty)
-    if u == 0 or not math.isfinite(u):
-        return f"{format_number(value)} ± {format_number(u)}"
-    place, u_rounded = _gum_place(u, digits)
-    decimals = max(place, 0)
-    x = round(float(value), place) + 0.0  # + 0.0: no "-0"
-    if x == 0:
-        x = 0.0
-    return f"{x:.{decimals}f} ± {u_rounded:.{decimals}f}"
+    return f"{format_at(value, uncertainty, digits)} ± {format_uncertainty(uncertainty, digits)}"
 
 
 def format_value(value: Any) -> str:
