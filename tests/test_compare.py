@@ -13,7 +13,7 @@ from _campaigns import FS, model_record, write_campaign
 from validate.campaign import ingest
 from validate.campaign.compare import compare
 from validate.campaign.results import RESULT_COLUMNS
-from validate.comfort import comfort_label
+from validate.comfort import COMFORT_AXES, comfort_label
 from validate.errors import CampaignError
 
 METRICS = [
@@ -407,6 +407,11 @@ def test_a_trigger_places_the_window_and_the_phase_is_assessed(tmp_path):
         ("backrest", "z", "Wd", 0.4),  # the seat-back: W_d on y and z (was: warned of)
         ("backrest", "z", "Wk", None),  # (was: passed)
         ("backrest", "x", "Wd", None),  # W_c, not implemented
+        ("seat", "x", "auto", 1.0),  # auto (the default): Table 1's, W_d here
+        ("floor", "y", "auto", 0.25),
+        ("backrest", "z", "auto", 0.4),
+        ("backrest", "x", "auto", None),  # W_c
+        ("", "", "auto", 1.0),
     ],
 )
 def test_the_weighting_and_k_follow_the_place_and_the_axis(tmp_path, location, axis, weighting, k):
@@ -429,8 +434,10 @@ def test_the_weighting_and_k_follow_the_place_and_the_axis(tmp_path, location, a
     comfort = run.compared.metrics.results["comfort"]
     if k is None:
         assert comfort is None and run.row["a_w_measured"] is None
-        assert any("ISO 2631-1 Table 1 weights" in w for w in run.warnings)
+        assert any("ISO 2631-1 Table" in w and "weights the" in w for w in run.warnings)
     else:
+        expected = COMFORT_AXES[(location or "seat", axis or "z")][0]
+        assert comfort.measured.weighting == expected == comfort.simulated.weighting
         assert comfort.measured.k == k and run.row["a_w_measured"] == comfort.measured.a_w
         assert comfort.measured.comfort == comfort_label(k * comfort.measured.a_w)
         assert not any("Table 1" in w for w in run.warnings)

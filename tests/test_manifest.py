@@ -177,6 +177,12 @@ def test_defaults_without_sections(campaign):
             r"\[processing\]: speed_source must be",
         ),
         (
+            lambda t: t.replace(
+                'speed_source = "measured"', 'speed_source = "measured"\ncomfort_weighting = "Wc"'
+            ),
+            r"\[processing\]: comfort_weighting must be one of 'auto', 'Wk', 'Wd', found 'Wc'",
+        ),
+        (
             lambda t: t.replace('preset = "xuv500"', 'preset = "tesla"'),
             r"\[full_car\]: preset 'tesla' is not known",
         ),

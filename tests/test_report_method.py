@@ -20,9 +20,9 @@ def _comfort_text(html: str) -> str:
     return html[start : html.index("</dd>", start)]
 
 
-def test_default_weighting_is_wk(comparison):
+def test_default_weighting_is_table_1s_for_each_run(comparison):
     text = _comfort_text(render_method(comparison))
-    assert "frequency weighting W_k (" in text
+    assert "frequency weighting as Table 1 gives each run's axis at its place" in text
 
 
 @pytest.mark.parametrize(

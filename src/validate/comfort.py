@@ -34,6 +34,7 @@ __all__ = [
     "AXES",
     "COMFORT_AXES",
     "COMFORT_BANDS",
+    "COMFORT_WEIGHTINGS",
     "EVDV_CREST_LIMIT",
     "EXPOSURE_S",
     "ISO_LOCATIONS",
@@ -76,6 +77,11 @@ x, y and the seat-back's y, z) and Table 2 (W_c on the seat-back's x), with the 
 factors k of 8.2.2 for comfort (seat surface 1, 1, 1; seat-back 0.8, 0.5, 0.4; feet 0.25,
 0.25, 0.4). The floor is where the feet rest. k scales a_w where the axes are combined into
 the vibration total value, which the comfort reactions of Annex C refer to."""
+
+COMFORT_WEIGHTINGS = ("auto", "Wk", "Wd")
+"""``[processing] comfort_weighting``: ``auto`` (the default) weights each run as Table 1 gives
+its place and axis (:data:`COMFORT_AXES`); ``Wk`` or ``Wd`` insists on one, and a run whose
+place and axis want another gets no comfort figures."""
 
 ISO_LOCATIONS = ("seat", "backrest", "floor")
 """Where ISO 2631-1 (§5.3) evaluates whole-body vibration for comfort: the interfaces between

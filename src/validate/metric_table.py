@@ -77,7 +77,9 @@ class MetricInput:
     fs : float
         Their sampling frequency (Hz).
     comfort_weighting : str
-        ISO 2631-1 frequency weighting for the ride-comfort family.
+        ``[processing] comfort_weighting`` (:data:`~validate.comfort.COMFORT_WEIGHTINGS`):
+        ``auto``, the weighting ISO 2631-1 Table 1 gives the run's place and axis, or one
+        insisted on (:func:`comfort_weighting`).
     location : str
         Where the sensor sits (``[[runs]] location``; empty: not stated): the ride-comfort
         family is evaluated only at the seat, backrest or floor, or when not stated (then
@@ -109,7 +111,7 @@ class MetricInput:
     measured: FloatArray
     simulated: FloatArray
     fs: float
-    comfort_weighting: Weighting = "Wk"
+    comfort_weighting: str = "auto"
     location: str = ""
     axis: str = ""
     phase_assessed: bool = True
@@ -142,44 +144,50 @@ def _comfort(pair: MetricInput) -> ComfortPair:
             f"the {', '.join(ISO_LOCATIONS)}"
         )
         raise ProcessingError(msg)
-    k = comfort_factor(pair.comfort_weighting, pair.location, pair.axis)
+    weighting, k = comfort_weighting(pair.comfort_weighting, pair.location, pair.axis)
     exposure = None
     if pair.record is not None:
         exposure = evaluate_exposure(
-            pair.record, pair.fs, pair.comfort_weighting, exposure_s=pair.exposure_s, k=k
+            pair.record, pair.fs, weighting, exposure_s=pair.exposure_s, k=k
         )
     return ComfortPair(
-        measured=evaluate(pair.measured, pair.fs, pair.comfort_weighting, k=k),
-        simulated=evaluate(pair.simulated, pair.fs, pair.comfort_weighting, k=k),
+        measured=evaluate(pair.measured, pair.fs, weighting, k=k),
+        simulated=evaluate(pair.simulated, pair.fs, weighting, k=k),
         exposure=exposure,
     )
 
 
-def comfort_factor(weighting: str, location: str, axis: str) -> float:
-    """The factor k of ISO 2631-1 8.2.2 for the sensor's ``location`` and ``axis`` (not
-    stated: the seat surface, z), once the weighting is the one its Table 1 gives there
-    (:data:`~validate.comfort.COMFORT_AXES`); 1 for the plain band limit (``"band"``).
+def comfort_weighting(asked: str, location: str, axis: str) -> tuple[Weighting, float]:
+    """The frequency weighting and the factor k of ISO 2631-1 8.2.2 for the sensor's
+    ``location`` and ``axis`` (not stated: the seat surface, z): the one its Table 1 gives
+    there (:data:`~validate.comfort.COMFORT_AXES`) when ``asked`` is ``"auto"`` or that one;
+    ``"band"`` (the plain band limit) with k = 1.
 
     Raises
     ------
     ProcessingError
-        When ``weighting`` is not the one Table 1 gives (W_c, the seat-back's x, is not
-        implemented): the comfort figures are then not evaluated. Was: W_d on a floor's x
-        axis passed, and a wrong weighting was warned of but its figures filled in.
+        When ``asked`` is not the one Table 1 gives, or Table 1 gives W_c (the seat-back's
+        x, not implemented): the comfort figures are then not evaluated. Was: W_d on a
+        floor's x axis passed, and a wrong weighting was warned of but its figures filled in.
     """
-    if weighting == "band":
-        return 1.0
+    if asked == "band":
+        return "band", 1.0
     place, direction = location or "seat", axis or "z"
     wanted, k = COMFORT_AXES[(place, direction)]
-    if wanted != weighting:
-        unstated = " (where not stated: the seat surface's z)" if not (location and axis) else ""
+    unstated = " (where not stated: the seat surface's z)" if not (location and axis) else ""
+    if wanted == "Wc":
         msg = (
-            f"ISO 2631-1 Table 1 weights the {direction} axis at the {place} with {wanted}"
-            f"{unstated}, and [processing] comfort_weighting is {weighting}"
-            + (" (W_c is not implemented)" if wanted == "Wc" else "")
+            "ISO 2631-1 Table 2 weights the x axis at the backrest with W_c, which is not "
+            "implemented"
         )
         raise ProcessingError(msg)
-    return k
+    if asked not in ("auto", wanted):
+        msg = (
+            f"ISO 2631-1 Table 1 weights the {direction} axis at the {place} with {wanted}"
+            f"{unstated}, and [processing] comfort_weighting is {asked}"
+        )
+        raise ProcessingError(msg)
+    return ("Wk" if wanted == "Wk" else "Wd"), k
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -14,6 +14,7 @@ from typing import Any
 from validate.bondgraph import BUILTIN_PREFIX, BondGraph, load_bond_graph
 from validate.campaign._checks import build, check_keys, fail, inside, number, string, table
 from validate.chain import validate_chain
+from validate.comfort import COMFORT_WEIGHTINGS
 from validate.errors import ValidateError
 from validate.events import DETECTION_LIMITS, detect_events
 from validate.limits import MAX_WINDOW_S, SPEED_KMH, TIME_PARAMETER_S, VEHICLE_LENGTH_M
@@ -84,7 +85,7 @@ DEFAULT_PROCESSING: dict[str, Any] = {
     "window_pre": 0.25,
     "window_post": 2.5,
     "max_lag_s": 0.15,
-    "comfort_weighting": "Wk",
+    "comfort_weighting": "auto",
     "detection": {},
     "window_end": "post",
 }
@@ -321,11 +322,13 @@ def parse_processing(path: Path, value: Any) -> dict[str, Any]:
             "few seconds)",
         )
     if "comfort_weighting" in section:
-        if section["comfort_weighting"] not in ("Wk", "Wd"):
+        if section["comfort_weighting"] not in COMFORT_WEIGHTINGS:
             raise fail(
                 path,
                 where,
-                f"comfort_weighting must be 'Wk' or 'Wd', found {section['comfort_weighting']!r}",
+                "comfort_weighting must be one of "
+                f"{', '.join(map(repr, COMFORT_WEIGHTINGS))}, found "
+                f"{section['comfort_weighting']!r}",
             )
         result["comfort_weighting"] = section["comfort_weighting"]
     if "detection" in section:
