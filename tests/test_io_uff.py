@@ -238,3 +238,23 @@ def test_a_negative_response_direction_turns_the_data_to_the_positive_axis(tmp_p
     assert up[0].meta["sign"] == 1.0 and record_warnings(up[0], None) == []
     (said,) = record_warnings(down, None)
     assert "UFF response direction -3 (the negative axis)" in said and "+3" in said
+
+
+def test_a_window_counts_from_the_files_first_sample_whatever_the_dataset(tmp_path):
+    """Was: ``start``/``end`` counted from each dataset's own first sample, so on a dataset
+    starting 5 s into the file a run's window 97-103.5 s compared the pass at 105.5 s (the
+    tester's two-bump drive), while ``validate events`` listed it at 100 s."""
+    from validate.campaign.recording import read_recording
+    from validate.io.reader_keys import ReaderKeys
+
+    fs = 64.0
+    early = uff58_dict(np.zeros(round(120 * fs)), fs=fs, name="acc1")
+    late = uff58_dict(np.zeros(round(115 * fs)), fs=fs, name="acc2", t0=5.0)
+    path = write_uff(tmp_path / "drive.uff", [early, late])
+    keys = ReaderKeys(start=97.0, end=103.5)
+    for name in ("acc1", "acc2"):
+        recording = read_recording(path, keys, select=name)
+        signal = recording.signal(name)
+        assert recording.origin == 0.0
+        assert signal.t0 == pytest.approx(97.0, abs=1 / fs)  # in the file's time, as listed
+        assert signal.t0 + (signal.npts - 1) / fs == pytest.approx(103.5, abs=1 / fs)

@@ -447,11 +447,13 @@ def _declared_speed_unit(
     return conversion.si, keys.speed_unit, values * conversion.scale
 
 
-def _cut(path: Path, signal: Signal, keys: ReaderKeys) -> Signal:
-    """An evenly sampled signal cut to the run's window (the step recorded)."""
+def _cut(path: Path, signal: Signal, keys: ReaderKeys, origin: float) -> Signal:
+    """An evenly sampled signal cut to the run's window, in s from ``origin``, the file's
+    first sample (the step recorded). Was: from the signal's own first sample, so a UFF
+    dataset starting 5 s into the file compared the pass 5 s later."""
     if keys.start is None and keys.end is None:
         return signal
-    rel = np.arange(signal.npts) / signal.fs
+    rel = (signal.t0 - origin) + np.arange(signal.npts) / signal.fs
     i0, i1 = _window(path, rel, keys)
     return replace(
         signal,
@@ -468,9 +470,10 @@ def _from_uniform(
     _check_names(path, keys, names)
     channels, wanted = _wanted(path, names, keys, select)
     by_name = {s.name: s for s in read_signals}
+    origin = min(s.t0 for s in read_signals)  # the file's first sample
     speed = None
     if keys.speed_channel is not None:
-        s = _cut(path, by_name[keys.speed_channel], keys)
+        s = _cut(path, by_name[keys.speed_channel], keys, origin)
         original = str(s.meta.get("original_unit") or "")
         _check_speed_unit(path, keys, s.name, original)
         unit, original, values = _declared_speed_unit(keys, s.unit, original, np.asarray(s.data))
@@ -478,12 +481,12 @@ def _from_uniform(
     signals = []
     for read_signal in read_signals:  # each in its place (two of one name are two channels)
         if read_signal.name in wanted:
-            s = _cut(path, read_signal, keys)
+            s = _cut(path, read_signal, keys, origin)
             saturated = derived.saturation({s.name: np.asarray(s.data)}, s.time)
             extra = derived.extras(saturated, speed)
             signals.append(replace(s, meta={**s.meta, **extra}))
     if VERTICAL in wanted and keys.axes is not None:
-        axes = [_cut(path, by_name[a], keys) for a in keys.axes]
+        axes = [_cut(path, by_name[a], keys, origin) for a in keys.axes]
         first = axes[0]
         for a in axes[1:]:
             if (a.fs, a.npts, a.t0) != (first.fs, first.npts, first.t0):
@@ -492,7 +495,6 @@ def _from_uniform(
                     f"{first.name!r} ({first.npts} at {first.fs:g} Hz) are not sampled alike"
                 )
                 raise FormatError(msg)
-        origin = read_signals[0].t0
         signals.append(derived.vertical(path, axes, first.time, lambda x: x, speed, origin=origin))
     return Recording(
         path=path,
@@ -500,6 +502,6 @@ def _from_uniform(
         channels=channels,
         signals=tuple(signals),
         speed=speed,
-        origin=read_signals[0].t0,
+        origin=origin,
         keys=keys,
     )
