@@ -205,3 +205,47 @@ def test_calibration_leaves_out_a_run_whose_record_cannot_give_the_quantity(tmp_
     stiffness = result.parameter("suspension_stiffness")
     assert stiffness.ci95[0] < 14900.0 < stiffness.ci95[1]
     assert result.metrics_before.runs == 3
+
+
+def _with_gps(root: Path, record: np.ndarray, coef_a: float) -> Path:
+    """A 30 km/h run whose NVGate file holds a GPS track ``gps`` in km/h at 16 Hz, read with
+    ``Coef_A = coef_a`` (3.6 is the one km/h implies: m/s = value / 3.6)."""
+    write_campaign(
+        root, [{"id": "v30", "nominal": 30, "data": record}], height=LOW_BUMP_HEIGHT, extra=CRITERIA
+    )
+    manifest = root / "campaign.toml"
+    manifest.write_text(manifest.read_text() + 'speed_channel = "gps"\n')
+    fv, n = 16.0, record.size
+    gps = np.full(round(n / FS * fv), 30.0)
+    head = (
+        f"Sampling_frequency\t{FS:.5e}\nNumber_of_tracks\t2\nNumber_of_points\t{n}\n"
+        f"Track\t1\nName\taz\nMagnitude\tAcceleration\nUnit\tg\nCoef_A\t{1 / G:.9e}\n"
+        "Coef_B\t0\nType\tANALOG\nCoupling\tAC\n"
+        "Track\t2\nName\tgps\nMagnitude\tSpeed\nUnit\tkm/h\n"
+        f"Coef_A\t{coef_a}\nCoef_B\t0\nType\tANALOG\nCoupling\tDC\n"
+        f"Sampling_frequency\t{fv:.5e}\nNumber_of_points\t{gps.size}\nEND_INFO\nBEGIN_DATA\n"
+    )
+    rows = [
+        f"{record[i] / G:.7e}\t{gps[i]:.3f}" if i < gps.size else f"{record[i] / G:.7e}\t"
+        for i in range(n)
+    ]
+    write_text(root / "raw" / "v30.txt", head + "\n".join(rows) + "\n")
+    ingest(root)
+    return root
+
+
+def test_a_speed_channel_far_from_nominal_is_not_used_and_its_doubtful_unit_is_said(
+    tmp_path, record
+):
+    """Was: a GPS track in km/h read with Coef_A 1 (3.6 times too fast: 108 km/h for a 30 km/h
+    pass) was simulated at, -65 % and FAIL, while the reader's doubt about Coef_A was kept in
+    the track's metadata only (the tester's 15-minute drive)."""
+    (good,) = compare(_with_gps(tmp_path / "good", record, 3.6)).runs
+    assert good.speed.method == "speed channel"
+    assert good.speed_used_kmh == pytest.approx(30.0, abs=0.01)
+    (bad,) = compare(_with_gps(tmp_path / "bad", record, 1.0)).runs
+    assert bad.speed.method != "speed channel" and bad.speed_used_kmh == 30.0
+    assert bad.verdict == "pass"
+    said = "; ".join(bad.warnings)
+    assert "speed channel 'gps': unit conversion: Coef_A 1 differs" in said
+    assert "speed channel: 108.0 km/h over the event, too far from the nominal 30 km/h" in said

@@ -41,7 +41,7 @@ from validate.campaign.results import (
     SpeedEstimate,
 )
 from validate.campaign.simulated import condition, simulated_signal, simulation_duration
-from validate.campaign.speed import full_car_speed, rear_axle_delay
+from validate.campaign.speed import SPEED_TOLERANCE, full_car_speed, rear_axle_delay
 from validate.errors import ProcessingError, ValidateError
 from validate.events import Event, detect_events, event_peaks, passes
 from validate.metric_table import MetricInput, MetricResults, evaluate_metrics, failed_criteria
@@ -239,6 +239,13 @@ def speed_and_align(
         if event is None
         else channel_speed_kmh(aligner.conditioned, event.onset, event.end, warnings)
     )
+    if channel is not None and abs(channel / run.speed_kmh - 1) > SPEED_TOLERANCE:
+        warnings.append(  # a wrong unit or channel (was: used, however far from nominal)
+            f"speed channel: {channel:.1f} km/h over the event, too far from the nominal "
+            f"{run.speed_kmh:g} km/h (more than {100 * SPEED_TOLERANCE:g} %): ignored; check "
+            "its unit"
+        )
+        channel = None
     if channel is not None:
         speed_measured, method = channel, "speed channel"
         assert event is not None  # a channel speed needs the event

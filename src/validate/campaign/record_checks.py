@@ -142,6 +142,8 @@ def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace | None) -
             f"to {-direction:+d} for the comparison"
         )
     track = raw.meta.get("speed_channel")
+    if track and track.get("conversion"):
+        warnings.append(f"speed channel {track['name']!r}: unit conversion: {track['conversion']}")
     if track and int(track["invalid"]):
         warnings.append(
             f"speed channel {track['name']!r}: {track['invalid']} of {track['samples']} values "
