@@ -248,4 +248,4 @@ def test_a_speed_channel_far_from_nominal_is_not_used_and_its_doubtful_unit_is_s
     assert bad.verdict == "pass"
     said = "; ".join(bad.warnings)
     assert "speed channel 'gps': unit conversion: Coef_A 1 differs" in said
-    assert "speed channel: 108.0 km/h over the event, too far from the nominal 30 km/h" in said
+    assert "speed channel: 108.0 km/h over the event, 3.60 times the nominal 30 km/h" in said

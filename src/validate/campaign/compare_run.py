@@ -41,7 +41,7 @@ from validate.campaign.results import (
     SpeedEstimate,
 )
 from validate.campaign.simulated import condition, simulated_signal, simulation_duration
-from validate.campaign.speed import SPEED_TOLERANCE, full_car_speed, rear_axle_delay
+from validate.campaign.speed import full_car_speed, rear_axle_delay
 from validate.errors import ProcessingError, ValidateError
 from validate.events import Event, detect_events, event_peaks, passes
 from validate.metric_table import MetricInput, MetricResults, evaluate_metrics, failed_criteria
@@ -49,7 +49,15 @@ from validate.metrics import Alignment, align
 from validate.modes import model_modes
 from validate.signal import Signal, Step
 
-__all__ = ["SNR_MIN", "compare_run", "detect", "free_decay_start", "measure", "model_extras"]
+__all__ = [
+    "CHANNEL_RATIO",
+    "SNR_MIN",
+    "compare_run",
+    "detect",
+    "free_decay_start",
+    "measure",
+    "model_extras",
+]
 
 SNR_MIN = 5.0
 """Event peak over the noise floor below this: a 'low signal-to-noise' warning."""
@@ -74,6 +82,12 @@ def _record_warnings(raw: Signal, rate_model: Any) -> list[str]:
         warnings.append(f"channel unit is {raw.unit!r}, not m/s^2")
     warnings.extend(record_warnings(raw, rate_model))
     return warnings
+
+
+CHANNEL_RATIO = 1.5
+"""A speed channel whose mean over the event is more than this factor from the nominal speed
+is not used: the unit slips it catches are 3.6 (km/h read as m/s), 1.85 (knots), 1.61
+(mph); a driver who missed the nominal speed by a third is still measured."""
 
 
 def _rate_model(manifest: Manifest) -> Any:
@@ -239,10 +253,10 @@ def speed_and_align(
         if event is None
         else channel_speed_kmh(aligner.conditioned, event.onset, event.end, warnings)
     )
-    if channel is not None and abs(channel / run.speed_kmh - 1) > SPEED_TOLERANCE:
+    if channel is not None and max(ratio := channel / run.speed_kmh, 1 / ratio) > CHANNEL_RATIO:
         warnings.append(  # a wrong unit or channel (was: used, however far from nominal)
-            f"speed channel: {channel:.1f} km/h over the event, too far from the nominal "
-            f"{run.speed_kmh:g} km/h (more than {100 * SPEED_TOLERANCE:g} %): ignored; check "
+            f"speed channel: {channel:.1f} km/h over the event, {ratio:.2f} times the nominal "
+            f"{run.speed_kmh:g} km/h (more than {CHANNEL_RATIO:g} times off): ignored; check "
             "its unit"
         )
         channel = None
