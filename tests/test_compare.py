@@ -476,3 +476,21 @@ def test_the_iso_figure_says_the_rating_is_not_assessed_without_a_trigger(two_hi
     text = " ".join(figure_text.iso(result.runs[0]).values())
     assert "overall rating R not assessed: the time origin is fit" in text
     assert "rating R =" not in text
+
+
+@pytest.mark.parametrize(("given", "compared"), [(1.5, True), (1.52, True), (3.0, False)])
+def test_a_trigger_must_meet_a_detected_event(tmp_path, given, compared):
+    """Was: the window was placed at any bump_time, so one given in another time base (from
+    the first sample of a record whose time stamps start at 1.5 s) failed ISO 18571 silently
+    (the tester's long drive). Now a trigger farther than max_lag_s from every detected onset
+    makes the run not_compared, saying so."""
+    record = model_record(30.0, bump_time=1.5, duration=4.0, rng=np.random.default_rng(8))
+    runs = [{"id": "v30", "nominal": 30, "data": record, "bump_time": given}]
+    root = write_campaign(tmp_path / "c", runs)
+    ingest(root)
+    (run,) = compare(root).runs
+    assert (run.compared is not None) is compared
+    if not compared:
+        assert run.verdict == "not_compared"
+        assert "bump_time = 3 s is +1.5" in run.warnings[-1]
+        assert "give it in the file's own time stamps" in run.warnings[-1]

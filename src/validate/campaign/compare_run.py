@@ -90,6 +90,31 @@ is not used: the unit slips it catches are 3.6 (km/h read as m/s), 1.85 (knots),
 (mph); a driver who missed the nominal speed by a third is still measured."""
 
 
+def _check_trigger(bump_time: float, detected: Detected, max_lag_s: float) -> None:
+    """A trigger (``bump_time``, in the record's own time) must fall within ``max_lag_s`` of
+    a detected event's onset: else it names no bump of this record, or is given in another
+    time base (``validate events`` and ``start``/``end`` count from the first sample).
+
+    Raises
+    ------
+    _NotCompared
+        Naming the nearest onset and where the record's time starts. Was: the window was
+        placed at the trigger whatever it met, so a trigger given from the first sample of a
+        record whose time starts at 1.5 s failed ISO 18571 (0.395 for 0.927) silently."""
+    onsets = [e.onset for e in detected.detection.events]
+    if not onsets:
+        return
+    nearest = min(onsets, key=lambda t: abs(t - bump_time))
+    if abs(nearest - bump_time) > max_lag_s:
+        t0 = detected.conditioned.t0
+        raise _NotCompared(
+            f"not compared: bump_time = {bump_time:g} s is {bump_time - nearest:+.3f} s from "
+            f"the nearest detected event onset ({nearest:.3f} s), more than max_lag_s = "
+            f"{max_lag_s:g} s: give it in the file's own time stamps (this record starts at "
+            f"{t0:.6g} s of them; validate events, start and end count from the first sample)"
+        )
+
+
 def _rate_model(manifest: Manifest) -> Any:
     """The model whose wheel hop a record's rate must resolve: the compared model, a
     nonlinear graph's about rest (:func:`rest_model`). Was: the ``[vehicle]`` quarter car, or
@@ -537,6 +562,8 @@ def compare_run(
 
     try:
         detected, event = detect(raw, manifest, warnings)
+        if run.bump_time is not None:
+            _check_trigger(run.bump_time, detected, manifest.processing["max_lag_s"])
         aligner = _Aligner.for_event(
             manifest, detected, event, fs_sim=raw.fs, bump_time=run.bump_time
         )
