@@ -51,20 +51,25 @@ def test_correlated_inputs_follow_the_law_of_propagation() -> None:
     assert out.u_sampling == pytest.approx(expected, rel=0.03)
 
 
+@pytest.mark.parametrize("relative", [0.05, 0.5, 0.9])
 @pytest.mark.parametrize("dist", ["normal", "uniform", "lognormal"])
-def test_each_distribution_has_the_declared_standard_uncertainty(dist: str) -> None:
-    (p,) = _inputs(("x", 10.0, 0.5, dist))
-    (out,) = propagate(lambda x: x[:, 0], [p], ["S"], n_start=1024, n_max=1024)
-    # lognormal: ln x ~ N(ln 10, s), s = sqrt(ln(1 + 0.05^2)): sd = u sqrt(1 + (u/x)^2)
-    sd = 0.5 * math.sqrt(1 + 0.05**2) if dist == "lognormal" else 0.5
-    assert out.u_sampling == pytest.approx(sd, rel=0.01)
-    z = np.linspace(-3, 3, 7)
+def test_each_distribution_has_the_declared_standard_uncertainty(dist: str, relative) -> None:
+    """Mean ``value``, standard deviation ``u``, whatever the distribution. Was: a lognormal
+    had its median at the value and a standard deviation u sqrt(1 + (u/x)^2): 35 % above the
+    declared u at 90 %, and a linear model flagged nonlinear (the tester's identity model)."""
+    (p,) = _inputs(("x", 10.0, 10.0 * relative, dist))
+    z = np.random.default_rng(2).standard_normal(400_000)
     values = p.from_standard_normal(z)
-    if dist == "uniform":
-        assert values.min() > 10 - math.sqrt(3) * 0.5 and values.max() < 10 + math.sqrt(3) * 0.5
+    assert values.mean() == pytest.approx(10.0, rel=5e-3)
+    assert values.std() == pytest.approx(10.0 * relative, rel=1e-2)
     if dist == "lognormal":
-        assert values[3] == pytest.approx(10.0)  # the median is the value
         assert np.all(values > 0)
+    if dist == "uniform":
+        half = math.sqrt(3) * 10.0 * relative
+        assert values.min() > 10 - half and values.max() < 10 + half
+    if relative == 0.05:  # the sampling estimate of u on a linear model, and no flag
+        (out,) = propagate(lambda x: x[:, 0], [p], ["S"], n_start=1024, n_max=1024)
+        assert out.u_sampling == pytest.approx(0.5, rel=0.01) and not out.nonlinear
 
 
 def test_a_nonlinear_response_is_flagged() -> None:

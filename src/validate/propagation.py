@@ -104,10 +104,12 @@ class UncertainInput:
         Standard uncertainty, > 0, in ``unit``.
     dist : {"normal", "uniform", "lognormal"}
         ``normal``: mean ``value``, standard deviation ``u``. ``uniform``: the interval
-        ``value ± √3·u`` (standard deviation u). ``lognormal``: ``ln x`` normal with median
-        ``ln value`` and :math:`\\sigma_{\\ln} = \\sqrt{\\ln(1 + (u/value)^2)}` (its standard
-        deviation is :math:`u\\sqrt{1 + (u/value)^2}`, within 0.5 % of u for u/value ≤ 10 %),
-        for a positive quantity known to a relative accuracy.
+        ``value ± √3·u`` (standard deviation u). ``lognormal``: ``ln x`` normal with
+        :math:`\\sigma_{\\ln} = \\sqrt{\\ln(1 + (u/value)^2)}` and median
+        :math:`value / \\sqrt{1 + (u/value)^2}`, so that its mean is ``value`` and its
+        standard deviation ``u`` (was: median ``value``, standard deviation
+        :math:`u\\sqrt{1 + (u/value)^2}`, 35 % above u at u/value = 90 %), for a positive
+        quantity known to a relative accuracy.
     source : str
         Where ``u`` comes from (``declared``, ``declared 10%``, ``axle-hit fit``,
         ``calibration``).
@@ -145,7 +147,8 @@ class UncertainInput:
             from scipy import stats
 
             return self.value + math.sqrt(3.0) * self.u * (2.0 * stats.norm.cdf(z) - 1.0)
-        return self.value * np.exp(self.sigma_ln * z)
+        median = self.value / math.sqrt(1.0 + (self.u / self.value) ** 2)
+        return median * np.exp(self.sigma_ln * z)
 
 
 @dataclass(frozen=True, kw_only=True)
