@@ -155,3 +155,19 @@ def test_the_coverage_factor_is_the_normal_quantile():
     from validate.propagation import INPUT_COVERAGE_FACTOR
 
     assert float(stats.norm.ppf(0.975)) == INPUT_COVERAGE_FACTOR
+
+
+def test_the_sobol_indices_of_an_additive_model_are_its_variance_shares() -> None:
+    """Was: the estimator's correction for iid draws, applied to propagate's scrambled Sobol'
+    points, took ~0.1 off each index at N = 64: 0.308, 0.308, 0.308, 0.077 read 0.21, 0.20,
+    0.20, 0.00 (the tester's four-input model). Over seeds they are now unbiased."""
+    a = np.array([1.0, 1.0, 1.0, 0.5])
+    exact = a**2 / np.sum(a**2)
+    inputs = _inputs(*((f"x{k}", 0.0, 1.0, "normal") for k in range(4)))
+    found = []
+    for seed in range(40):
+        (out,) = propagate(lambda x: x @ a, inputs, ["S"], seed=seed, n_start=64, n_max=64)
+        found.append([b.sobol_first for b in out.budget])
+    mean = np.mean(found, axis=0)
+    np.testing.assert_allclose(mean, exact, atol=0.03)
+    assert np.all(mean > 0.05)

@@ -289,7 +289,9 @@ def _values(inputs: Sequence[UncertainInput], z: FloatArray) -> FloatArray:
     return np.column_stack([p.from_standard_normal(z[:, i]) for i, p in enumerate(inputs)])
 
 
-def first_order_indices(x: FloatArray, y: FloatArray, *, bins: int | None = None) -> FloatArray:
+def first_order_indices(
+    x: FloatArray, y: FloatArray, *, bins: int | None = None, iid: bool = True
+) -> FloatArray:
     """First-order Sobol' indices from given samples (the binned correlation ratio).
 
     Parameters
@@ -300,12 +302,18 @@ def first_order_indices(x: FloatArray, y: FloatArray, *, bins: int | None = None
         Output samples.
     bins : int, optional
         Equal-count bins per input; default :math:`\\max(4, \\lfloor\\sqrt N\\rfloor)`.
+    iid : bool
+        The samples are independent draws: the between-bin variance's bias is removed. For
+        scrambled Sobol' points (``iid=False``, as :func:`propagate` draws) the bins are
+        stratified already and the raw ratio is the estimate: the correction, made for iid
+        draws, took 0.1 off every index at N = 64 (an additive model's 0.308 read 0.21, its
+        0.077 read 0; measured over 100 seeds, the raw ratio gives 0.29-0.31 and 0.08).
 
     Returns
     -------
     ndarray, shape (d,)
-        :math:`\\hat S_i = \\sum_b n_b(\\bar y_b - \\bar y)^2 / \\sum_j (y_j - \\bar y)^2`
-        with the bias of the between-bin variance removed,
+        :math:`\\hat S_i = \\sum_b n_b(\\bar y_b - \\bar y)^2 / \\sum_j (y_j - \\bar y)^2`,
+        with ``iid`` the bias of the between-bin variance removed,
         :math:`\\hat S_i - (B-1)/(N-B)\\,(1 - \\hat S_i)`, clipped to [0, 1]; NaN when y is
         constant.
 
@@ -324,7 +332,9 @@ def first_order_indices(x: FloatArray, y: FloatArray, *, bins: int | None = None
         groups = np.array_split(y[np.argsort(x[:, i], kind="stable")], b)
         between = sum(g.size * (g.mean() - y.mean()) ** 2 for g in groups)
         s = between / total
-        out[i] = min(1.0, max(0.0, s - (b - 1) / (n - b) * (1.0 - s)))
+        if iid:
+            s -= (b - 1) / (n - b) * (1.0 - s)
+        out[i] = min(1.0, max(0.0, s))
     return out
 
 
@@ -419,7 +429,7 @@ def propagate(
     u_sample = y.std(axis=0, ddof=1)
     results = []
     for k, name in enumerate(outputs):
-        sobol = first_order_indices(x, y[:, k])
+        sobol = first_order_indices(x, y[:, k], iid=False)  # scrambled Sobol' points
         variance = cu[k] ** 2
         total = float(variance.sum())
         budget = tuple(
