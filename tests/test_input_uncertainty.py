@@ -449,3 +449,22 @@ def test_one_worker_pool_compares_the_runs_and_propagates(declared, tmp_path, po
     assert pools == [1] and sorted(done) == [0, 1]
     for comparison in done.values():
         assert _same(comparison.input_uncertainty, serial.input_uncertainty)
+
+
+def test_the_trend_band_stands_at_the_speeds_s_was_simulated_at(declared):
+    """Was: at the mean driven (measured) speed, which with speed_source = "nominal" put the
+    model's band beside its own curve (the tester's 50 km/h group, 4 km/h off)."""
+    from validate.report.campaign_figures import input_band
+
+    _, result = declared
+    band = input_band(result)
+    assert len(band) == len(result.groups) == 2
+    by_id = {r.run_id: r for r in result.runs}
+    for (speed, s, u), group in zip(band, result.groups, strict=True):
+        assert speed == pytest.approx(np.mean([by_id[i].speed_used_kmh for i in group.run_ids]))
+        assert s == group.simulated_peak and u == group.input_uncertainty.u_input
+    # runs driven 4 km/h faster than simulated (speed_source = "nominal"): the band stays
+    faster = [
+        dataclasses.replace(g, driven_speed_kmh=g.driven_speed_kmh + 4) for g in result.groups
+    ]
+    assert input_band(dataclasses.replace(result, groups=tuple(faster))) == band

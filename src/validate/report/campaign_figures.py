@@ -46,6 +46,23 @@ def _column(table: pd.DataFrame, name: str) -> np.ndarray:
     return np.asarray(values, dtype=float)
 
 
+def input_band(comparison: CampaignComparison) -> list[tuple[float, float, float]]:
+    """``(speed, S, u_input)`` of each speed group with an input uncertainty, by speed: the
+    model's ±1.96·u_input band of the trend, at the mean speed S was simulated at (was: the
+    mean driven speed, which with ``speed_source = "nominal"`` put the band 4 km/h off the
+    model's curve, the tester's 50 km/h group)."""
+    used = {r.run_id: r.speed_used_kmh for r in comparison.runs}
+    return sorted(
+        (
+            float(np.mean([used[i] for i in g.run_ids])),
+            g.simulated_peak,
+            g.input_uncertainty.u_input,
+        )
+        for g in comparison.groups
+        if g.input_uncertainty is not None
+    )
+
+
 def trend_figure(comparison: CampaignComparison, key: str, *, fast: bool = True) -> Markup:
     """Peak |acceleration| vs speed: measured runs and means, simulations, references
     (``fast``: axes drawn by :func:`~validate.report.axis_frame.frame`)."""
@@ -88,11 +105,7 @@ def trend_figure(comparison: CampaignComparison, key: str, *, fast: bool = True)
                 ls="none",
                 label=f"{model_legend(comparison.graph is not None)} at the run speeds",
             )
-        band = sorted(
-            (g.driven_speed_kmh, g.simulated_peak, g.input_uncertainty.u_input)
-            for g in comparison.groups
-            if g.input_uncertainty is not None
-        )
+        band = input_band(comparison)
         if band:
             bx, by, bu = (np.array(c) for c in zip(*band, strict=True))
             k = INPUT_COVERAGE_FACTOR
