@@ -468,3 +468,22 @@ def test_the_trend_band_stands_at_the_speeds_s_was_simulated_at(declared):
         dataclasses.replace(g, driven_speed_kmh=g.driven_speed_kmh + 4) for g in result.groups
     ]
     assert input_band(dataclasses.replace(result, groups=tuple(faster))) == band
+
+
+@pytest.mark.parametrize("key", ["length", "spacing", "n_min", "n_max", "fade_in"])
+def test_what_only_picks_a_random_roads_realisation_is_no_uncertain_input(tmp_path, key):
+    """Was: `length = "1%"` on an ISO 8608 road was propagated: another length draws another
+    road (the elevation at 10 m moved from 4.01 to 4.70 mm for 500 -> 505 m), which the budget
+    read as a 36 % share and a nonlinear response (the tester's c10)."""
+    from validate.campaign.uncertainty_spec import uncertainty_keys
+
+    assert key not in uncertainty_keys("iso8608")
+    assert {"height", "length"} <= set(uncertainty_keys("half_sine_bump"))
+    root = tmp_path / "c"
+    root.mkdir()
+    text = HEAD.format(wheelbase=2.85, height=0.05).split("[road]")[0]
+    text += '[road]\ntype = "iso8608"\nroad_class = "A"\n'
+    text += f'\n[uncertainty]\n{key} = "1%"\n[[runs]]\nid = "a"\nspeed_kmh = 30\nfile = "a.txt"\n'
+    (root / "campaign.toml").write_text(text, encoding="utf-8")
+    with pytest.raises(ManifestError, match=f"unknown key '{key}'"):
+        load_manifest(root)

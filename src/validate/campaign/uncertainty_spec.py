@@ -105,7 +105,9 @@ def uncertainty_keys(road_type: str, graph: Any = None) -> dict[str, Parameter]:
         if graph is None
         else {name: Parameter(name=name, quantity=f"parameter {name}") for name in graph.parameters}
     )
-    road = {p.name: p for p in ROADS[road_type].parameters() if p.kind == "number"}
+    road = {
+        p.name: p for p in ROADS[road_type].parameters() if p.kind == "number" and p.uncertain
+    }  # a random road's length or band picks a realisation: no sensitivity (Parameter.uncertain)
     clash = set(vehicle) & set(road)
     if clash:  # a road type declared a [vehicle] name: the table could not tell them apart
         msg = f"road type {road_type!r} reuses the vehicle parameter name(s) {sorted(clash)}"

@@ -79,6 +79,10 @@ class Parameter:
     in_quarter_graph, in_full_graph : str
         Its parameter in the built-in bond graph ``builtin:quarter-car`` (the seed's element
         numbers, ``K6``) and ``builtin:full-car`` (``ks``); empty when that model lacks it.
+    uncertain : bool
+        ``[uncertainty]`` may name it: a physical quantity known to some accuracy (False for
+        what only picks a generated realisation, a random road's length or band: changing
+        it draws another road, which is no sensitivity).
     """
 
     name: str
@@ -93,6 +97,7 @@ class Parameter:
     default: float | int | bool | str | None = None
     in_quarter_graph: str = ""
     in_full_graph: str = ""
+    uncertain: bool = True
 
     @property
     def label(self) -> str:

@@ -57,22 +57,35 @@ class ISO8608Road(Road):
         metadata=declare("ISO 8608 road class", kind="choice", choices=tuple(ISO8608_CLASSES))
     )
     length: float = field(
-        default=500.0, metadata=declare("profile length", "L", "m", limit=LENGTH_M)
+        default=500.0, metadata=declare("profile length", "L", "m", limit=LENGTH_M, uncertain=False)
     )
     spacing: float = field(
-        default=0.05, metadata=declare("sample spacing", "Δx", "m", limit=LENGTH_M)
+        default=0.05, metadata=declare("sample spacing", "Δx", "m", limit=LENGTH_M, uncertain=False)
     )
     seed: int = field(default=0, metadata=declare("random seed", kind="integer", zero=True))
     n_min: float = field(
         default=0.011,
-        metadata=declare("lowest spatial frequency", "n_min", "cycles/m", limit=SPATIAL_FREQUENCY),
+        metadata=declare(
+            "lowest spatial frequency",
+            "n_min",
+            "cycles/m",
+            limit=SPATIAL_FREQUENCY,
+            uncertain=False,
+        ),
     )
     n_max: float = field(
         default=2.83,
-        metadata=declare("highest spatial frequency", "n_max", "cycles/m", limit=SPATIAL_FREQUENCY),
+        metadata=declare(
+            "highest spatial frequency",
+            "n_max",
+            "cycles/m",
+            limit=SPATIAL_FREQUENCY,
+            uncertain=False,
+        ),
     )
     fade_in: float = field(
-        default=2.0, metadata=declare("fade-in length", "L_f", "m", limit=LENGTH_M, zero=True)
+        default=2.0,
+        metadata=declare("fade-in length", "L_f", "m", limit=LENGTH_M, zero=True, uncertain=False),
     )
     _x: np.ndarray = field(init=False, repr=False)
     _h: np.ndarray = field(init=False, repr=False)

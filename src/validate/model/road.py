@@ -51,6 +51,7 @@ def declare(
     signed: bool = False,
     kind: Kind = "number",
     choices: tuple[str, ...] = (),
+    uncertain: bool = True,
 ) -> dict[str, Parameter]:
     """Field metadata declaring a road parameter (see :class:`Parameter` for the arguments).
 
@@ -67,6 +68,7 @@ def declare(
         signed=signed,
         kind=kind,
         choices=choices,
+        uncertain=uncertain,
     )
     return {_KEY: parameter}
 
