@@ -224,6 +224,13 @@ def test_from_calibrated_takes_the_fitted_covariance(tmp_path):
     (manifest.root / "calibrated.toml").write_text(CALIBRATED.format(ks=16000.0))
     with pytest.raises(CampaignError, match="paste its \\[vehicle\\]"):
         uncertain_inputs(manifest, [])
+    # a parameter the fit held changed since (was: the old covariance used without a word)
+    held = CALIBRATED.format(ks=14900.0).replace(
+        "tire_stiffness = 150000.0", "tire_stiffness = 2.5e5"
+    )
+    (manifest.root / "calibrated.toml").write_text(held)
+    with pytest.raises(CampaignError, match="was fitted with tire_stiffness = 250000; calibrate"):
+        uncertain_inputs(manifest, [])
     (manifest.root / "calibrated.toml").unlink()
     with pytest.raises(CampaignError, match="validate calibrate --write"):
         uncertain_inputs(manifest, [])

@@ -170,6 +170,17 @@ def _calibration(manifest: Manifest) -> tuple[list[UncertainInput], np.ndarray]:
         )
         raise CampaignError(msg)
     names = [str(n) for n in table["parameters"]]
+    for name, written in fitted_table.items():  # the others as they were calibrated with
+        if name in names or name not in current or not isinstance(written, int | float):
+            continue
+        if not math.isclose(float(current[name]), float(written), rel_tol=1e-6):
+            msg = (
+                f"{manifest.path}: [uncertainty] from = 'calibrated': {where} {name} = "
+                f"{float(current[name]):g}, but {CALIBRATED_NAME} was fitted with {name} = "
+                f"{float(written):g}; calibrate again (the covariance belongs to those values; "
+                "was: used without a word)"
+            )
+            raise CampaignError(msg)
     declared = uncertainty_keys(manifest.road.type, graph)
     inputs = []
     for name, sigma in zip(names, table["std_log"], strict=True):
