@@ -494,3 +494,27 @@ def test_what_only_picks_a_random_roads_realisation_is_no_uncertain_input(tmp_pa
     (root / "campaign.toml").write_text(text, encoding="utf-8")
     with pytest.raises(ManifestError, match=f"unknown key '{key}'"):
         load_manifest(root)
+
+
+def test_a_speed_simulated_away_from_its_estimate_counts_the_distance(tmp_path):
+    """speed = "measured" with speed_source = "nominal": the run is simulated at the nominal
+    speed, so the speed's error is the estimate's u and its distance from the estimate
+    together. Was: the estimate's u alone (the tester's 50 km/h run, 46.86 +- 0.66 measured,
+    read as +- 0.66 about 50)."""
+    from validate.campaign.input_uncertainty import uncertain_inputs
+
+    rng = np.random.default_rng(23)
+    data = model_record(30.0 * 1.04, bump_time=1.0, duration=4.0, rng=rng, rear=0.7)
+    root = write_campaign(
+        tmp_path / "c",
+        [{"id": "v30", "nominal": 30, "data": data}],
+        extra='\n[uncertainty]\nspeed = "measured"\n',
+    )
+    ingest(root)
+    (run,) = compare(root).runs
+    assert run.speed_used_kmh == 30.0 and run.speed.measured_kmh == pytest.approx(31.2, abs=0.2)
+    (speed,) = uncertain_inputs(load_manifest(root), [run])[0]
+    estimate = run.speed.measured_u_kmh
+    assert speed.value == 30.0
+    assert speed.u == pytest.approx(math.hypot(estimate, 30.0 - run.speed.measured_kmh))
+    assert speed.u > 1.0 > 5 * estimate and "simulated -1.2 km/h from it" in speed.source

@@ -230,6 +230,14 @@ def _speed_inputs(
             method = "none" if r.speed is None else r.speed.method
             source = f"measured ({method})"
             dist: Distribution = "normal"
+            measured = None if r.speed is None else r.speed.measured_kmh
+            if u is not None and measured is not None and measured != r.speed_used_kmh:
+                # simulated at another speed than the estimate (speed_source = "nominal"):
+                # its distance from the estimate is part of the speed's error (was: left out,
+                # 50 km/h simulated against 46.86 +- 0.66 km/h measured read as +- 0.66)
+                off = r.speed_used_kmh - measured
+                u = math.hypot(u, off)
+                source += f", simulated {off:+.3g} km/h from it"
         else:
             assert isinstance(speed, DeclaredUncertainty)
             u, source, dist = speed.standard(r.speed_used_kmh), f"declared {speed.text}", speed.dist
