@@ -451,3 +451,23 @@ def test_a_new_calibration_keeps_the_one_it_replaces(campaign, two_param):
         write_calibrated_toml(result, campaign)
     assert path.read_text() == "[vehicle]\nsprung_mass = 300.0\n"
     assert previous.read_bytes() == first
+
+
+def test_a_strongly_correlated_pair_keeps_its_covariance_for_the_uncertainty(tmp_path, monkeypatch):
+    """A pair the runs determine only together (|r| above the limit) is not identified, but
+    its σ and correlation are what [uncertainty] from = "calibrated" needs: calibrated.toml
+    keeps them. Was: dropped, so u_input read 29 % low with not_assessed empty (the
+    tester's unsprung mass and tire stiffness at r = 0.973). Here the limit is lowered to
+    0.9 to make this campaign's r = 0.93 pair such a one."""
+    import validate.campaign.calibrate as calibrate_module
+
+    monkeypatch.setattr(calibrate_module, "CORRELATION_LIMIT", 0.9)
+    root = synthetic_campaign(tmp_path / "c", [20, 35, 50], extra=WINDOW.format(post=2.0))
+    result = calibrate(root, params=["unsprung_mass", "tire_stiffness", "suspension_damping"])
+    pair = [result.parameter(n) for n in ("unsprung_mass", "tire_stiffness")]
+    assert all(not p.identified and p.determined for p in pair)
+    assert any("strongly correlated" in w for w in result.warnings)
+    doc = tomllib.loads(write_calibrated_toml(result, root / "campaign.toml").read_text())
+    kept = doc["calibration"]["parameters"]
+    assert kept == ["unsprung_mass", "tire_stiffness", "suspension_damping"]
+    assert doc["calibration"]["correlation"][0][1] == pytest.approx(result.correlation[0, 1])

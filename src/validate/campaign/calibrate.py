@@ -299,6 +299,7 @@ def _fitted(
                 std_log_white=float(sigma_white[i]),
                 at_bound=at_bound,
                 identified=ok,
+                determined=ok,  # the correlations below leave it determined with its partner
             )
         )
     for i in range(n):

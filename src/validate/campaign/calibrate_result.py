@@ -84,6 +84,12 @@ class FittedParameter:
         The fitted value lies on a bound: the data want a value outside it.
     identified : bool
         False when a warning says the data cannot determine this parameter.
+    determined : bool
+        Its σ and correlations describe it, alone or with the parameters it is strongly
+        correlated with (identified but for such a correlation): what ``[calibration]``
+        keeps for ``[uncertainty] from = "calibrated"``, whose correlation matrix carries
+        the pair. Was: only the identified ones, so a pair at r = 0.97 was dropped and
+        u_input read 29 % low (tester).
     """
 
     name: str
@@ -96,6 +102,7 @@ class FittedParameter:
     std_log_white: float
     at_bound: bool
     identified: bool
+    determined: bool = False
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -330,10 +337,11 @@ def _toml_float(value: float) -> str:
 
 
 def _calibration_table(result: CalibrationResult) -> list[str]:
-    """``[calibration]``: the identified parameters' σ of ln(value) and their correlation, what
-    ``[uncertainty] from = "calibrated"`` propagates (empty when none is identified)."""
+    """``[calibration]``: the determined parameters' σ of ln(value) and their correlation
+    (:attr:`FittedParameter.determined`), what ``[uncertainty] from = "calibrated"``
+    propagates (empty when none is)."""
     index = [
-        i for i, p in enumerate(result.parameters) if p.identified and math.isfinite(p.std_log)
+        i for i, p in enumerate(result.parameters) if p.determined and math.isfinite(p.std_log)
     ]
     if not index:
         return []

@@ -166,7 +166,8 @@ def _calibration(manifest: Manifest) -> tuple[list[UncertainInput], np.ndarray]:
     if not isinstance(table, dict) or not {"parameters", "std_log", "correlation"} <= set(table):
         msg = (
             f"{path}: no [{CALIBRATION_TABLE}] table with parameters, std_log and correlation "
-            "(written by `validate calibrate --write` since version 0.9): calibrate again"
+            "(written by `validate calibrate --write` since version 0.9 when the runs determine "
+            "a fitted parameter; none did, or calibrate again)"
         )
         raise CampaignError(msg)
     names = [str(n) for n in table["parameters"]]
