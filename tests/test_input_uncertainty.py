@@ -518,3 +518,21 @@ def test_a_speed_simulated_away_from_its_estimate_counts_the_distance(tmp_path):
     assert speed.value == 30.0
     assert speed.u == pytest.approx(math.hypot(estimate, 30.0 - run.speed.measured_kmh))
     assert speed.u > 1.0 > 5 * estimate and "simulated -1.2 km/h from it" in speed.source
+
+
+def test_a_table_whose_inputs_cannot_be_propagated_says_why(tmp_path):
+    """Was: "no [uncertainty] table" (the report, and `validate uncertainty`'s error) when
+    the table declared only speeds the runs had no estimate for (the tester's c9)."""
+    from validate.campaign.uncertainty_summary import uncertainty_lines
+    from validate.report.render import render_group
+
+    root = _campaign(tmp_path / "c", '\n[uncertainty]\nspeed = "measured"\n')
+    result = compare(root)
+    assert result.input_uncertainty is None
+    assert "has no standard uncertainty" in result.input_uncertainty_note
+    with pytest.raises(CampaignError, match="nothing declared in \\[uncertainty\\] could be prop"):
+        uncertainty_lines(result)
+    html = str(render_group(result, result.groups[0], {}, 1))
+    assert "could be propagated (speed of run" in html and "has no <code>" not in html
+    plain = compare(_campaign(tmp_path / "plain", ""))
+    assert plain.input_uncertainty is None and plain.input_uncertainty_note == ""

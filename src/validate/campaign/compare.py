@@ -27,7 +27,11 @@ from validate.campaign.calibrate_result import CALIBRATED_NAME
 from validate.campaign.compare_run import compare_run
 from validate.campaign.compared_model import model_name
 from validate.campaign.executors import dask_results, shared_results, worker_pool
-from validate.campaign.input_uncertainty import InputUncertainty, input_uncertainty
+from validate.campaign.input_uncertainty import (
+    InputUncertainty,
+    input_uncertainty,
+    uncertain_inputs,
+)
 from validate.campaign.manifest import Manifest, load_manifest
 from validate.campaign.results import (
     RESULT_COLUMNS,
@@ -189,7 +193,16 @@ class CampaignWork:
             model_output=manifest.model.output,
             calibrated=calibrated,
             input_uncertainty=inputs,
+            input_uncertainty_note=_not_propagated(manifest, runs) if inputs is None else "",
         )
+
+
+def _not_propagated(manifest: Manifest, runs: list[RunComparison]) -> str:
+    """Why a declared ``[uncertainty]`` gave nothing to propagate ("" when none is declared)."""
+    if manifest.uncertainty is None:
+        return ""
+    _, _, missing = uncertain_inputs(manifest, runs)
+    return "; ".join(missing) or "no run could be compared"
 
 
 def prepare(campaign_dir: str | os.PathLike[str]) -> CampaignWork:

@@ -464,6 +464,9 @@ class CampaignComparison:
     input_uncertainty: InputUncertainty | None = None
     """The ``[uncertainty]`` propagated to every run's and group's simulated peak (None: not
     assessed)."""
+    input_uncertainty_note: str = ""
+    """Why :attr:`input_uncertainty` is None: no table declared (empty), or what kept the
+    declared inputs from being propagated (was: said to be no table either way)."""
 
     def save(self, folder: str | os.PathLike[str]) -> list[Path]:
         """Write ``results.csv`` and ``results.json`` (:func:`results_files`) into ``folder``

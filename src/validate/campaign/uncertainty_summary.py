@@ -20,7 +20,13 @@ NOTHING_DECLARED = (
 def _assessed(comparison: CampaignComparison) -> InputUncertainty:
     inputs = comparison.input_uncertainty
     if inputs is None:
-        msg = f"campaign {comparison.name!r}: {NOTHING_DECLARED}"
+        why = comparison.input_uncertainty_note
+        what = (
+            f"nothing declared in [uncertainty] could be propagated ({why})"
+            if why
+            else NOTHING_DECLARED
+        )
+        msg = f"campaign {comparison.name!r}: {what}"
         raise CampaignError(msg)
     return inputs
 

@@ -206,6 +206,7 @@ def render_group(
         model=comparison.model,
         correlated=inputs.correlated if inputs is not None else (),
         not_assessed=inputs.not_assessed if inputs is not None else (),
+        not_propagated=comparison.input_uncertainty_note,
     )
 
 
