@@ -478,17 +478,27 @@ def test_the_iso_figure_says_the_rating_is_not_assessed_without_a_trigger(two_hi
     assert "rating R =" not in text
 
 
-@pytest.mark.parametrize(("given", "compared"), [(1.5, True), (1.52, True), (3.0, False)])
-def test_a_trigger_must_meet_a_detected_event(tmp_path, given, compared):
+@pytest.mark.parametrize(
+    ("given", "joint", "compared"),
+    [(1.5, False, True), (1.52, False, True), (3.0, False, False), (1.5, True, True)],
+)
+def test_a_trigger_must_meet_a_detected_event(tmp_path, given, joint, compared):
     """Was: the window was placed at any bump_time, so one given in another time base (from
     the first sample of a record whose time stamps start at 1.5 s) failed ISO 18571 silently
     (the tester's long drive). Now a trigger farther than max_lag_s from every detected onset
     makes the run not_compared, saying so."""
     record = model_record(30.0, bump_time=1.5, duration=4.0, rng=np.random.default_rng(8))
+    if joint:  # a small joint 0.5 s before the bump starts the event: the bump is its 2nd hit
+        record += 0.3 * model_record(
+            30.0, bump_time=1.0, duration=4.0, rng=np.random.default_rng(9), noise=0.0
+        )
     runs = [{"id": "v30", "nominal": 30, "data": record, "bump_time": given}]
     root = write_campaign(tmp_path / "c", runs)
     ingest(root)
     (run,) = compare(root).runs
+    if joint:  # the event starts at the joint, and the trigger meets its second hit
+        (event,) = run.detected.detection.events
+        assert len(event.hits) == 2 and abs(event.onset - 1.0) < abs(event.onset - given)
     assert (run.compared is not None) is compared
     if not compared:
         assert run.verdict == "not_compared"

@@ -218,6 +218,9 @@ def test_from_calibrated_takes_the_fitted_covariance(tmp_path):
     inputs, corr, missing = uncertain_inputs(manifest, [])
     assert [p.name for p in inputs] == ["suspension_stiffness", "suspension_damping", "height"]
     assert [p.dist for p in inputs][:2] == ["lognormal", "lognormal"]
+    # a fit's sigma of ln(value) is about the fitted value: its median, sigma_ln as fitted
+    assert [p.from_standard_normal(np.zeros(1))[0] for p in inputs[:2]] == [14900.0, 475.0]
+    assert [p.sigma_ln for p in inputs[:2]] == pytest.approx([0.05, 0.1])
     assert inputs[0].sigma_ln == pytest.approx(0.05) and inputs[1].sigma_ln == pytest.approx(0.1)
     assert corr is not None and corr[0, 1] == -0.5 and corr[2, 2] == 1.0 and corr[0, 2] == 0.0
     assert not missing

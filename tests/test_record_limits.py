@@ -207,7 +207,7 @@ def test_calibration_leaves_out_a_run_whose_record_cannot_give_the_quantity(tmp_
     assert result.metrics_before.runs == 3
 
 
-def _with_gps(root: Path, record: np.ndarray, coef_a: float) -> Path:
+def _with_gps(root: Path, record: np.ndarray, coef_a: float, kmh: float = 30.0) -> Path:
     """A 30 km/h run whose NVGate file holds a GPS track ``gps`` in km/h at 16 Hz, read with
     ``Coef_A = coef_a`` (3.6 is the one km/h implies: m/s = value / 3.6)."""
     write_campaign(
@@ -216,7 +216,7 @@ def _with_gps(root: Path, record: np.ndarray, coef_a: float) -> Path:
     manifest = root / "campaign.toml"
     manifest.write_text(manifest.read_text() + 'speed_channel = "gps"\n')
     fv, n = 16.0, record.size
-    gps = np.full(round(n / FS * fv), 30.0)
+    gps = np.full(round(n / FS * fv), kmh)
     head = (
         f"Sampling_frequency\t{FS:.5e}\nNumber_of_tracks\t2\nNumber_of_points\t{n}\n"
         f"Track\t1\nName\taz\nMagnitude\tAcceleration\nUnit\tg\nCoef_A\t{1 / G:.9e}\n"
@@ -249,3 +249,8 @@ def test_a_speed_channel_far_from_nominal_is_not_used_and_its_doubtful_unit_is_s
     said = "; ".join(bad.warnings)
     assert "speed channel 'gps': unit conversion: Coef_A 1 differs" in said
     assert "speed channel: 108.0 km/h over the event, 3.60 times the nominal 30 km/h" in said
+    # a logger writing 0 before its first fix: ignored too (was: ZeroDivisionError, the whole
+    # campaign's report lost; the reviewer's case)
+    (still,) = compare(_with_gps(tmp_path / "zero", record, 3.6, kmh=0.0)).runs
+    assert still.speed_used_kmh == 30.0 and still.verdict == "pass"
+    assert any(w.startswith("speed channel: 0.0 km/h over the event") for w in still.warnings)

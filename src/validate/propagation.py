@@ -122,6 +122,10 @@ class UncertainInput:
     u: float
     dist: Distribution = "normal"
     source: str = "declared"
+    median: bool = False
+    """A ``lognormal`` about its median ``value`` (a log-parameter fit's σ_ln about the fitted
+    value, ``u = value·sqrt(exp(σ_ln²) − 1)``); else its mean is ``value`` and its standard
+    deviation ``u``."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.value) and math.isfinite(self.u) and self.u > 0):
@@ -147,8 +151,10 @@ class UncertainInput:
             from scipy import stats
 
             return self.value + math.sqrt(3.0) * self.u * (2.0 * stats.norm.cdf(z) - 1.0)
-        median = self.value / math.sqrt(1.0 + (self.u / self.value) ** 2)
-        return median * np.exp(self.sigma_ln * z)
+        centre = (
+            self.value if self.median else self.value / math.sqrt(1 + (self.u / self.value) ** 2)
+        )
+        return centre * np.exp(self.sigma_ln * z)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -52,6 +52,7 @@ from validate.signal import Signal, Step
 __all__ = [
     "CHANNEL_RATIO",
     "SNR_MIN",
+    "TRIGGER_TOLERANCE_S",
     "compare_run",
     "detect",
     "free_decay_start",
@@ -86,32 +87,42 @@ def _record_warnings(raw: Signal, rate_model: Any) -> list[str]:
 
 CHANNEL_RATIO = 1.5
 """A speed channel whose mean over the event is more than this factor from the nominal speed
-is not used: the unit slips it catches are 3.6 (km/h read as m/s), 1.85 (knots), 1.61
-(mph); a driver who missed the nominal speed by a third is still measured."""
+(or 0) is not used: the unit slips it catches are 3.6 (km/h read as m/s), 1.85 (knots) and
+1.61 (mph, when the driver was within about 7 % of nominal); a driver who missed the nominal
+speed by a third is still measured, one at 20 km/h on a nominal 12 is not (give the nominal
+speed as driven)."""
 
 
-def _check_trigger(bump_time: float, detected: Detected, max_lag_s: float) -> None:
-    """A trigger (``bump_time``, in the record's own time) must fall within ``max_lag_s`` of
-    a detected event's onset: else it names no bump of this record, or is given in another
-    time base (``validate events`` and ``start``/``end`` count from the first sample).
+TRIGGER_TOLERANCE_S = 0.25
+"""A trigger (``bump_time``) farther than this from every detected hit's onset meets no hit of
+the record: a detected onset lies 15-65 ms from the bump in clean records at 10-30 km/h, and
+a trigger in another time base is off by where the time stamps start (seconds)."""
+
+
+def _check_trigger(bump_time: float, detected: Detected) -> None:
+    """A trigger (``bump_time``, in the record's own time) must fall within
+    :data:`TRIGGER_TOLERANCE_S` of a detected hit's onset (any hit of any event: a joint
+    before the bump starts the event, the bump is its later hit): else it names no bump of
+    this record, or is given in another time base (``validate events`` and ``start``/``end``
+    count from the first sample).
 
     Raises
     ------
     _NotCompared
-        Naming the nearest onset and where the record's time starts. Was: the window was
-        placed at the trigger whatever it met, so a trigger given from the first sample of a
-        record whose time starts at 1.5 s failed ISO 18571 (0.395 for 0.927) silently."""
-    onsets = [e.onset for e in detected.detection.events]
+        Naming the nearest hit and where the record's time starts. Was: the window was placed
+        at the trigger whatever it met, so a trigger given from the first sample of a record
+        whose time starts at 1.5 s failed ISO 18571 (0.395 for 0.927) silently."""
+    onsets = [h.onset for e in detected.detection.events for h in e.hits]
     if not onsets:
         return
     nearest = min(onsets, key=lambda t: abs(t - bump_time))
-    if abs(nearest - bump_time) > max_lag_s:
+    if abs(nearest - bump_time) > TRIGGER_TOLERANCE_S:
         t0 = detected.conditioned.t0
         raise _NotCompared(
             f"not compared: bump_time = {bump_time:g} s is {bump_time - nearest:+.3f} s from "
-            f"the nearest detected event onset ({nearest:.3f} s), more than max_lag_s = "
-            f"{max_lag_s:g} s: give it in the file's own time stamps (this record starts at "
-            f"{t0:.6g} s of them; validate events, start and end count from the first sample)"
+            f"the nearest detected hit ({nearest:.3f} s), more than {TRIGGER_TOLERANCE_S:g} s: "
+            f"give it in the file's own time stamps (this record starts at {t0:.6g} s of them; "
+            "validate events, start and end count from the first sample)"
         )
 
 
@@ -278,8 +289,9 @@ def speed_and_align(
         if event is None
         else channel_speed_kmh(aligner.conditioned, event.onset, event.end, warnings)
     )
-    if channel is not None and max(ratio := channel / run.speed_kmh, 1 / ratio) > CHANNEL_RATIO:
-        warnings.append(  # a wrong unit or channel (was: used, however far from nominal)
+    ratio = None if channel is None else channel / run.speed_kmh
+    if ratio is not None and not 1 / CHANNEL_RATIO <= ratio <= CHANNEL_RATIO:
+        warnings.append(  # a wrong unit or channel, or 0 (was: used, however far from nominal)
             f"speed channel: {channel:.1f} km/h over the event, {ratio:.2f} times the nominal "
             f"{run.speed_kmh:g} km/h (more than {CHANNEL_RATIO:g} times off): ignored; check "
             "its unit"
@@ -563,7 +575,7 @@ def compare_run(
     try:
         detected, event = detect(raw, manifest, warnings)
         if run.bump_time is not None:
-            _check_trigger(run.bump_time, detected, manifest.processing["max_lag_s"])
+            _check_trigger(run.bump_time, detected)
         aligner = _Aligner.for_event(
             manifest, detected, event, fs_sim=raw.fs, bump_time=run.bump_time
         )

@@ -206,6 +206,7 @@ def _calibration(manifest: Manifest) -> tuple[list[UncertainInput], np.ndarray]:
                 value=value,
                 u=value * math.sqrt(math.expm1(float(sigma) ** 2)),
                 dist="lognormal",
+                median=True,  # the fit's σ_ln is about the fitted value
                 source=f"calibration (σ_ln = {float(sigma):.2g})",
             )
         )

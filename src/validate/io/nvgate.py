@@ -44,7 +44,9 @@ from validate.units import to_si
 __all__ = ["NAME", "OPTIONS", "VERSION", "NVGateHeader", "parse_header", "read", "sniff", "write"]
 
 NAME = "nvgate"
-VERSION = "1.0"
+VERSION = "1.1"
+"""1.1: a speed track's doubtful conversion (a Coef_A off its unit) is kept with the stored
+run, for its warning (was: dropped with the track's samples)."""
 OPTIONS: frozenset[str] = frozenset()
 """Keyword options of :func:`read` (none: the file gives units and coefficients);
 :func:`validate.io.read` refuses others."""
