@@ -47,6 +47,9 @@ class SpeedTrack:
         Valid samples in each bin.
     samples, invalid : int
         Samples in all, and those skipped (negative, NaN).
+    conversion : str
+        The reader's doubt about the channel's conversion (an NVGate ``Coef_A`` off its
+        unit), said with the run's warnings; empty when none.
     """
 
     name: str
@@ -57,6 +60,7 @@ class SpeedTrack:
     counts: tuple[int, ...]
     samples: int
     invalid: int
+    conversion: str = ""
 
     def mean(self, start: float, end: float) -> float | None:
         """Mean speed (m/s) of the valid samples in the bins whose centre lies in
@@ -111,6 +115,7 @@ class SpeedTrack:
             "counts": list(self.counts),
             "samples": self.samples,
             "invalid": self.invalid,
+            **({"conversion": self.conversion} if self.conversion else {}),
         }
 
     @classmethod
@@ -125,6 +130,7 @@ class SpeedTrack:
             counts=tuple(int(c) for c in doc["counts"]),
             samples=int(doc["samples"]),
             invalid=int(doc["invalid"]),
+            conversion=str(doc.get("conversion", "")),
         )
 
 

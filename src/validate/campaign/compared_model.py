@@ -195,8 +195,7 @@ def rest_model(manifest: Manifest) -> StateSpace:
 
 
 def eigen_model(manifest: Manifest) -> StateSpace | None:
-    """The compared model's state space for its eigenvalues (None for a nonlinear graph)."""
+    """The compared model's state space for its eigenvalues (None for a nonlinear graph:
+    :func:`rest_model` is its mode at rest only)."""
     graph = manifest.model.graph
-    if graph is None:
-        return state_space(quarter_car(manifest))
-    return graph.state_space() if graph.is_linear else None
+    return rest_model(manifest) if graph is None or graph.is_linear else None

@@ -5,6 +5,7 @@ speed track of a speed channel, and the saturation (flat top) check; for
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -50,9 +51,16 @@ def extras(saturation: dict[str, Any], speed: SpeedTrack | None) -> dict[str, An
 
 
 def speed(
-    path: Path, name: str, unit: str, original: str, times: np.ndarray, values: np.ndarray
+    path: Path,
+    name: str,
+    unit: str,
+    original: str,
+    times: np.ndarray,
+    values: np.ndarray,
+    conversion: str = "",
 ) -> SpeedTrack:
-    """The speed channel ``name`` (``values`` in ``unit`` at ``times``) as a track.
+    """The speed channel ``name`` (``values`` in ``unit`` at ``times``) as a track, with the
+    reader's ``conversion`` doubt (:attr:`SpeedTrack.conversion`).
 
     Raises
     ------
@@ -66,9 +74,10 @@ def speed(
         )
         raise FormatError(msg)
     try:
-        return speed_track(times, values, name=name, original_unit=original or unit)
+        track = speed_track(times, values, name=name, original_unit=original or unit)
     except ValidateError as exc:
         raise FormatError(f"{path}: {exc}") from None
+    return replace(track, conversion=conversion) if conversion else track
 
 
 def vertical(

@@ -205,12 +205,10 @@ def record_limits(
     output, quantity = compared
     channel = to_si(raw.unit).quantity if raw.unit else "unknown"
     if quantity is not None and channel != quantity:
+        article = "an" if quantity[0] in "aeiou" else "a"
         limits.append(
-            f"the channel is in {raw.unit!r} ({channel}), not an {quantity} as the model's "
-            f"output {output!r} is"
-            if quantity == "acceleration"
-            else f"the channel is in {raw.unit!r} ({channel}), not a {quantity} as the model's "
-            f"output {output!r} is"
+            f"the channel is in {raw.unit!r} ({channel}), not {article} {quantity} as the "
+            f"model's output {output!r} is"
         )
     return tuple(limits)
 

@@ -471,22 +471,20 @@ def _from_uniform(
     channels, wanted = _wanted(path, names, keys, select)
     by_name = {s.name: s for s in read_signals}
     origin = min(s.t0 for s in read_signals)  # the file's first sample
-    speed, speed_doubt = None, None
+    speed = None
     if keys.speed_channel is not None:
         s = _cut(path, by_name[keys.speed_channel], keys, origin)
         original = str(s.meta.get("original_unit") or "")
         _check_speed_unit(path, keys, s.name, original)
         unit, original, values = _declared_speed_unit(keys, s.unit, original, np.asarray(s.data))
-        speed = derived.speed(path, s.name, unit, original, s.time, values)
-        speed_doubt = s.meta.get("conversion_warning")  # an NVGate Coef_A off its unit
+        doubt = str(s.meta.get("conversion_warning") or "")  # an NVGate Coef_A off its unit
+        speed = derived.speed(path, s.name, unit, original, s.time, values, doubt)
     signals = []
     for read_signal in read_signals:  # each in its place (two of one name are two channels)
         if read_signal.name in wanted:
             s = _cut(path, read_signal, keys, origin)
             saturated = derived.saturation({s.name: np.asarray(s.data)}, s.time)
             extra = derived.extras(saturated, speed)
-            if speed is not None and speed_doubt:  # was dropped with the track's samples
-                extra["speed_channel"] = {**extra["speed_channel"], "conversion": speed_doubt}
             signals.append(replace(s, meta={**s.meta, **extra}))
     if VERTICAL in wanted and keys.axes is not None:
         axes = [_cut(path, by_name[a], keys, origin) for a in keys.axes]

@@ -105,9 +105,12 @@ def format_percent(value: Any, *, signed: bool = True) -> str:
     return f"+{text}" if signed and float(value) > 0 and text[0].isdigit() else text
 
 
-def _gum_place(u: float, digits: int) -> tuple[int, float]:
-    """The decimal place that keeps ``digits`` significant digits of ``u`` (GUM 7.2.6), and
-    ``u`` rounded there."""
+def _gum_place(uncertainty: Any, digits: int) -> tuple[int, float] | None:
+    """The decimal place that keeps ``digits`` significant digits of ``uncertainty`` (GUM
+    7.2.6), and the uncertainty rounded there; None for a missing, zero or infinite one."""
+    if is_missing(uncertainty) or float(uncertainty) == 0 or not math.isfinite(float(uncertainty)):
+        return None
+    u = float(uncertainty)
     place = digits - 1 - math.floor(math.log10(abs(u)))
     u_rounded = round(u, place)
     if u_rounded and math.floor(math.log10(abs(u_rounded))) > math.floor(math.log10(abs(u))):
@@ -119,25 +122,20 @@ def _gum_place(u: float, digits: int) -> tuple[int, float]:
 def format_uncertainty(uncertainty: Any, digits: int = 2) -> str:
     """An uncertainty printed alone, to ``digits`` significant digits as GUM 7.2.6 asks,
     trailing zeros kept (``0.0400`` prints as ``0.040``, not ``0.04``), or :data:`MISSING`."""
-    if is_missing(uncertainty):
-        return MISSING
-    u = float(uncertainty)
-    if u == 0 or not math.isfinite(u):
-        return format_number(u)
-    place, u_rounded = _gum_place(u, digits)
+    gum = _gum_place(uncertainty, digits)
+    if gum is None:
+        return format_number(uncertainty)
+    place, u_rounded = gum
     return f"{u_rounded:.{max(place, 0)}f}"
 
 
 def format_at(value: Any, uncertainty: Any, digits: int = 2) -> str:
     """``value`` rounded to the decimal place of ``uncertainty`` at ``digits`` significant
     digits (GUM 7.2.6: the bounds of an interval ``E ± U`` at the place of ``U``)."""
-    if is_missing(value) or is_missing(uncertainty):
+    gum = _gum_place(uncertainty, digits)
+    if gum is None or is_missing(value):
         return format_number(value)
-    u = float(uncertainty)
-    if u == 0 or not math.isfinite(u):
-        return format_number(value)
-    place, _ = _gum_place(u, digits)
-    return f"{round(float(value), place) + 0.0:.{max(place, 0)}f}"
+    return f"{round(float(value), gum[0]) + 0.0:.{max(gum[0], 0)}f}"
 
 
 def format_uncertain(value: Any, uncertainty: Any, digits: int = 2) -> str:
