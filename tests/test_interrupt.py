@@ -77,3 +77,33 @@ def test_ctrl_c_stops_everything_with_exit_130(tmp_path, campaign, when):
             break
         time.sleep(0.1)
     assert _group(proc.pid) == []
+
+
+_SERVER_UNDER_FIRE = """
+import os, signal, sys, time
+import multiprocessing.forkserver as forkserver
+from validate.workers import start_early
+
+signal.signal(signal.SIGINT, lambda *_: print("caller interrupted", flush=True))
+start_early()
+pid = forkserver._forkserver._forkserver_pid
+for _ in range(40):  # from its first instant, through its imports of multiprocessing and on
+    os.kill(pid, signal.SIGINT)
+    time.sleep(0.005)
+time.sleep(0.5)
+assert os.waitpid(pid, os.WNOHANG) == (0, 0), "the fork server died of an interrupt"
+print("server alive", flush=True)
+"""
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="the fork server's start, timed")
+def test_the_fork_server_ignores_ctrl_c_from_its_first_instant():
+    """An interrupt sent to the fork server while its interpreter still imports
+    multiprocessing, before its first module can ignore it, is held until then, not a traceback
+    (CI saw one when Ctrl-C landed in that window); the caller's own handler is untouched."""
+    done = subprocess.run(
+        [sys.executable, "-c", _SERVER_UNDER_FIRE], capture_output=True, timeout=120
+    )
+    assert done.stderr.decode() == ""
+    assert done.stdout.decode().splitlines() == ["server alive"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

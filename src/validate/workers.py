@@ -24,6 +24,7 @@ import gc
 import importlib
 import multiprocessing
 import multiprocessing.forkserver
+import multiprocessing.resource_tracker
 import os
 import signal
 import threading
@@ -203,4 +204,21 @@ def start_early(*, render: bool = False) -> None:
     if worker_context(render=render).get_start_method() != "forkserver":
         return
     with single_threaded_children():
-        multiprocessing.forkserver.ensure_running()
+        # first, for its own start unblocks SIGINT (it blocks it while it starts its process)
+        multiprocessing.resource_tracker.ensure_running()
+        with _interrupts_held():
+            multiprocessing.forkserver.ensure_running()
+
+
+@contextlib.contextmanager
+def _interrupts_held() -> Iterator[None]:
+    """Block SIGINT in this thread inside the block, so that a process started in it (the fork
+    server) starts with SIGINT blocked until :data:`FIRST_MODULE` ignores it and unblocks it:
+    a Ctrl-C while the server's interpreter imported :mod:`multiprocessing`, before its first
+    module, printed that import's traceback (seen in CI). An interrupt that arrives here meanwhile
+    is delivered to this process at the block's end."""
+    held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)

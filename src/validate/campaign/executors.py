@@ -27,7 +27,12 @@ from typing import Any, TypeVar
 
 from validate._version import __version__
 from validate.errors import ClusterError
-from validate.workers import check_interrupt, single_threaded_children, worker_context
+from validate.workers import (
+    check_interrupt,
+    single_threaded_children,
+    start_early,
+    worker_context,
+)
 
 __all__ = ["RETRIES", "connect", "dask_results", "shared_results", "worker_pool"]
 
@@ -58,6 +63,7 @@ def worker_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
     # forked from the fork server (validate.workers), never from this process, which may hold
     # threads (BLAS, pyarrow); spawned where there is no fork server
     context = worker_context()
+    start_early()  # with Ctrl-C held while it starts, if the command line has not started it
     with single_threaded_children():
         pool = ProcessPoolExecutor(
             max_workers=jobs - 1, mp_context=context, initializer=_leave_interrupts_to_the_caller
