@@ -218,6 +218,7 @@ def test_page_header_title_cannot_break_out(base: CampaignComparison) -> None:
         group_links=[],
         runs=[],
         run_links=[],
+        quantity="acceleration",
     )
     style = page[page.index('<style media="print">') : page.index("</head>")]
     assert f'@top-left {{ content: "{body}"; }}' in style

@@ -106,6 +106,11 @@ class MetricInput:
     exposure_s : float or None
         The exposure the record represents, s (``[[runs]] exposure_s``; None: the record's own
         duration).
+    quantity : str
+        What the pair measures (:func:`validate.units.quantity_of` of its unit: the channel's,
+        which the compared model output must share). ISO 2631-1 weights accelerations: the
+        comfort family is not evaluated for another quantity (was: a bond graph's suspension
+        travel in m gave an "a_w" and a VDV, in m/s^2 and m/s^1.75).
     """
 
     measured: FloatArray
@@ -120,6 +125,7 @@ class MetricInput:
     model_modes: tuple[Mode, ...] = ()
     record: FloatArray | None = None
     exposure_s: float | None = None
+    quantity: str = "acceleration"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -138,6 +144,9 @@ class ComfortPair:
 
 
 def _comfort(pair: MetricInput) -> ComfortPair:
+    if pair.quantity != "acceleration":
+        msg = f"ISO 2631-1 weights accelerations, and this run compares a {pair.quantity}"
+        raise ProcessingError(msg)
     if pair.location and pair.location not in ISO_LOCATIONS:
         msg = (
             f"the sensor is at the {pair.location}, and ISO 2631-1 (5.3) evaluates comfort at "
@@ -312,6 +321,9 @@ class Column:
         Shown in the report's summary table.
     optional : bool
         Shown there only when some run has a value (the full car's, when configured).
+    compared : bool
+        In the unit of the compared quantity (a peak, an error): ``unit`` is the quarter
+        car's, m/s^2; a bond graph's output may be another quantity (:meth:`unit_for`).
     """
 
     column: str
@@ -320,6 +332,11 @@ class Column:
     text: bool = False
     summary: bool = False
     optional: bool = False
+    compared: bool = False
+
+    def unit_for(self, compared_unit: str) -> str:
+        """This column's SI unit when the compared quantity is in ``compared_unit``."""
+        return compared_unit if self.compared else self.unit
 
     @property
     def header(self) -> str:
@@ -422,15 +439,21 @@ def _mode_metrics(key: str, name: str) -> tuple[Metric, ...]:
 
 
 METRICS: tuple[Metric, ...] = (
-    _metric("measured_peak", "peak", "measured_peak", "measured peak", _MS2, summary=True),
-    _metric("simulated_peak", "peak", "simulated_peak", "simulated peak", _MS2, summary=True),
-    _metric("peak_error_abs", "peak", "absolute_error", "peak error S − M", _MS2),
+    _metric(
+        "measured_peak", "peak", "measured_peak", "measured peak", _MS2,
+        summary=True, compared=True,
+    ),
+    _metric(
+        "simulated_peak", "peak", "simulated_peak", "simulated peak", _MS2,
+        summary=True, compared=True,
+    ),
+    _metric("peak_error_abs", "peak", "absolute_error", "peak error S − M", _MS2, compared=True),
     _metric(
         "peak_error_rel", "peak", "relative_error", "peak error (S − M)/M", summary=True,
         criterion=Criterion(key="peak_error_max", op="<=", label="|peak error|", absolute=True),
     ),
     _metric("peak_time_diff_s", "peak", "time_difference_s", "peak time lag", "s", phase=True),
-    _metric("rmse", "errors", "rmse", "RMSE", _MS2),
+    _metric("rmse", "errors", "rmse", "RMSE", _MS2, compared=True),
     _metric("nrmse", "errors", "nrmse", "NRMSE"),
     _metric(
         "correlation", "errors", "correlation", "correlation r",

@@ -10,7 +10,14 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-__all__ = ["STANDARD_GRAVITY", "UnitConversion", "normalise_unit", "quantity_of", "to_si"]
+__all__ = [
+    "STANDARD_GRAVITY",
+    "UnitConversion",
+    "normalise_unit",
+    "quantity_of",
+    "si_unit",
+    "to_si",
+]
 
 STANDARD_GRAVITY = 9.80665
 """Standard acceleration of gravity in m/s² (CGPM 1901); ``1 g`` is this many m/s²."""
@@ -97,6 +104,15 @@ def quantity_of(unit: str) -> str:
     """Return the physical quantity a (normalised or raw) unit measures, or ``"unknown"``."""
     entry = _UNITS.get(normalise_unit(unit).lower())
     return entry[2] if entry else "unknown"
+
+
+_SI_OF_QUANTITY = {quantity: si for si, _, quantity in _UNITS.values() if quantity != "unknown"}
+
+
+def si_unit(quantity: str) -> str:
+    """The SI unit of a physical quantity as :func:`quantity_of` names it (``"displacement"``
+    -> ``"m"``); ``""`` for ``"unknown"`` or a quantity this module does not know."""
+    return _SI_OF_QUANTITY.get(quantity, "")
 
 
 def to_si(unit: str) -> UnitConversion:

@@ -28,6 +28,7 @@ from validate.bondgraph.structure import Affine, Structure, build_structure
 from validate.errors import ModelError
 from validate.system.dynamics import DynamicModel, LinearDynamics, PowerTerm, RoadInput
 from validate.system.linear import StateSpace
+from validate.units import to_si
 
 __all__ = ["BondGraph", "compile_graph"]
 
@@ -138,8 +139,13 @@ class BondGraph:
         (``acceleration``, ``velocity``, ``displacement``, ``force``), when the output is one
         kind of graph quantity with coefficients ±1 (``acceleration:I3``,
         ``displacement:C6``, ``flow:s1 - flow:s2``); None for another combination, whose
-        coefficients may carry units."""
-        (form,) = (o.form for o in self.spec.outputs if o.name == name)
+        coefficients may carry units. A unit the file declares for the output decides
+        (``{ value = "acceleration:Ip", unit = "rad/s^2" }``: an ``angular acceleration``; a
+        pitch inertia's acceleration was taken for a vertical one)."""
+        (output,) = (o for o in self.spec.outputs if o.name == name)
+        if output.unit:
+            return to_si(output.unit).quantity
+        form = output.form
         kinds = {q.kind for q, _ in form.terms}
         if len(kinds) != 1 or any(abs(c) != 1.0 for _, c in form.terms):
             return None

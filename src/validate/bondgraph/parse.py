@@ -35,6 +35,7 @@ from validate.bondgraph.spec import (
 )
 from validate.errors import ModelError
 from validate.limits import MAX_NAME_LENGTH
+from validate.units import to_si
 
 __all__ = ["RESERVED_OUTPUTS", "parse_document", "parse_text"]
 
@@ -236,11 +237,10 @@ def _outputs(
     if not isinstance(table, Mapping):
         _fail(source, f'[outputs] must be a table of name = "KIND:ELEMENT", got {table!r}')
     outputs = []
-    for name, text in table.items():
+    for name, entry in table.items():
         if name in RESERVED_OUTPUTS:
             _fail(source, f"duplicate name: output {name!r} is a column every simulation has")
-        if not isinstance(text, str):
-            _fail(source, f'output {name!r} must be a string like "flow:I3", got {text!r}')
+        text, unit = _output_entry(source, name, entry)
         try:
             form = linear_form(text, values)
         except ExpressionError as exc:
@@ -249,8 +249,31 @@ def _outputs(
             _fail(source, f"output {name!r} = {text!r} names no quantity (KIND:ELEMENT)")
         for q, _ in form.terms:
             check_quantity(source, f"output {name!r}", q, names)
-        outputs.append(Output(name=name, form=form))
+        outputs.append(Output(name=name, form=form, unit=unit))
     return tuple(outputs)
+
+
+def _output_entry(source: str, name: str, entry: Any) -> tuple[str, str]:
+    """An output's linear form (text) and its declared SI unit ("" when not declared): from
+    ``name = "KIND:ELEMENT"`` or ``name = { value = "KIND:ELEMENT", unit = "rad/s^2" }`` (a
+    rotational quantity, which the graph cannot tell from a translational one)."""
+    if isinstance(entry, str):
+        return entry, ""
+    if isinstance(entry, Mapping):
+        unknown = sorted(set(entry) - {"value", "unit"})
+        if unknown:
+            _fail(source, f"output {name!r}: unknown key(s) {', '.join(unknown)} (value, unit)")
+        text, unit = entry.get("value"), entry.get("unit", "")
+        if isinstance(text, str) and isinstance(unit, str):
+            conversion = to_si(unit)
+            if unit and (conversion.quantity == "unknown" or conversion.scale != 1.0):
+                _fail(source, f"output {name!r}: unit {unit!r} is not an SI unit it knows")
+            return text, conversion.si if unit else ""
+    _fail(
+        source,
+        f'output {name!r} must be a string like "flow:I3" or a table '
+        f'{{ value = "flow:I3", unit = "m/s" }}, got {entry!r}',
+    )
 
 
 def _header(source: str, table: Any) -> dict[str, Any]:

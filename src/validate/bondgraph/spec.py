@@ -121,10 +121,12 @@ class Bond:
 
 @dataclass(frozen=True, kw_only=True)
 class Output:
-    """A declared output: its column name and its value as a linear form of quantities."""
+    """A declared output: its column name, its value as a linear form of quantities, and its
+    SI unit when the file declares one (``""``: not declared)."""
 
     name: str
     form: LinearForm
+    unit: str = ""
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

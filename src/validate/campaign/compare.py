@@ -24,7 +24,7 @@ import pandas as pd
 
 from validate._version import __version__
 from validate.campaign.calibrate_result import CALIBRATED_NAME
-from validate.campaign.compare_run import compare_run
+from validate.campaign.compare_run import compare_run, compared_quantity
 from validate.campaign.compared_model import model_name
 from validate.campaign.executors import dask_results, shared_results, worker_pool
 from validate.campaign.input_uncertainty import (
@@ -51,6 +51,7 @@ from validate.metrics import PeakError, corridor, validation_uncertainty
 from validate.model import QuarterCarParams
 from validate.model.simulation import Track, simulate, simulate_sweep
 from validate.signal import Signal
+from validate.units import quantity_of, si_unit
 from validate.workers import check_interrupt, workers_draw
 
 __all__ = [
@@ -170,6 +171,7 @@ class CampaignWork:
                 source=str(path), vehicle=vehicle, table=_table(list(results[1]))
             )
         by_speed = _speed_groups(runs)
+        quantity = _campaign_quantity(manifest, runs)
         inputs = input_uncertainty(manifest, runs, by_speed, jobs=jobs, pool=pool)
         return CampaignComparison(
             name=manifest.name,
@@ -191,10 +193,24 @@ class CampaignWork:
             model=model_name(manifest),
             graph=manifest.model.graph,
             model_output=manifest.model.output,
+            compared_quantity=quantity,
+            compared_unit=si_unit(quantity),
             calibrated=calibrated,
             input_uncertainty=inputs,
             input_uncertainty_note=_not_propagated(manifest, runs) if inputs is None else "",
         )
+
+
+def _campaign_quantity(manifest: Manifest, runs: list[RunComparison]) -> str:
+    """What the campaign compares: its model output's quantity
+    (:func:`~validate.campaign.compare_run.compared_quantity`), or, for an output whose
+    quantity the graph does not tell (a sum with coefficients), that of the runs' channels
+    when they share one (``unknown`` else)."""
+    quantity = compared_quantity(manifest)[1]
+    if quantity is not None:
+        return quantity
+    channels = {quantity_of(run.unit) for run in runs}
+    return channels.pop() if len(channels) == 1 else "unknown"
 
 
 def _not_propagated(manifest: Manifest, runs: list[RunComparison]) -> str:

@@ -28,6 +28,7 @@ from validate.campaign.record_checks import (
     QUARTER_CAR_COMPARED,
     channel_speed_kmh,
     channel_speed_u_kmh,
+    pair_quantity,
     record_limits,
     record_warnings,
 )
@@ -54,6 +55,7 @@ __all__ = [
     "SNR_MIN",
     "TRIGGER_TOLERANCE_S",
     "compare_run",
+    "compared_quantity",
     "detect",
     "free_decay_start",
     "measure",
@@ -72,14 +74,14 @@ class _NotCompared(Exception):
         self.why = why
 
 
-def _record_warnings(raw: Signal, rate_model: Any) -> list[str]:
+def _record_warnings(raw: Signal, rate_model: Any, compared: tuple[str, str | None]) -> list[str]:
     warnings = []
     if raw.meta.get("clipped_samples"):
         warnings.append(
             f"{raw.meta['clipped_samples']} samples at the input range "
             f"({raw.meta.get('range_peak', 0):.4g} m/s^2): clipped"
         )
-    if raw.unit != "m/s^2":
+    if compared[1] is None and raw.unit != "m/s^2":  # a known quantity: record_limits checks it
         warnings.append(f"channel unit is {raw.unit!r}, not m/s^2")
     warnings.extend(record_warnings(raw, rate_model))
     return warnings
@@ -458,6 +460,7 @@ def measure(
         model_modes=() if (eigen := eigen_model(manifest)) is None else model_modes(eigen),
         record=None if record is None else record.data,
         exposure_s=run.exposure_s,
+        quantity=pair_quantity(compared_quantity(manifest), windows.measured.unit),
     )
     try:
         metrics, notes = evaluate_metrics(pair)
@@ -535,7 +538,7 @@ def model_extras(
     )
 
 
-def _compared_quantity(manifest: Manifest) -> tuple[str, str | None]:
+def compared_quantity(manifest: Manifest) -> tuple[str, str | None]:
     """The compared model output's name and quantity (the quarter car's sprung acceleration, or
     a graph's output: :meth:`~validate.bondgraph.BondGraph.output_quantity`)."""
     graph = manifest.model.graph
@@ -556,7 +559,7 @@ def compare_run(
     the result then holds the stages it passed and a warning that says why.
     """
     rate_model = _rate_model(manifest)  # once: a graph's state space is built for it
-    warnings = _record_warnings(raw, rate_model)
+    warnings = _record_warnings(raw, rate_model, compared_quantity(manifest))
     detected: Detected | None = None
     speed: SpeedEstimate | None = None
 
@@ -603,7 +606,7 @@ def compare_run(
         rate_model,
         start,
         start + (m.npts - 1) / m.fs,
-        compared=_compared_quantity(manifest),
+        compared=compared_quantity(manifest),
     )
     return result(
         compared=ComparedRun(windows=windows, metrics=metrics, extras=extras, record_limits=limits),

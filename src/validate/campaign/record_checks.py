@@ -26,6 +26,7 @@ __all__ = [
     "content_rate",
     "highest_natural_frequency",
     "nyquist_shortfall",
+    "pair_quantity",
     "record_limits",
     "record_warnings",
     "undeclared_flat_tops",
@@ -34,6 +35,18 @@ __all__ = [
 
 QUARTER_CAR_COMPARED: tuple[str, str | None] = (DEFAULT_OUTPUT, "acceleration")
 """The quarter car's compared output and its quantity (:func:`record_limits`' ``compared``)."""
+
+
+def pair_quantity(compared: tuple[str, str | None], unit: str) -> str:
+    """What a compared pair measures: the quantity of the channel's ``unit``
+    (:func:`validate.units.quantity_of`) when the model output (``compared``, as
+    :func:`record_limits` takes it) is of it or of a quantity not known; "a mix of ..." when
+    the two differ (the run is then ``outside_validity``: :func:`record_limits`)."""
+    output = compared[1]
+    channel = to_si(unit).quantity if unit else "unknown"
+    if output is None or output == channel:
+        return channel
+    return f"mix of the model's {output} and a measured {channel}"
 
 
 def highest_natural_frequency(model: QuarterCarParams | StateSpace) -> float:

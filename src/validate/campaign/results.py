@@ -321,6 +321,14 @@ class RunComparison:
     """The acceptance criteria this run fails, in words."""
 
     @property
+    def unit(self) -> str:
+        """The SI unit of the run's compared values (its peaks, errors, histories): its
+        channel's, which the compared model output is in (or the run is ``outside_validity``:
+        :func:`~validate.campaign.record_checks.record_limits`); m/s^2 for a channel stored
+        without a unit."""
+        return self.raw.unit or "m/s^2"
+
+    @property
     def verdict(self) -> str:
         """One of :data:`VERDICTS`."""
         c = self.compared
@@ -458,6 +466,12 @@ class CampaignComparison:
     """The :class:`~validate.bondgraph.BondGraph` compared (None: the quarter car)."""
     model_output: str = "sprung_acceleration"
     """The model output compared with the measured channel."""
+    compared_quantity: str = "acceleration"
+    """What :attr:`model_output` is (:func:`validate.units.quantity_of`'s word: the quarter
+    car's acceleration; a bond graph's output may be a displacement, a force, ...)."""
+    compared_unit: str = "m/s^2"
+    """The SI unit of :attr:`compared_quantity`: of every peak, error and history of the
+    campaign's groups and trend (a run's own: :attr:`RunComparison.unit`)."""
     calibrated: CalibratedComparison | None = None
     """Present when ``calibrated.toml`` (from ``validate calibrate --write``) lies beside the
     manifest: the report then shows nominal and calibrated results side by side."""

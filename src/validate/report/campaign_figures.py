@@ -9,6 +9,7 @@ figure: the legend says ``ref. 1``, ``ref. 2`` ... and the trend table beside it
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -21,9 +22,9 @@ from validate.campaign.results import CampaignComparison, Reference, SpeedGroup
 from validate.propagation import INPUT_COVERAGE_FACTOR
 from validate.report import figure_text
 from validate.report.axis_frame import frame
-from validate.report.canvas import Canvases, canvas_for
+from validate.report.canvas import Canvases, Setup, canvas_for
 from validate.report.figures import COLORS, model_legend, new_figure, report_style, thin, to_svg
-from validate.report.format import is_missing
+from validate.report.format import display_unit, is_missing, quantity_label
 
 __all__ = ["REFERENCE_MARKERS", "group_figure", "reference_keys", "trend_figure"]
 
@@ -64,7 +65,7 @@ def input_band(comparison: CampaignComparison) -> list[tuple[float, float, float
 
 
 def trend_figure(comparison: CampaignComparison, key: str, *, fast: bool = True) -> Markup:
-    """Peak |acceleration| vs speed: measured runs and means, simulations, references
+    """Peak |compared quantity| vs speed: measured runs and means, simulations, references
     (``fast``: axes drawn by :func:`~validate.report.axis_frame.frame`)."""
     trend, table = comparison.trend, comparison.table
     with report_style():
@@ -203,7 +204,10 @@ def trend_figure(comparison: CampaignComparison, key: str, *, fast: bool = True)
                 label=f"ref. {k} ({kind_word})",
             )
         ax.set_xlabel("speed (km/h)")
-        ax.set_ylabel("peak |sprung-mass acceleration| (m/s²)")
+        ax.set_ylabel(
+            f"peak |{figure_text.compared_words(comparison)}| "
+            f"({display_unit(comparison.compared_unit)})"
+        )
         ax.set_ylim(bottom=0.0)
         if ax.get_legend_handles_labels()[0]:
             fig.legend(loc="upper right", bbox_to_anchor=(1.0, 0.98), frameon=False)
@@ -211,12 +215,18 @@ def trend_figure(comparison: CampaignComparison, key: str, *, fast: bool = True)
         return to_svg(fig, key, title=text["title"], description=text["description"])
 
 
-def _group_axes() -> tuple[Figure, list[Axes]]:
-    fig = new_figure(7.6, 3.0, bottom=0.75)
-    ax = fig.add_subplot()
-    ax.set_xlabel("time from the bump (s)")
-    ax.set_ylabel("acceleration (m/s²)")
-    return fig, [ax]
+@functools.cache
+def _group_axes(unit: str) -> Setup:
+    """A speed group's axes, for histories in ``unit``."""
+
+    def setup() -> tuple[Figure, list[Axes]]:
+        fig = new_figure(7.6, 3.0, bottom=0.75)
+        ax = fig.add_subplot()
+        ax.set_xlabel("time from the bump (s)")
+        ax.set_ylabel(quantity_label(unit))
+        return fig, [ax]
+
+    return setup
 
 
 def group_figure(
@@ -226,6 +236,7 @@ def group_figure(
     key: str,
     model: str = "quarter car",
     figures: Canvases | None = None,
+    unit: str = "m/s^2",
 ) -> Markup | None:
     """Measured runs of one speed, their mean ± k·σ corridor and the simulation.
 
@@ -243,6 +254,8 @@ def group_figure(
         What simulated it, for the legend (``CampaignComparison.model``).
     figures : Canvases, optional
         The report's canvases (one for every group's figure); a new canvas without.
+    unit : str
+        The SI unit of the histories (``CampaignComparison.compared_unit``).
     """
     band = group.corridor
     if band is None:
@@ -255,7 +268,7 @@ def group_figure(
     )
     idx = thin(t, band.mean, band.upper, band.lower)
     styles = ("-", "--", ":", "-.")
-    canvas = canvas_for(figures, _group_axes)
+    canvas = canvas_for(figures, _group_axes(unit))
     with canvas.drawing() as (ax,):
         ax.fill_between(
             t[idx],
@@ -282,4 +295,4 @@ def group_figure(
             j = idx[idx < k]
             ax.plot(t[j], simulated[j], color=COLORS["quarter"], lw=1.4, ls="--", label=model)
         canvas.legend(loc="lower center", ncols=4, frameon=False)
-        return canvas.encode(key, **figure_text.group(group, len(measured)))
+        return canvas.encode(key, **figure_text.group(group, len(measured), unit))

@@ -12,11 +12,25 @@ from __future__ import annotations
 import numpy as np
 
 from validate.campaign.results import CampaignComparison, RunComparison, SpeedGroup
-from validate.report.format import format_number, format_percent
+from validate.report.format import (
+    display_unit,
+    format_number,
+    format_percent,
+    quantity_label,
+    spectrum_unit,
+)
 
-__all__ = ["group", "iso", "overlay", "raw", "spectrum", "trend"]
+__all__ = ["compared_words", "group", "iso", "overlay", "raw", "spectrum", "trend"]
 
-ACC = "m/s²"
+
+def compared_words(comparison: CampaignComparison) -> str:
+    """What the campaign compares, in our words: the quarter car's ``sprung-mass
+    acceleration``, or the quantity of a bond graph's output (``displacement``; the output's
+    name comes from a file, and figures carry none)."""
+    if comparison.graph is None:
+        return "sprung-mass acceleration"
+    quantity = comparison.compared_quantity
+    return "value" if quantity == "unknown" else quantity
 
 
 def _text(title: str, *sentences: str) -> dict[str, str]:
@@ -40,9 +54,10 @@ def raw(run: RunComparison) -> dict[str, str]:
         if run.compared is not None
         else ""
     )
+    label = quantity_label(run.unit)
     return _text(
         "Raw record and detected event",
-        f"Acceleration ({ACC}) against time over {format_number(rec.duration)} s at "
+        f"{label[0].upper()}{label[1:]} against time over {format_number(rec.duration)} s at "
         f"{format_number(rec.fs)} Hz, as stored, before processing.",
         found,
         bump,
@@ -52,22 +67,23 @@ def raw(run: RunComparison) -> dict[str, str]:
 def overlay(run: RunComparison) -> dict[str, str]:
     """Aligned measured and simulated windows with their peaks, and the residual."""
     if run.compared is None:
-        return _text("Measured and simulated acceleration")
+        return _text("Measured and simulated record")
     c = run.compared
+    unit = display_unit(run.unit)
     p = c.peak
     n = min(c.measured.npts, c.simulated.npts)
     residual = np.asarray(c.measured.data[:n]) - np.asarray(c.simulated.data[:n])
     largest = float(np.max(np.abs(residual))) if n else float("nan")
     full = c.extras.full_car_peak
     return _text(
-        "Measured and simulated acceleration, and their residual",
+        "Measured and simulated record, and their residual",
         f"Conditioned, aligned window of {format_number(n / c.measured.fs)} s from the bump. "
-        f"Peak |a|: measured {format_number(p.measured_peak)} {ACC}, simulated "
-        f"{format_number(p.simulated_peak)} {ACC} (peak error "
+        f"Peak magnitude: measured {format_number(p.measured_peak)} {unit}, simulated "
+        f"{format_number(p.simulated_peak)} {unit} (peak error "
         f"{format_percent(p.relative_error)} %).",
-        f"Full car: peak {format_number(full)} {ACC}." if full is not None else "",
+        f"Full car: peak {format_number(full)} m/s²." if full is not None else "",
         f"Below, the residual measured − simulated, largest |residual| {format_number(largest)} "
-        f"{ACC}.",
+        f"{unit}.",
     )
 
 
@@ -97,7 +113,8 @@ def spectrum(run: RunComparison) -> dict[str, str]:
     pm, ps = run.compared.extras.peaks_measured, run.compared.extras.peaks_simulated
     return _text(
         "Spectra of the event",
-        "Fourier-transform magnitude |X(f)| (m/s) of the measured and simulated windows "
+        f"Fourier-transform magnitude |X(f)| ({spectrum_unit(run.unit)}) of the measured and "
+        "simulated windows "
         "(rectangular window).",
         f"Largest peak above 0.5 Hz: measured {format_number(pm.dominant_frequency, 3)} Hz, "
         f"simulated {format_number(ps.dominant_frequency, 3)} Hz.",
@@ -110,17 +127,20 @@ def trend(comparison: CampaignComparison) -> dict[str, str]:
     span = (
         f" from {format_number(min(speeds))} to {format_number(max(speeds))} km/h" if speeds else ""
     )
+    quantity = comparison.compared_quantity
     return _text(
-        "Peak acceleration against speed",
-        f"Peak |sprung-mass acceleration| ({ACC}) against speed (km/h){span}: the simulated "
+        f"Peak {'value' if quantity == 'unknown' else quantity} against speed",
+        f"Peak |{compared_words(comparison)}| ({display_unit(comparison.compared_unit)}) "
+        f"against speed (km/h){span}: the simulated "
         f"curves, {len(comparison.runs)} measured run(s), the means of repeated runs and "
         f"{len(comparison.references)} published reference value(s).",
         "The table beside the figure gives the same numbers.",
     )
 
 
-def group(group: SpeedGroup, runs: int) -> dict[str, str]:
-    """The repeated runs of one speed, their corridor and the simulation."""
+def group(group: SpeedGroup, runs: int, unit: str = "m/s^2") -> dict[str, str]:
+    """The repeated runs of one speed (histories in ``unit``), their corridor and the
+    simulation."""
     band = group.corridor
     inside = (
         f" {format_number(100 * group.simulation_inside)} % of the simulated samples lie "
@@ -131,6 +151,7 @@ def group(group: SpeedGroup, runs: int) -> dict[str, str]:
     k = f"{format_number(band.k)}σ" if band is not None else "kσ"
     return _text(
         f"Repeated runs at {format_number(group.speed_kmh)} km/h",
-        f"{runs} aligned measured histories ({ACC} against time from the bump), their mean "
+        f"{runs} aligned measured histories ({display_unit(unit)} against time from the bump), "
+        "their mean "
         f"and its mean ± {k} corridor, and the simulation.{inside}",
     )

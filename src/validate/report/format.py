@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from validate.units import quantity_of
+
 __all__ = [
     "MISSING",
     "SHORT_TEXT",
@@ -20,6 +22,7 @@ __all__ = [
     "anchor_ids",
     "clean_text",
     "css_string",
+    "display_unit",
     "format_at",
     "format_number",
     "format_percent",
@@ -28,8 +31,10 @@ __all__ = [
     "format_value",
     "is_missing",
     "merge_texts",
+    "quantity_label",
     "run_anchor",
     "shorten",
+    "spectrum_unit",
     "text_key",
     "verdict",
     "verdict_class",
@@ -37,6 +42,32 @@ __all__ = [
 
 SIGNIFICANT_DIGITS = 4
 """Significant digits of every number the report prints (``format(x, ".4g")``)."""
+
+
+def display_unit(unit: str) -> str:
+    """An SI unit as printed: ``m/s^2`` → ``m/s²`` (other exponents stay ``^``)."""
+    return unit.replace("^2", "²").replace("^3", "³")
+
+
+def quantity_label(unit: str) -> str:
+    """An axis label for values in the SI ``unit``: its quantity and the unit as printed
+    (``m/s^2`` → ``acceleration (m/s²)``, ``m`` → ``displacement (m)``; ``value`` for a unit
+    :mod:`validate.units` does not know)."""
+    quantity = quantity_of(unit)
+    name = "value" if quantity == "unknown" else quantity
+    return f"{name} ({display_unit(unit)})" if unit else name
+
+
+_TIMES_SECOND = {"m/s^2": "m/s", "m/s": "m", "rad/s^2": "rad/s"}
+
+
+def spectrum_unit(unit: str) -> str:
+    """The unit of a Fourier-transform magnitude |X(f)| = |Δt Σ x_n e^(−j2πfnΔt)| of values in
+    ``unit``: ``unit`` times a second, as printed (``m/s^2`` → ``m/s``, ``m`` → ``m s``)."""
+    if unit in _TIMES_SECOND:
+        return display_unit(_TIMES_SECOND[unit])
+    return f"{display_unit(unit)} s" if unit else "s"
+
 
 MISSING = "—"
 """What the report prints for a missing value (None, NaN, an empty cell)."""

@@ -31,7 +31,7 @@ from validate.propagation import (
     SETTLE_TOLERANCE,
     STEP_FRACTION,
 )
-from validate.report import campaign_figures, run_figures, views
+from validate.report import campaign_figures, figure_text, run_figures, views
 from validate.report.bondgraph_figure import bond_graph_figure
 from validate.report.canvas import Canvases
 from validate.report.figures import model_legend
@@ -40,6 +40,7 @@ from validate.report.format import (
     anchor_ids,
     clean_text,
     css_string,
+    display_unit,
     format_at,
     format_number,
     format_percent,
@@ -173,7 +174,16 @@ def render_trend(comparison: CampaignComparison, *, fast: bool = True) -> Markup
         show_full=any(r["full"] is not None for r in rows),
         band=any(g.input_uncertainty is not None for g in comparison.groups),
         model=comparison.model,
+        unit=display_unit(comparison.compared_unit),
+        words=figure_text.compared_words(comparison),
+        quantity=_quantity(comparison),
     )
+
+
+def _quantity(comparison: CampaignComparison) -> str:
+    """The compared quantity in a heading (``acceleration``; ``value`` when not known)."""
+    quantity = comparison.compared_quantity
+    return "value" if quantity == "unknown" else quantity
 
 
 def render_group(
@@ -195,6 +205,7 @@ def render_group(
         f"fig-group-{index}",
         model=model_legend(comparison.graph is not None),
         figures=canvases,
+        unit=comparison.compared_unit,
     )
     inputs = comparison.input_uncertainty
     return _template(
@@ -207,6 +218,7 @@ def render_group(
         correlated=inputs.correlated if inputs is not None else (),
         not_assessed=inputs.not_assessed if inputs is not None else (),
         not_propagated=comparison.input_uncertainty_note,
+        unit=display_unit(comparison.compared_unit),
     )
 
 
@@ -232,7 +244,7 @@ def render_run(run: RunComparison, anchor: str, canvases: Canvases | None = None
         "run.html.j2",
         r=run,
         c=c,
-        metrics=views.metric_rows(c.metrics) if c is not None else [],
+        metrics=views.metric_rows(c.metrics, run.unit) if c is not None else [],
         anchor=anchor,
         fig=figures,
         events=[
@@ -252,6 +264,7 @@ def render_run(run: RunComparison, anchor: str, canvases: Canvases | None = None
             run.detected.conditioned.history if run.detected else ()
         ),
         lifted=bool(c is not None and c.extras.lift_off.lifted),
+        unit=display_unit(run.unit),
         model=run_figures.model_label(c.simulated) if c is not None else "quarter car",
     )
 
@@ -367,4 +380,5 @@ def render(
             (a, r.run_id, r.verdict) for r, a in zip(comparison.runs, anchors_list, strict=True)
         ],
         method=render_method(comparison),
+        quantity=_quantity(comparison),
     )

@@ -12,6 +12,7 @@ again for every run; without, each call builds its figure afresh (the same SVG, 
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -24,13 +25,13 @@ from validate.campaign.results import RunComparison
 from validate.events import EventPeaks
 from validate.model import QuarterCarParams
 from validate.report import figure_text
-from validate.report.canvas import Canvases, canvas_for
+from validate.report.canvas import Canvases, Setup, canvas_for
 from validate.report.figures import COLORS, model_legend, new_figure, thin
+from validate.report.format import display_unit, quantity_label, spectrum_unit
 from validate.spectra import fourier_magnitude
 
 __all__ = ["iso_figure", "overlay_figure", "raw_figure", "spectrum_figure"]
 
-ACC = "acceleration (m/s²)"
 BAND_POINTS = 400
 """Vertices per corridor edge in the ISO 18571 figure (the lines keep more)."""
 
@@ -43,12 +44,18 @@ def model_label(simulated: Any) -> str:
     return model_legend(meta.get("model", quarter_car) != quarter_car)
 
 
-def _raw_axes() -> tuple[Figure, list[Axes]]:
-    fig = new_figure(7.6, 2.7, bottom=0.75)
-    ax = fig.add_subplot()
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel(ACC)
-    return fig, [ax]
+@functools.cache
+def _raw_axes(unit: str) -> Setup:
+    """The raw record's axes, for values in ``unit`` (one figure kind per unit)."""
+
+    def setup() -> tuple[Figure, list[Axes]]:
+        fig = new_figure(7.6, 2.7, bottom=0.75)
+        ax = fig.add_subplot()
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(quantity_label(unit))
+        return fig, [ax]
+
+    return setup
 
 
 def raw_figure(run: RunComparison, key: str, figures: Canvases | None = None) -> Markup:
@@ -56,7 +63,7 @@ def raw_figure(run: RunComparison, key: str, figures: Canvases | None = None) ->
     raw = run.raw
     t = raw.time
     idx = thin(t, raw.data)
-    canvas = canvas_for(figures, _raw_axes)
+    canvas = canvas_for(figures, _raw_axes(run.unit))
     with canvas.drawing() as (ax,):
         ax.plot(t[idx], raw.data[idx], color=COLORS["raw"], lw=0.6, label="raw record")
         events = run.detected.detection.events if run.detected is not None else ()
@@ -106,13 +113,19 @@ def _peak_marks(ax: Axes, peaks: EventPeaks | None, marker: str, color: str, lab
     )
 
 
-def _overlay_axes() -> tuple[Figure, list[Axes]]:
-    fig = new_figure(7.6, 4.0, left=0.85, bottom=0.45)
-    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(3, 1.3))
-    top.set_ylabel(ACC)
-    bottom.set_ylabel("residual\nM − S (m/s²)")
-    bottom.set_xlabel("time from the bump (s)")
-    return fig, [top, bottom]
+@functools.cache
+def _overlay_axes(unit: str) -> Setup:
+    """The overlay's axes and the residual's, for values in ``unit``."""
+
+    def setup() -> tuple[Figure, list[Axes]]:
+        fig = new_figure(7.6, 4.0, left=0.85, bottom=0.45)
+        top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(3, 1.3))
+        top.set_ylabel(quantity_label(unit))
+        bottom.set_ylabel(f"residual\nM − S ({display_unit(unit)})")
+        bottom.set_xlabel("time from the bump (s)")
+        return fig, [top, bottom]
+
+    return setup
 
 
 def overlay_figure(run: RunComparison, key: str, figures: Canvases | None = None) -> Markup | None:
@@ -127,7 +140,7 @@ def overlay_figure(run: RunComparison, key: str, figures: Canvases | None = None
     full = c.extras.simulated_full_car
     curves = [md, sd] + ([full.data[: min(n, full.npts)]] if full is not None else [])
     idx = thin(t, *[c for c in curves if c.size == n])
-    canvas = canvas_for(figures, _overlay_axes)
+    canvas = canvas_for(figures, _overlay_axes(run.unit))
     with canvas.drawing() as (top, bottom):
         top.plot(t[idx], md[idx], color=COLORS["measured"], lw=1.3, label="measured")
         top.plot(t[idx], sd[idx], color=COLORS["quarter"], lw=1.3, ls="--", label=model_label(s))
@@ -151,12 +164,18 @@ def overlay_figure(run: RunComparison, key: str, figures: Canvases | None = None
         return canvas.encode(key, **figure_text.overlay(run))
 
 
-def _iso_axes() -> tuple[Figure, list[Axes]]:
-    fig = new_figure(7.6, 2.9, bottom=0.75)
-    ax = fig.add_subplot()
-    ax.set_xlabel("time (s), resampled to 10 kHz")
-    ax.set_ylabel(ACC)
-    return fig, [ax]
+@functools.cache
+def _iso_axes(unit: str) -> Setup:
+    """The ISO 18571 figure's axes, for values in ``unit``."""
+
+    def setup() -> tuple[Figure, list[Axes]]:
+        fig = new_figure(7.6, 2.9, bottom=0.75)
+        ax = fig.add_subplot()
+        ax.set_xlabel("time (s), resampled to 10 kHz")
+        ax.set_ylabel(quantity_label(unit))
+        return fig, [ax]
+
+    return setup
 
 
 def iso_figure(run: RunComparison, key: str, figures: Canvases | None = None) -> Markup | None:
@@ -171,7 +190,7 @@ def iso_figure(run: RunComparison, key: str, figures: Canvases | None = None) ->
     # the corridors are smooth offsets of the reference: fewer vertices (filled paths
     # are not simplified by matplotlib's SVG backend)
     b = thin(iso.time, iso.reference, max_points=BAND_POINTS)
-    canvas = canvas_for(figures, _iso_axes)
+    canvas = canvas_for(figures, _iso_axes(run.unit))
     with canvas.drawing() as (ax,):
         ax.fill_between(
             iso.time[b],
@@ -214,19 +233,25 @@ def _fmax(freq: np.ndarray, *amps: np.ndarray, share: float = 0.01) -> float:
     return float(min(freq[-1], max(f, 10.0)))
 
 
-def _spectrum_axes() -> tuple[Figure, list[Axes]]:
-    fig = new_figure(7.6, 2.4, bottom=0.45)
-    ax = fig.add_subplot()
-    ax.set_xlabel("frequency (Hz)")
-    ax.set_ylabel("|X(f)| (m/s)")
-    return fig, [ax]
+@functools.cache
+def _spectrum_axes(unit: str) -> Setup:
+    """The spectra's axes, for windows in ``unit`` (|X(f)| in ``unit`` times a second)."""
+
+    def setup() -> tuple[Figure, list[Axes]]:
+        fig = new_figure(7.6, 2.4, bottom=0.45)
+        ax = fig.add_subplot()
+        ax.set_xlabel("frequency (Hz)")
+        ax.set_ylabel(f"|X(f)| ({spectrum_unit(unit)})")
+        return fig, [ax]
+
+    return setup
 
 
 def spectrum_figure(run: RunComparison, key: str, figures: Canvases | None = None) -> Markup | None:
-    """Fourier-transform magnitudes |X(f)| (m/s) of the aligned measured and simulated windows:
-    the whole event with a rectangular window, as a transient asks (a Hann window would weight
-    the impact at the window's start by almost nothing); dotted, the model's natural
-    frequencies (body mode, wheel hop) inside the plotted band."""
+    """Fourier-transform magnitudes |X(f)| (m/s for windows in m/s^2) of the aligned measured
+    and simulated windows: the whole event with a rectangular window, as a transient asks (a
+    Hann window would weight the impact at the window's start by almost nothing); dotted, the
+    model's natural frequencies (body mode, wheel hop) inside the plotted band."""
     if run.compared is None:
         return None
     m, s = run.compared.measured, run.compared.simulated
@@ -241,7 +266,7 @@ def spectrum_figure(run: RunComparison, key: str, figures: Canvases | None = Non
     keep = f <= _fmax(f, am, asim)
     f, am, asim = f[keep], am[keep], asim[keep]
     idx = thin(f, am, asim)
-    canvas = canvas_for(figures, _spectrum_axes)
+    canvas = canvas_for(figures, _spectrum_axes(run.unit))
     with canvas.drawing() as (ax,):
         ax.plot(f[idx], am[idx], color=COLORS["measured"], lw=1.2, label="measured")
         ax.plot(f[idx], asim[idx], color=COLORS["quarter"], lw=1.2, ls="--", label=model_label(s))

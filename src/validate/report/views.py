@@ -21,14 +21,20 @@ from validate.campaign.results import (
 from validate.iso18571 import iso18571_grade
 from validate.metric_table import METRICS, Column, Metric, MetricResults
 from validate.model import ROADS, VEHICLE_PARAMETERS, Parameter
-from validate.report.format import is_missing, merge_texts, shorten, text_key, verdict
+from validate.report.format import (
+    display_unit,
+    is_missing,
+    merge_texts,
+    shorten,
+    text_key,
+    verdict,
+)
 
 __all__ = [
     "PRINT_COLUMNS",
     "RELATIVE_ERROR",
     "SUMMARY_COLUMNS",
     "campaign_metrics",
-    "display_unit",
     "graded",
     "group_runs",
     "header",
@@ -46,11 +52,6 @@ __all__ = [
 ]
 
 
-def display_unit(unit: str) -> str:
-    """An SI unit as printed: ``m/s^2`` → ``m/s²`` (other exponents stay ``^``)."""
-    return unit.replace("^2", "²").replace("^3", "³")
-
-
 RELATIVE_ERROR = "(S − M)/M"
 """How the metric table labels a relative error (``peak error (S − M)/M``): a dimensionless
 fraction that the report shows in percent (:func:`in_percent`). Display only: ``results.csv``
@@ -63,9 +64,11 @@ def in_percent(column: Column) -> bool:
     return not column.unit and not column.text and column.label.endswith(RELATIVE_ERROR)
 
 
-def header(column: Column, *, percent: bool = False) -> str:
-    """``label (unit)`` with the unit as printed (``%`` with ``percent``)."""
-    unit = "%" if percent else display_unit(column.unit)
+def header(column: Column, *, percent: bool = False, compared_unit: str = "m/s^2") -> str:
+    """``label (unit)`` with the unit as printed (``%`` with ``percent``; a column in the
+    compared quantity's unit in ``compared_unit``: :meth:`~validate.metric_table.Column.
+    unit_for`)."""
+    unit = "%" if percent else display_unit(column.unit_for(compared_unit))
     return f"{column.label} ({unit})" if unit else column.label
 
 
@@ -97,7 +100,7 @@ def summary_columns(comparison: CampaignComparison) -> list[dict[str, Any]]:
     return [
         {
             "col": c.column,
-            "header": header(c, percent=in_percent(c)),
+            "header": header(c, percent=in_percent(c), compared_unit=comparison.compared_unit),
             "text": c.text,
             "percent": in_percent(c),
             "extra": split and c.optional,
@@ -106,14 +109,16 @@ def summary_columns(comparison: CampaignComparison) -> list[dict[str, Any]]:
     ]
 
 
-def metric_rows(metrics: MetricResults) -> list[dict[str, Any]]:
+def metric_rows(metrics: MetricResults, unit: str = "m/s^2") -> list[dict[str, Any]]:
     """The per-run metrics table: ``{"col", "header", "value", "text", "note"}`` for each
-    metric of the metric table shown per run; ``note`` says why a metric has no value (a
-    phase metric not assessed, say: :attr:`~validate.metric_table.MetricResults.notes`)."""
+    metric of the metric table shown per run, a peak or an error in the run's ``unit``
+    (:attr:`~validate.campaign.results.RunComparison.unit`); ``note`` says why a metric has
+    no value (a phase metric not assessed, say:
+    :attr:`~validate.metric_table.MetricResults.notes`)."""
     return [
         {
             "col": m.column,
-            "header": header(m),
+            "header": header(m, compared_unit=unit),
             "value": metrics[m.column],
             "text": m.text,
             "note": metrics.notes.get(m.column, "") if metrics[m.column] is None else "",
