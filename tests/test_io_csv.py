@@ -169,6 +169,23 @@ def test_unit_from_the_caller(tmp_path, rows):
     assert signal.meta["unit_source"] == "caller"
 
 
+def test_a_unit_that_no_column_takes_is_refused(tmp_path, rows):
+    """The engineer's ``unit = "g"`` for a channel the header calls m/s2 (a logger's wrong
+    label). Was: dropped for the header's unit without a word, the peak 9.8x low."""
+    path = _csv(tmp_path / "r.csv", "time [s],acc [m/s2]", rows[:, :2])
+    with pytest.raises(
+        FormatError,
+        match=r"r\.csv: line 1: unit 'g' applies to no column: the header gives each its own "
+        r"\('acc' in 'm/s2'\)",
+    ):
+        validate.read(path, unit="g")
+    (same,) = validate.read(path, unit="m/s^2")  # the header's own: said twice, no conflict
+    np.testing.assert_allclose(same.data, rows[:, 1], atol=1e-9)
+    both = _csv(tmp_path / "b.csv", "time [s],acc [m/s2],acc2", rows)
+    first, second = validate.read(both, unit="g")  # taken by the column without one
+    assert (first.meta["unit_source"], second.meta["unit_source"]) == ("header", "caller")
+
+
 def test_time_in_ms_and_start_time(tmp_path, rows):
     shifted = rows.copy()
     shifted[:, 0] = (rows[:, 0] + 2.5) * 1000.0

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from validate.speed_track import SpeedTrack, speed_track
+from validate.speed_track import STOP_DECELERATION, SpeedTrack, speed_track, zero_dropouts
 
 
 @settings(max_examples=40, deadline=None)
@@ -61,3 +61,48 @@ def test_the_spread_is_the_weighted_spread_of_the_bin_means():
     expected = np.sqrt(np.cov(means, aweights=weights, ddof=0) * sel.sum() / (sel.sum() - 1))
     assert track.spread(a, b) == pytest.approx(float(expected), rel=1e-12)
     assert track.spread(a, a + 0.5 * track.bin_s) is None
+
+
+def test_a_zero_where_the_car_cannot_have_stopped_is_a_dropout():
+    """A logger writing 0 for "no fix": 0.15 s of zeros inside a 30 km/h event. Was: counted,
+    the event's mean speed 21 km/h instead of 30."""
+    t = np.arange(0.0, 4.0, 1 / 2048)
+    v = np.full(t.size, 30 / 3.6)
+    v[(t > 1.2) & (t < 1.35)] = 0.0
+    track = speed_track(t, v, name="gps", original_unit="m/s")
+    assert track.mean(0.9, 1.6) == pytest.approx(30 / 3.6)
+    assert track.invalid == int(np.count_nonzero(v == 0.0))
+
+
+@pytest.mark.parametrize("stop_s", [1.0, 2.0, 3.0])
+def test_a_real_stop_is_kept(stop_s):
+    """A car braking at 0.5 g to a stop, standing ``stop_s`` and pulling away: its zeros are
+    speeds (it stopped), whatever the logger's rate."""
+    t = np.arange(0.0, 10.0, 0.01)
+    a = 0.5 * STOP_DECELERATION
+    v0 = 10.0
+    t_stop = 2.0 + v0 / a
+    v = np.clip(v0 - a * (t - 2.0), 0.0, v0)
+    go = t > t_stop + stop_s
+    v[go] = np.minimum(a * (t[go] - t_stop - stop_s), v0)
+    assert not zero_dropouts(t, v, v >= 0).any()
+    track = speed_track(t, v, name="gps", original_unit="m/s")
+    assert track.invalid == 0
+
+
+def test_zero_dropouts_against_the_stopping_bound():
+    """Two readings of 10 m/s with zeros between: a stop and a start at 1 g take 2 x 10 / g =
+    2.04 s, so zeros spanning less are a dropout, more a stop; at the record's start only
+    the reading after counts (1.02 s)."""
+    for gap, dropped in ((1.9, True), (2.2, False)):
+        t = np.array([0.0, 0.5, gap - 0.5, gap])
+        v = np.array([10.0, 0.0, 0.0, 10.0])
+        assert zero_dropouts(t, v, v >= 0).tolist() == [False, dropped, dropped, False]
+    t = np.array([0.0, 0.5, 1.0])
+    assert zero_dropouts(t, np.array([0.0, 0.0, 10.0]), np.ones(3, bool)).tolist() == [
+        True,
+        True,
+        False,
+    ]
+    t = np.array([0.0, 0.5, 1.1])
+    assert not zero_dropouts(t, np.array([0.0, 0.0, 10.0]), np.ones(3, bool)).any()

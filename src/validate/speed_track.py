@@ -18,7 +18,14 @@ import numpy as np
 
 from validate.errors import ProcessingError
 
-__all__ = ["MAX_SPEED_BINS", "SPEED_BIN_S", "SpeedTrack", "speed_track"]
+__all__ = [
+    "MAX_SPEED_BINS",
+    "SPEED_BIN_S",
+    "STOP_DECELERATION",
+    "SpeedTrack",
+    "speed_track",
+    "zero_dropouts",
+]
 
 SPEED_BIN_S = 0.1
 """Shortest bin of a speed track (s); a slower channel gets its mean step."""
@@ -46,7 +53,7 @@ class SpeedTrack:
     counts : tuple of int
         Valid samples in each bin.
     samples, invalid : int
-        Samples in all, and those skipped (negative, NaN).
+        Samples in all, and those skipped (negative, NaN, a 0 the car cannot have read).
     conversion : str
         The reader's doubt about the channel's conversion (an NVGate ``Coef_A`` off its
         unit), said with the run's warnings; empty when none.
@@ -143,6 +150,41 @@ def _rounded(means: tuple[float, ...]) -> list[float | None]:
     return out
 
 
+STOP_DECELERATION = 9.80665
+"""Hardest a car brakes to a stop or pulls away from one, m/s² (1 g): a speed of 0 between
+two moving readings closer in time than stopping and starting again at this rate allows is a
+logger's "no fix" written as 0 (:func:`zero_dropouts`)."""
+
+
+def zero_dropouts(times: np.ndarray, speeds: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    r"""The samples of ``speeds`` (m/s) that read 0 where the car cannot have stopped: each run
+    of zeros whose valid readings just before (``v_b``, at ``t_b``) and just after (``v_a``,
+    at ``t_a``) are too far apart in time for a stop,
+
+    .. math:: t_a - t_b < (v_b + v_a) / a_{max}, \quad a_{max} = 1\,g
+
+    (:data:`STOP_DECELERATION`; a missing side, at the record's ends or an invalid reading,
+    counts as 0). Was: a logger that writes 0 for "no fix" moved the mean speed of the event
+    from 30 to 21 km/h, and the model's own record failed at +9 % peak error, silently."""
+    zero = valid & (speeds == 0.0)
+    if not zero.any():
+        return zero
+    edges = np.diff(np.concatenate([[0], zero.astype(np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    n = speeds.size
+    before = np.maximum(starts - 1, 0)
+    after = np.minimum(stops, n - 1)
+    v_b = np.where((starts > 0) & valid[before], speeds[before], 0.0)
+    v_a = np.where((stops < n) & valid[after], speeds[after], 0.0)
+    t_b = np.where(starts > 0, times[before], times[starts])
+    t_a = np.where(stops < n, times[after], times[stops - 1])
+    dropped = (t_a - t_b) < (v_b + v_a) / STOP_DECELERATION
+    out = np.zeros(n, dtype=bool)
+    for first, stop in zip(starts[dropped], stops[dropped], strict=True):
+        out[first:stop] = True
+    return out
+
+
 def speed_track(t: Any, v: Any, *, name: str, original_unit: str) -> SpeedTrack:
     """Bin a speed channel's valid samples.
 
@@ -152,7 +194,8 @@ def speed_track(t: Any, v: Any, *, name: str, original_unit: str) -> SpeedTrack:
         Sample times (s, the record's own time), non-decreasing.
     v : array_like
         Speeds in m/s; negative values and NaN are invalid (``-1`` is a GPS logger's
-        "no fix").
+        "no fix"), and so are zeros where the car cannot have stopped
+        (:func:`zero_dropouts`: another logger's "no fix").
     name, original_unit : str
         Recorded with the track.
 
@@ -180,6 +223,7 @@ def speed_track(t: Any, v: Any, *, name: str, original_unit: str) -> SpeedTrack:
     nbins = int(span // bin_s) + 1
     with np.errstate(invalid="ignore"):
         valid = speeds >= 0  # False for NaN too
+    valid &= ~zero_dropouts(times, speeds, valid)
     # the bins are contiguous runs of the (sorted) samples: sums by reduceat
     starts = np.searchsorted(times, times[0] + bin_s * np.arange(nbins), side="left")
     starts[0] = 0

@@ -160,7 +160,7 @@ def record_warnings(raw: Signal, params: QuarterCarParams | StateSpace | None) -
     if track and int(track["invalid"]):
         warnings.append(
             f"speed channel {track['name']!r}: {track['invalid']} of {track['samples']} values "
-            "invalid (negative or missing), skipped"
+            "invalid (negative, missing, or 0 between moving readings), skipped"
         )
     return warnings
 

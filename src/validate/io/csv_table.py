@@ -38,7 +38,10 @@ __all__ = [
 ]
 
 NAME = "csv"
-VERSION = "1.0"
+VERSION = "1.1"
+"""1.1: a run's ``unit`` that no column takes and none is in is refused (was: dropped for
+the header's); a speed of 0 between moving readings is a dropout (:func:`validate.
+speed_track.zero_dropouts`)."""
 OPTIONS: frozenset[str] = frozenset({"unit"})
 """Keyword options :func:`validate.io.read` passes (``unit`` of channels whose header names
 none) and refuses others; the other reader keys (``units``, ``time_column``,

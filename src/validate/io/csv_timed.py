@@ -158,6 +158,7 @@ def read_table(
         for j in range(len(cells))
         if j != it and j not in unnamed
     ]
+    _check_unit_used(path, head.line, unit, columns)
     meta.update(separator=sep, decimal_comma=decimal_comma)
     if head.line > 1:
         meta["separator_line"] = True
@@ -171,6 +172,24 @@ def read_table(
         meta=meta,
         first_line=first,
     )
+
+
+def _check_unit_used(path: Path, line: int, unit: str | None, columns: list[TimedColumn]) -> None:
+    """Refuse a ``unit`` that no column takes (each has its own in the header or ``units``)
+    and that none of them is in: the engineer's word on the channel's unit would be dropped
+    for the header's (was: a channel in g that the header called m/s2, ``unit = "g"``, read as
+    m/s^2 without a word, the peak 9.8x low)."""
+    if not unit or any(c.meta["unit_source"] == "caller" for c in columns):
+        return
+    own = [str(c.meta["original_unit"]) for c in columns]
+    if normalise_unit(unit) in {normalise_unit(u) for u in own}:
+        return
+    stated = ", ".join(f"{c.name[:40]!r} in {u!r}" for c, u in zip(columns, own, strict=True))
+    msg = (
+        f"{path}: line {line}: unit {unit!r} applies to no column: the header gives each its "
+        f"own ({stated[:200]}); correct the header or drop unit"
+    )
+    raise FormatError(msg)
 
 
 def _time(

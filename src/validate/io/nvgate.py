@@ -44,9 +44,10 @@ from validate.units import to_si
 __all__ = ["NAME", "OPTIONS", "VERSION", "NVGateHeader", "parse_header", "read", "sniff", "write"]
 
 NAME = "nvgate"
-VERSION = "1.1"
+VERSION = "1.2"
 """1.1: a speed track's doubtful conversion (a Coef_A off its unit) is kept with the stored
-run, for its warning (was: dropped with the track's samples)."""
+run, for its warning (was: dropped with the track's samples). 1.2: a speed of 0 between moving
+readings is a dropout (:func:`validate.speed_track.zero_dropouts`)."""
 OPTIONS: frozenset[str] = frozenset()
 """Keyword options of :func:`read` (none: the file gives units and coefficients);
 :func:`validate.io.read` refuses others."""

@@ -48,10 +48,11 @@ from validate.units import to_si
 __all__ = ["NAME", "OPTIONS", "VERSION", "read", "read_timed", "sniff", "write"]
 
 NAME = "uff"
-VERSION = f"1.2+pyuff{metadata.version('pyuff')}"
+VERSION = f"1.3+pyuff{metadata.version('pyuff')}"
 """1.1: a negative response direction turns the data to the positive axis (was stored as
 written: an accelerometer declared -Z read the bump upside down). 1.2: a run's start and end
-count from the file's first sample on every dataset (was: from each dataset's own)."""
+count from the file's first sample on every dataset (was: from each dataset's own). 1.3: a
+speed of 0 between moving readings is a dropout (:func:`validate.speed_track.zero_dropouts`)."""
 OPTIONS: frozenset[str] = frozenset()
 """Keyword options of :func:`read` (none: the file gives its units);
 :func:`validate.io.read` refuses others."""
