@@ -150,6 +150,13 @@ def test_bounds_of_a_criterion_are_checked(tmp_path):
         parse_acceptance(tmp_path / "campaign.toml", {"iso18571_min": 1.5})
     with pytest.raises(ValidateError, match="unknown key"):
         parse_acceptance(tmp_path / "campaign.toml", {"peak_error_rel": 0.1})
+    # a limit on a fraction written in percent (was: 5 read as 500 %, every run passed)
+    for key in ("peak_error_max", "sprague_geers_max", "russell_max", "body_damping_error_max"):
+        with pytest.raises(
+            ValidateError, match=rf"{key} must be <= 1 \(a fraction: 0.05 is 5 %\), found 5"
+        ):
+            parse_acceptance(tmp_path / "campaign.toml", {key: 5})
+        assert parse_acceptance(tmp_path / "campaign.toml", {key: 0.05}) == {key: 0.05}
 
 
 def test_a_missing_metric_fails_its_criterion():

@@ -275,7 +275,9 @@ class Criterion:
     label : str
         The value in words, for the failure message.
     at_most : float or None
-        Largest limit that makes sense (a rating in [0, 1]); None: no upper bound.
+        Largest limit that makes sense: 1 for a rating in [0, 1] and for a relative error or
+        a comparison metric, whose limit is a fraction (0.05 is 5 %: a limit of 5, meant as
+        5 %, accepted every run up to 500 %); None: no upper bound.
     """
 
     key: str
@@ -431,6 +433,7 @@ def _mode_metrics(key: str, name: str) -> tuple[Metric, ...]:
                 op="<=",
                 absolute=True,
                 label=f"|{name} {quantity} error|",
+                at_most=1.0,
             ),
         )
         for quantity, symbol in (("frequency", "f_n"), ("damping", "ζ"))
@@ -450,7 +453,9 @@ METRICS: tuple[Metric, ...] = (
     _metric("peak_error_abs", "peak", "absolute_error", "peak error S − M", _MS2, compared=True),
     _metric(
         "peak_error_rel", "peak", "relative_error", "peak error (S − M)/M", summary=True,
-        criterion=Criterion(key="peak_error_max", op="<=", label="|peak error|", absolute=True),
+        criterion=Criterion(
+            key="peak_error_max", op="<=", label="|peak error|", absolute=True, at_most=1.0
+        ),
     ),
     _metric("peak_time_diff_s", "peak", "time_difference_s", "peak time lag", "s", phase=True),
     _metric("rmse", "errors", "rmse", "RMSE", _MS2, compared=True),
@@ -474,13 +479,15 @@ METRICS: tuple[Metric, ...] = (
     _metric("sprague_geers_p", "sprague_geers", "phase", "Sprague–Geers P", phase=True),
     _metric(
         "sprague_geers_c", "sprague_geers", "comprehensive", "Sprague–Geers C", summary=True,
-        criterion=Criterion(key="sprague_geers_max", op="<=", label="Sprague-Geers C"),
+        criterion=Criterion(
+            key="sprague_geers_max", op="<=", label="Sprague–Geers C", at_most=1.0
+        ),
     ),
     _metric("russell_m", "russell", "magnitude", "Russell RM"),
     _metric("russell_p", "russell", "phase", "Russell RP", phase=True),
     _metric(
         "russell_c", "russell", "comprehensive", "Russell RC",
-        criterion=Criterion(key="russell_max", op="<=", label="Russell C"),
+        criterion=Criterion(key="russell_max", op="<=", label="Russell RC", at_most=1.0),
     ),
     *(
         _metric(f"{q}_{side}", "comfort", f"{side}.{q}", f"{name} {side}", unit, **_COMFORT)

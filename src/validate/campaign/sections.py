@@ -487,9 +487,11 @@ def parse_acceptance(path: Path, value: Any) -> dict[str, float]:
     check_keys(path, where, section, ACCEPTANCE_KEYS)
     criteria = {k: number(path, where, k, section[k], allow_zero=True) for k in section}
     for key, limit in criteria.items():
-        at_most = criterion(key)[1].at_most
+        rule = criterion(key)[1]
+        at_most = rule.at_most
         if at_most is not None and limit > at_most:
-            raise fail(path, where, f"{key} must be <= {at_most:g}, found {limit:g}")
+            fraction = " (a fraction: 0.05 is 5 %)" if rule.op == "<=" else ""
+            raise fail(path, where, f"{key} must be <= {at_most:g}{fraction}, found {limit:g}")
     return criteria
 
 
