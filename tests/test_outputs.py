@@ -17,6 +17,7 @@ from validate.campaign.outputs import (
     check_output_file,
     check_report_dir,
     write_file,
+    write_files,
 )
 from validate.cli import main
 from validate.errors import OutputError
@@ -374,3 +375,77 @@ def test_two_manifests_in_one_folder_do_not_share_its_store(root, capsys):
         _one_line_error(capsys, "a folder holds one campaign's store")
     assert (root / ".validate" / "catalog.sqlite").read_bytes() == catalog
     assert main(["status", str(root)]) == 0
+
+
+def _failing_at(monkeypatch, name: str, error: BaseException) -> None:
+    """Writing a file called ``name`` (staged beside its target) raises ``error``."""
+    from validate.campaign import outputs
+
+    staged = outputs._staged
+
+    def staging(path, data):
+        if path.name == name:
+            raise error
+        return staged(path, data)
+
+    monkeypatch.setattr(outputs, "_staged", staging)
+
+
+@pytest.mark.parametrize(
+    "error", [OSError(28, "No space left on device"), KeyboardInterrupt()], ids=["full", "ctrl-c"]
+)
+def test_files_written_together_are_all_new_or_all_old(tmp_path, monkeypatch, error):
+    """Was: one after another, so a full disk (or Ctrl-C) at the last left the first ones new
+    beside old ones, and the message said "nothing was changed"."""
+    write_files(tmp_path, {"a": b"old a", "b": b"old b", "c": b"old c"})
+    before = snapshot(tmp_path)
+    _failing_at(monkeypatch, "c", error)
+    with pytest.raises(type(error) if isinstance(error, KeyboardInterrupt) else OutputError) as e:
+        write_files(tmp_path, {"a": b"new a", "b": b"new b", "c": b"new c"})
+    if isinstance(error, OSError):
+        assert (
+            str(e.value)
+            == f"{tmp_path / 'c'}: cannot write (No space left on device); nothing was changed"
+        )
+    assert snapshot(tmp_path) == before  # no temporary file left either
+
+
+def test_a_report_that_cannot_be_written_whole_changes_nothing(tmp_path, root, monkeypatch, capsys):
+    out = tmp_path / "out"
+    _failing_at(monkeypatch, "results.json", OSError(28, "No space left on device"))
+    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 2
+    _one_line_error(capsys, "results.json: cannot write (No space left on device)")
+    assert not out.exists()  # a folder made for it is not left holding its marker alone
+    monkeypatch.undo()
+    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 0
+    before = snapshot(out)
+    (root / "campaign.toml").write_text(
+        (root / "campaign.toml").read_text() + "\n[acceptance]\npeak_error_max = 1e-9\n"
+    )
+    _failing_at(monkeypatch, "results.json", OSError(28, "No space left on device"))
+    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 2
+    capsys.readouterr()
+    assert snapshot(out) == before  # the old report whole: no new index.html beside it
+
+
+def test_a_demo_that_cannot_be_copied_leaves_nothing(tmp_path):
+    """A file size limit (a full disk) while the example is copied. Was: a traceback, exit 1,
+    and a campaign whose raw files were cut short left behind."""
+    import resource
+    import subprocess
+    import sys
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (300 * 1024, 300 * 1024))
+
+    done = subprocess.run(
+        [sys.executable, "-m", "validate", "demo", "--quiet"],
+        cwd=tmp_path,
+        capture_output=True,
+        preexec_fn=limit,
+        timeout=120,
+    )
+    assert done.returncode == 2
+    (line,) = done.stderr.decode().splitlines()
+    assert "cannot copy the example campaign" in line and "nothing was left" in line
+    assert list(tmp_path.iterdir()) == []

@@ -18,6 +18,7 @@ import json
 import math
 import os
 import shlex
+import shutil
 import sys
 import warnings
 from collections.abc import Generator, Sequence
@@ -656,17 +657,22 @@ def _check_fleet_dirs(out: Path, manifests: Sequence[Any]) -> list[Path]:
 def _write_report(
     comparison: Any, out: Path, campaign: Path, sections: tuple[str | None, ...] = ()
 ) -> Path:
-    from validate.campaign.outputs import prepare_report_dir, write_file
+    from validate.campaign.outputs import prepare_report_dir, write_files
     from validate.campaign.results import results_files
     from validate.report import render
 
     page = render(comparison, sections=sections or None)
     files = {"index.html": page.encode("utf-8"), **results_files(comparison)}
+    fresh = not out.exists()
     folder = prepare_report_dir(
         out, campaigns=[campaign], names=files, owner=_manifest_file(campaign)
     )
-    for name, payload in files.items():
-        write_file(folder / name, payload)
+    try:
+        write_files(folder, files)  # all or none (was: one after another)
+    except BaseException:
+        if fresh:  # made for this report: not left holding its marker alone
+            shutil.rmtree(folder, ignore_errors=True)
+        raise
     return out / "index.html"
 
 
@@ -777,7 +783,7 @@ def _report_fleet(args: argparse.Namespace) -> int:
     """``validate report A B ...``: each campaign's report in ``OUT/NAME/``, the overview in
     ``OUT/`` (default ``reports/``); every campaign is checked before anything is computed."""
     from validate.campaign.fleet import load_fleet
-    from validate.campaign.outputs import prepare_report_dir, write_file
+    from validate.campaign.outputs import prepare_report_dir, write_files
     from validate.report.overview import OVERVIEW_FILES, campaign_row, overview_files
 
     manifests = load_fleet(args.campaign)
@@ -812,8 +818,7 @@ def _report_fleet(args: argparse.Namespace) -> int:
             lines[k] = f"{manifests[k].name}: {_verdict_line(comparison)}: {index}"
     assert folder is not None  # a fleet has campaigns, and each yields once
     files = overview_files(rows, command=shlex.join(["validate", *args.argv]))
-    for name, payload in files.items():
-        write_file(folder / name, payload)
+    write_files(folder, files)
     for line in lines:
         print(line)
     print(f"overview: {out / REPORT_FILES[0]}")
@@ -840,9 +845,6 @@ def _demo_dir() -> Path:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    import shutil
-    from importlib.resources import as_file, files
-
     from validate.campaign.outputs import check_output_folder
     from validate.errors import CampaignError
 
@@ -853,10 +855,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     campaign = out / "campaign"
     check_output_folder(out)  # not inside another campaign's raw/ or store: before the copy
     _check_report_dir(out / "report", campaign)
-    with as_file(files("validate") / "examples" / "xuv500") as source:
-        shutil.copytree(
-            source, campaign, ignore=shutil.ignore_patterns(".validate"), dirs_exist_ok=True
-        )
+    _copy_example(campaign)
     print(f"example campaign (SYNTHETIC data) copied to {campaign}")
     comparison, sections = _compare_with_progress(
         campaign, quiet=args.quiet, argv=args.argv, jobs=args.jobs, rendered=True
@@ -870,6 +869,38 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         "is not compared)"
     )
     return EXIT_OK
+
+
+def _copy_example(campaign: Path) -> None:
+    """Copy the bundled example campaign to ``campaign`` whole, or leave nothing: it is
+    copied beside its place and renamed there (was: a full disk left a campaign whose raw
+    files were cut short, which `validate status` took for one never ingested, and a
+    traceback).
+
+    Raises
+    ------
+    OutputError
+        When it cannot be copied (nothing it made is left).
+    """
+    from importlib.resources import as_file, files
+
+    from validate.errors import OutputError
+
+    made = [p for p in (campaign.parent,) if not p.exists()]
+    staging = campaign.with_name(f".{campaign.name}.tmp-{os.getpid()}")
+    try:
+        with as_file(files("validate") / "examples" / "xuv500") as source:
+            shutil.copytree(source, staging, ignore=shutil.ignore_patterns(".validate"))
+        staging.rename(campaign)
+    except BaseException as exc:  # an interrupt too: nothing half-copied is left
+        shutil.rmtree(staging, ignore_errors=True)
+        for folder in made:
+            shutil.rmtree(folder, ignore_errors=True)
+        if not isinstance(exc, OSError):  # shutil.Error is one
+            raise
+        reason = exc.args[0][0][2] if isinstance(exc, shutil.Error) else exc.strerror or exc
+        msg = f"{campaign}: cannot copy the example campaign ({reason}); nothing was left"
+        raise OutputError(msg) from None
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:

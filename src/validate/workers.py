@@ -42,6 +42,7 @@ __all__ = [
     "check_interrupt",
     "freeze_imported",
     "interrupted",
+    "interrupts_held",
     "notice_interrupts",
     "one_blas_thread",
     "preload",
@@ -206,17 +207,22 @@ def start_early(*, render: bool = False) -> None:
     with single_threaded_children():
         # first, for its own start unblocks SIGINT (it blocks it while it starts its process)
         multiprocessing.resource_tracker.ensure_running()
-        with _interrupts_held():
+        with interrupts_held():
             multiprocessing.forkserver.ensure_running()
 
 
 @contextlib.contextmanager
-def _interrupts_held() -> Iterator[None]:
-    """Block SIGINT in this thread inside the block, so that a process started in it (the fork
-    server) starts with SIGINT blocked until :data:`FIRST_MODULE` ignores it and unblocks it:
+def interrupts_held() -> Iterator[None]:
+    """Block SIGINT in this thread inside the block (files renamed into place together:
+    :func:`validate.campaign.outputs.write_files`; a no-op where there are no signal masks).
+    A process started in it (the fork server) starts with SIGINT blocked until
+    :data:`FIRST_MODULE` ignores it and unblocks it:
     a Ctrl-C while the server's interpreter imported :mod:`multiprocessing`, before its first
     module, printed that import's traceback (seen in CI). An interrupt that arrives here meanwhile
     is delivered to this process at the block's end."""
+    if not hasattr(signal, "pthread_sigmask"):  # Windows
+        yield
+        return
     held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         yield

@@ -29,11 +29,12 @@ import contextlib
 import dataclasses
 import os
 import tomllib
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from validate.errors import OutputError
+from validate.workers import interrupts_held
 
 __all__ = [
     "PROTECTED_DIRS",
@@ -48,6 +49,7 @@ __all__ = [
     "results_file",
     "simulated_histories",
     "write_file",
+    "write_files",
 ]
 
 REPORT_MARKER = ".validate-report"
@@ -376,7 +378,11 @@ def prepare_report_dir(
         text += f"{_OWNER}{owner.resolve()}\n"
     for manifest in overview_of or ():
         text += f"{_OVERVIEW}{manifest.resolve()}\n"
-    write_file(resolved / REPORT_MARKER, text)
+    marker = resolved / REPORT_MARKER
+    with contextlib.suppress(OSError, UnicodeDecodeError):
+        if not marker.is_symlink() and marker.read_text(encoding="utf-8") == text:
+            return resolved  # as it was: not written again
+    write_file(marker, text)
     return resolved
 
 
@@ -509,27 +515,64 @@ def write_file(path: Path, data: bytes | str) -> None:
     OutputError
         When the file cannot be written (the target is then unchanged).
     """
-    payload = data.encode("utf-8") if isinstance(data, str) else data
-    temp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    write_files(path.parent, {path.name: data})
+
+
+def write_files(folder: Path, files: Mapping[str, bytes | str]) -> None:
+    """Write ``files`` (name: content) into ``folder`` together: each is first written to a
+    temporary file beside its target and synced (:func:`write_file`'s way), then all are
+    renamed into place with Ctrl-C held until the last. An error while writing (a full disk,
+    a file size limit) or an interrupt leaves every target as it was; only a kill among the
+    renames, which write nothing, can leave old and new side by side. Was: a report's files
+    were written one after the other, so a full disk at ``results.json`` left a new
+    ``index.html`` beside old results, and said "nothing was changed".
+
+    Raises
+    ------
+    OutputError
+        When a file cannot be written (every target is then unchanged).
+    """
+    staged: list[tuple[Path, Path]] = []
+    path = folder
     try:
-        with contextlib.suppress(FileNotFoundError):
-            temp.unlink()
-        fd = os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW, 0o644)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                fh.write(payload)
-                fh.flush()
-                os.fsync(fh.fileno())
-        except BaseException:
-            with contextlib.suppress(OSError):
-                temp.unlink()
-            raise
-        os.replace(temp, path)
+        for name, data in files.items():
+            path = folder / name
+            staged.append((_staged(path, data), path))
+        with interrupts_held():
+            for temp, path in staged:
+                os.replace(temp, path)
     except OSError as exc:
-        with contextlib.suppress(OSError):
-            temp.unlink()
+        _unstage(staged)
         msg = f"{path}: cannot write ({exc.strerror or exc}); nothing was changed"
         raise OutputError(msg) from None
+    except BaseException:
+        _unstage(staged)
+        raise
+
+
+def _staged(path: Path, data: bytes | str) -> Path:
+    """``data`` written and synced to a temporary file beside ``path``; its path."""
+    payload = data.encode("utf-8") if isinstance(data, str) else data
+    temp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    with contextlib.suppress(FileNotFoundError):
+        temp.unlink()
+    fd = os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW, 0o644)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(payload)
+            fh.flush()
+            os.fsync(fh.fileno())
+    except BaseException:
+        with contextlib.suppress(OSError):
+            temp.unlink()
+        raise
+    return temp
+
+
+def _unstage(staged: list[tuple[Path, Path]]) -> None:
+    for temp, _ in staged:
+        with contextlib.suppress(OSError):
+            temp.unlink()
 
 
 _NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)

@@ -24,7 +24,7 @@ from validate.campaign.outputs import (
     check_output_file,
     check_output_folder,
     results_file,
-    write_file,
+    write_files,
 )
 from validate.errors import OutputError
 from validate.events import EventDetection, EventPeaks
@@ -506,8 +506,9 @@ class CampaignComparison:
             msg = f"{folder}: cannot create the folder ({exc.strerror or exc})"
             raise OutputError(msg) from None
         paths = [check_output_file(out / name, own=results_file) for name in files]
-        for path, payload in zip(paths, files.values(), strict=True):
-            write_file(path, payload)
+        write_files(
+            out, {path.name: payload for path, payload in zip(paths, files.values(), strict=True)}
+        )
         return paths
 
     def _repr_html_(self) -> str:
