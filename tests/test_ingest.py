@@ -505,3 +505,31 @@ def test_two_concurrent_ingests_one_refuses(tmp_path):
     status = campaign_status(root)
     assert [r.state for r in status] == ["ingested"] * 24
     assert [r.versions for r in status] == [1] * 24
+
+
+def test_a_read_only_store_up_to_date_is_read_without_its_lock(campaign, monkeypatch):
+    """A reviewer's read-only copy of an ingested campaign: `validate report` ingests nothing
+    and compares. Was: refused, the store lock cannot be opened for writing there."""
+    ingest_module = importlib.import_module("validate.campaign.ingest")
+    ingest(campaign)
+    before = {p: p.read_bytes() for p in (campaign / ".validate").rglob("*") if p.is_file()}
+    store_dir = campaign / ".validate"
+
+    def access(path, mode):
+        return not (Path(path) == store_dir and mode == os.W_OK)
+
+    def no_lock(*_args, **_kwargs):
+        raise AssertionError("the lock of a read-only store was taken")
+
+    monkeypatch.setattr(ingest_module.os, "access", access)
+    monkeypatch.setattr(ingest_module, "StoreLock", no_lock)
+    result = ingest(campaign)
+    assert result.added == () and result.ingest_id is None
+    assert len(result.unchanged) == 3
+    after = {p: p.read_bytes() for p in (campaign / ".validate").rglob("*") if p.is_file()}
+    assert after == before
+    (campaign / "raw" / "run_40.csv").write_text(
+        (campaign / "raw" / "run_40.csv").read_text() + "1,000000;0,5\n"
+    )
+    with pytest.raises(StoreError, match=r"cannot be written, and run '\w+' is changed"):
+        ingest(campaign)

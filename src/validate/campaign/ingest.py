@@ -280,6 +280,8 @@ def ingest(
         _check_raw_file(run)
     store = Store(manifest.root)
     store.check()
+    if store.exists and not os.access(store.dir, os.W_OK):
+        return _read_only(manifest, store, progress)
     undo = _Undo()
     with StoreLock(store) as lock:
         try:
@@ -289,6 +291,36 @@ def ingest(
             if lock.created_dir and not undo.committed:
                 lock.discard()  # a first ingest that failed leaves no store
             raise
+
+
+def _read_only(
+    manifest: Manifest, store: Store, progress: Callable[[str], None] | None
+) -> IngestResult:
+    """A store this process may not write (a reviewer's read-only copy of a campaign): nothing
+    to do when every run is up to date, as :func:`ingest` would find it (read without its
+    lock, which cannot be taken there); else the run that needs ingesting is named. Was: the
+    lock refused ``validate report`` on such a copy, though it writes nothing to the store.
+
+    Raises
+    ------
+    StoreError
+        When a run is not up to date (nothing can be written here).
+    """
+    with store.connect() as con:
+        store.check_manifest(con, manifest.path)
+        latest = store.latest(con)
+    for run in manifest.runs:
+        found = _read_hashed(run, latest.get(run.id))
+        if found.recording is not None:
+            state = "changed" if run.id in latest else "not ingested"
+            msg = (
+                f"{store.dir}: cannot be written, and run {run.id!r} is {state} (raw file, "
+                f"reader or its stored signal); ingest a writable copy of the campaign"
+            )
+            raise StoreError(msg)
+        if progress is not None:
+            progress(run.id)
+    return IngestResult(added=(), unchanged=tuple(r.id for r in manifest.runs), ingest_id=None)
 
 
 def _ingest_locked(
