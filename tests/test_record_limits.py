@@ -8,12 +8,13 @@ warnings only; a run whose measured peak was cut passed its peak-error criterion
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from _campaigns import FS, LOW_BUMP_HEIGHT, model_record, write_campaign
+from _campaigns import FS, HEAD, LOW_BUMP_HEIGHT, model_record, write_campaign
 from _files import nvgate_text, write_text
 from validate.campaign import ingest
 from validate.campaign.compare import compare
@@ -254,3 +255,55 @@ def test_a_speed_channel_far_from_nominal_is_not_used_and_its_doubtful_unit_is_s
     (still,) = compare(_with_gps(tmp_path / "zero", record, 3.6, kmh=0.0)).runs
     assert still.speed_used_kmh == 30.0 and still.verdict == "pass"
     assert any(w.startswith("speed channel: 0.0 km/h over the event") for w in still.warnings)
+
+
+def _clipped_csv(root: Path, record: np.ndarray, level: float, keys: str) -> Path:
+    """A CSV logger's record (m/s^2) of a car answering 30 % more than the model, cut at
+    +-``level`` by its sensor, then 3 mm/s^2 of noise: no exactly flat top."""
+    data = np.clip(1.3 * record, -level, level)
+    data = data + 0.003 * np.random.default_rng(7).standard_normal(data.size)
+    (root / "raw").mkdir(parents=True)
+    t = np.arange(data.size) / FS
+    rows = "".join(f"{ti:.7f},{v:.6f}\n" for ti, v in zip(t, data, strict=True))
+    (root / "raw" / "r.csv").write_text("time [s],acc [m/s2]\n" + rows, encoding="utf-8")
+    manifest = HEAD.format(wheelbase=2.85, height=LOW_BUMP_HEIGHT) + CRITERIA.replace("0.5", "0.05")
+    manifest += f'\n[[runs]]\nid = "r"\nspeed_kmh = 30\nfile = "raw/r.csv"\n{keys}'
+    (root / "campaign.toml").write_text(manifest, encoding="utf-8")
+    ingest(root)
+    return root
+
+
+def test_a_peak_cut_at_a_declared_input_range_is_outside_validity(tmp_path, record):
+    """The recordings tester's case: a sensor saturating at 1.7 m/s^2 (the true peak 2.5)
+    under analyzer noise, in a CSV file that declares no range. With the range declared
+    (input_range), the run is outside_validity; was: no way to say it, and the run passed
+    its 5 % criterion at -2 % (the cut peak near the model's)."""
+    level = 1.7
+    (run,) = compare(
+        _clipped_csv(tmp_path / "c", record, level, 'input_range = "1.7 m/s^2"\n')
+    ).runs
+    assert run.verdict == "outside_validity"
+    (limit,) = run.compared.record_limits
+    assert "samples at the input range inside the compared window" in limit
+    assert run.raw.meta["range_peak"] == pytest.approx(level)
+    # in g, as a datasheet gives it: the same level
+    (run,) = compare(
+        _clipped_csv(tmp_path / "g", record, level, f'input_range = "{level / G!r} g"\n')
+    ).runs
+    assert run.verdict == "outside_validity"
+
+
+@pytest.mark.parametrize(
+    ("keys", "error"),
+    [
+        ('input_range = "2"\n', "input_range must be a number and a unit, such as '2 g'"),
+        ('input_range = "2 furlongs"\n', "input_range must be a number and a unit"),
+        ('input_range = "0 g"\n', "input_range must be > 0"),
+        ('input_range = "2 km/h"\n', "input_range '2 km/h' is a velocity, and channel 'acc' is in 'm/s^2'"),
+    ],
+)
+def test_an_input_range_is_checked(tmp_path, record, keys, error):
+    from validate.errors import ValidateError
+
+    with pytest.raises(ValidateError, match=re.escape(error)):
+        _clipped_csv(tmp_path / "c", record, 1.7, keys)

@@ -194,6 +194,7 @@ def _reader_keys(args: argparse.Namespace) -> Any:
             end=args.end,
             speed_channel=args.speed_channel,
             speed_unit=args.speed_unit,
+            input_range=args.input_range,
         )
     except FormatError as exc:
         raise FormatError(f"{args.file}: {as_flags(str(exc))}") from None
@@ -1153,6 +1154,9 @@ def _reader_flags() -> argparse.ArgumentParser:
     g.add_argument("--end", type=float, metavar="S", help="window end, s from the first sample")
     g.add_argument("--speed-channel", metavar="NAME", help="a speed channel (mean per event)")
     g.add_argument("--speed-unit", metavar="UNIT", help="its unit when the file gives none")
+    g.add_argument(
+        "--input-range", metavar="RANGE", help="the sensor's full scale, such as '2 g': clipping"
+    )
     return parser
 
 

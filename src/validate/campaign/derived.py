@@ -13,13 +13,14 @@ import numpy as np
 
 from validate.campaign.run_keys import VERTICAL
 from validate.errors import FormatError, ValidateError
-from validate.io._clipping import flat_top_meta
+from validate.io._clipping import clipping_meta, flat_top_meta
+from validate.io.reader_keys import ReaderKeys
 from validate.orientation import gravity_direction, project, remove_gravity
 from validate.signal import Signal, Step
 from validate.speed_track import SpeedTrack, speed_track
 from validate.units import to_si
 
-__all__ = ["extras", "saturation", "speed", "vertical"]
+__all__ = ["extras", "input_range", "saturation", "speed", "vertical"]
 
 
 def saturation(channels: dict[str, np.ndarray], times: np.ndarray) -> dict[str, Any]:
@@ -38,6 +39,30 @@ def saturation(channels: dict[str, np.ndarray], times: np.ndarray) -> dict[str, 
         "samples": sum(int(t["samples"]) for t in found.values()),
         "channels": found,
     }
+
+
+def input_range(path: Path, keys: ReaderKeys, signal: Signal) -> dict[str, Any]:
+    """The clipping metadata of ``signal`` at the run's declared ``input_range``
+    (:func:`validate.io._clipping.clipping_meta`: ``clip_level``, ``clipped_samples``,
+    ``range_peak``), which replaces a range the file declares; empty without one.
+
+    Raises
+    ------
+    FormatError
+        When the range is not of the channel's quantity (``"2 g"`` for a channel in m).
+    """
+    declared = keys.input_range_si
+    if declared is None:
+        return {}
+    value, quantity = declared
+    if signal.quantity != quantity:
+        article = "an" if quantity[0] in "aeiou" else "a"
+        msg = (
+            f"{path}: input_range {keys.input_range!r} is {article} {quantity}, and channel "
+            f"{signal.name[:40]!r} is in {signal.unit!r}"
+        )
+        raise FormatError(msg)
+    return {"range_peak": value, **clipping_meta(np.asarray(signal.data), value)}
 
 
 def extras(saturation: dict[str, Any], speed: SpeedTrack | None) -> dict[str, Any]:

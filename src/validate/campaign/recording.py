@@ -408,6 +408,7 @@ def _from_table(
             values = c.data[rows]
             signal = window(c, sampled(values))
             extra = derived.extras(derived.saturation({c.name: values}, times), speed)
+            extra |= derived.input_range(path, keys, signal)
             signals.append(replace(signal, meta={**signal.meta, **extra}))
     if VERTICAL in wanted and keys.axes is not None:
         axes = [window(columns[a], columns[a].data[rows]) for a in keys.axes]  # the window
@@ -484,7 +485,7 @@ def _from_uniform(
         if read_signal.name in wanted:
             s = _cut(path, read_signal, keys, origin)
             saturated = derived.saturation({s.name: np.asarray(s.data)}, s.time)
-            extra = derived.extras(saturated, speed)
+            extra = derived.extras(saturated, speed) | derived.input_range(path, keys, s)
             signals.append(replace(s, meta={**s.meta, **extra}))
     if VERTICAL in wanted and keys.axes is not None:
         axes = [_cut(path, by_name[a], keys, origin) for a in keys.axes]

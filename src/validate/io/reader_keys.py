@@ -11,6 +11,7 @@ or the command line, and :mod:`validate.campaign.recording` applies them.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from typing import Any, NoReturn
@@ -47,6 +48,7 @@ READER_KEYS = (
     "end",
     "speed_channel",
     "speed_unit",
+    "input_range",
 )
 """The ``[[runs]]`` keys of this module (``unit`` and ``channel`` are the manifest's own)."""
 
@@ -78,6 +80,12 @@ class ReaderKeys:
         A speed channel whose mean over the event is the run's measured speed.
     speed_unit : str, optional
         Its unit, when the file does not say (``"m/s"``, ``"km/h"``).
+    input_range : str, optional
+        The sensor's or the analyzer's full scale with its unit (``"2 g"``, ``"50 m/s^2"``):
+        samples at it are clipped (:attr:`input_range_si`), as at an NVGate file's
+        ``RangePeak``. For a file that does not declare its range (a CSV logger): a peak cut
+        there, under the noise added after the cut, shows no exactly flat top, and was
+        compared as measured.
 
     Raises
     ------
@@ -98,6 +106,7 @@ class ReaderKeys:
     end: float | None = None
     speed_channel: str | None = None
     speed_unit: str | None = None
+    input_range: str | None = None
 
     def __post_init__(self) -> None:
         if self.time_format is not None:
@@ -134,6 +143,28 @@ class ReaderKeys:
                 _refuse(f"speed_unit {self.speed_unit!r} is not a speed (m/s, km/h)")
         if self.speed_channel is not None and self.axes and self.speed_channel in self.axes:
             _refuse(f"speed_channel {self.speed_channel!r} is one of the axes")
+        if self.input_range is not None:
+            self.input_range_si  # noqa: B018  (checked here: refused when not a range)
+            if self.axes is not None:
+                _refuse("input_range is the range of a measured channel, not of axes")
+
+    @property
+    def input_range_si(self) -> tuple[float, str] | None:
+        """``input_range`` in SI and its quantity (``(19.6133, "acceleration")`` for
+        ``"2 g"``); None when not given."""
+        if self.input_range is None:
+            return None
+        found = _RANGE.fullmatch(self.input_range)
+        conversion = to_si(found.group(2)) if found else None
+        if found is None or conversion is None or conversion.quantity == "unknown":
+            _refuse(
+                f"input_range must be a number and a unit, such as '2 g' or '50 m/s^2', "
+                f"found {self.input_range!r}"
+            )
+        value = float(found.group(1)) * conversion.scale
+        if not (math.isfinite(value) and value > 0):
+            _refuse(f"input_range must be > 0, found {self.input_range!r}")
+        return value, conversion.quantity
 
     @property
     def units_map(self) -> dict[str, str]:
@@ -155,6 +186,9 @@ class ReaderKeys:
             out[f.name] = value
         return out
 
+
+_RANGE = re.compile(r"\s*([0-9]+(?:\.[0-9]*)?(?:[eE][+-]?[0-9]+)?)\s*(\S.*?)\s*")
+"""``input_range``: a number, then its unit."""
 
 NO_KEYS = ReaderKeys()
 """No reader key set: the file is read as it is."""
@@ -217,7 +251,7 @@ def reader_keys(**keys: Any) -> ReaderKeys:
         value = kwargs.get(key)
         if value is not None:
             kwargs[key] = _number(key, value)
-    for key in ("unit", "time_column", "time_format", "speed_channel", "speed_unit"):
+    for key in ("unit", "time_column", "time_format", "speed_channel", "speed_unit", "input_range"):
         value = kwargs.get(key)
         if value is not None and not isinstance(value, str):
             _refuse(f"{key} must be a string, found {short_repr(value)}")
