@@ -299,7 +299,10 @@ def test_a_peak_cut_at_a_declared_input_range_is_outside_validity(tmp_path, reco
         ('input_range = "2"\n', "input_range must be a number and a unit, such as '2 g'"),
         ('input_range = "2 furlongs"\n', "input_range must be a number and a unit"),
         ('input_range = "0 g"\n', "input_range must be > 0"),
-        ('input_range = "2 km/h"\n', "input_range '2 km/h' is a velocity, and channel 'acc' is in 'm/s^2'"),
+        (
+            'input_range = "2 km/h"\n',
+            "input_range '2 km/h' is a velocity, and channel 'acc' is in 'm/s^2'",
+        ),
     ],
 )
 def test_an_input_range_is_checked(tmp_path, record, keys, error):
@@ -307,3 +310,32 @@ def test_an_input_range_is_checked(tmp_path, record, keys, error):
 
     with pytest.raises(ValidateError, match=re.escape(error)):
         _clipped_csv(tmp_path / "c", record, 1.7, keys)
+
+
+@pytest.mark.parametrize(("where", "verdict"), [(1.5, "outside_validity"), (0.4, "pass")])
+def test_a_pause_the_resampling_fills_inside_the_window_is_outside_validity(
+    tmp_path, record, where, verdict
+):
+    """0.3 s of samples missing in a logger's irregular stamps (under max_gap, so accepted),
+    resampled: over the bump the record does not hold its peak. Was: interpolated across,
+    the model's own record failed at +183 %, with a warning on the step statistics only.
+    Far from the compared window the pause changes nothing."""
+    t = np.arange(record.size) / FS
+    keep = np.abs(t - where) > 0.15
+    rows = "".join(f"{ti:.7f},{v:.6f}\n" for ti, v in zip(t[keep], record[keep], strict=True))
+    root = tmp_path / "c"
+    (root / "raw").mkdir(parents=True)
+    (root / "raw" / "r.csv").write_text("time [s],acc [m/s2]\n" + rows, encoding="utf-8")
+    manifest = HEAD.format(wheelbase=2.85, height=LOW_BUMP_HEIGHT) + CRITERIA
+    manifest += '\n[[runs]]\nid = "r"\nspeed_kmh = 30\nfile = "raw/r.csv"\nresample = 2048.0\n'
+    (root / "campaign.toml").write_text(manifest, encoding="utf-8")
+    ingest(root)
+    (run,) = compare(root).runs
+    assert run.verdict == verdict
+    limits = run.compared.record_limits
+    if verdict == "pass":
+        assert limits == ()
+    else:
+        (limit,) = limits
+        assert re.search(r"a pause of 0\.30\d s in the time stamps at 1\.35\d s, inside", limit)
+        assert "filled in by the resampling" in limit

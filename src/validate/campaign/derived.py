@@ -15,12 +15,21 @@ from validate.campaign.run_keys import VERTICAL
 from validate.errors import FormatError, ValidateError
 from validate.io._clipping import clipping_meta, flat_top_meta
 from validate.io.reader_keys import ReaderKeys
+from validate.irregular import find_gaps
 from validate.orientation import gravity_direction, project, remove_gravity
 from validate.signal import Signal, Step
 from validate.speed_track import SpeedTrack, speed_track
 from validate.units import to_si
 
-__all__ = ["extras", "input_range", "saturation", "speed", "vertical"]
+__all__ = [
+    "FILLED_GAPS_LISTED",
+    "extras",
+    "filled_gaps",
+    "input_range",
+    "saturation",
+    "speed",
+    "vertical",
+]
 
 
 def saturation(channels: dict[str, np.ndarray], times: np.ndarray) -> dict[str, Any]:
@@ -39,6 +48,26 @@ def saturation(channels: dict[str, np.ndarray], times: np.ndarray) -> dict[str, 
         "samples": sum(int(t["samples"]) for t in found.values()),
         "channels": found,
     }
+
+
+FILLED_GAPS_LISTED = 1000
+"""At most this many pauses in resampled time stamps are kept (the longest): those that
+matter are the long ones (:func:`filled_gaps`)."""
+
+
+def filled_gaps(times: np.ndarray) -> dict[str, Any]:
+    """``{"filled_gaps": [[t_a, t_b], ...]}``: the pauses of irregular time stamps that the
+    resampling fills in (steps over :data:`~validate.irregular.GAP_OVER_MEDIAN` times the
+    median, the longest :data:`FILLED_GAPS_LISTED`, in time order), at ``times`` (s in the
+    record's time); empty when none. A pause inside the compared window longer than the
+    model's fastest mode allows makes the run ``outside_validity``
+    (:func:`validate.campaign.record_checks.record_limits`)."""
+    found = find_gaps(times, 0.0)
+    if found.size == 0:
+        return {}
+    steps = times[found + 1] - times[found]
+    kept = np.sort(found[np.argsort(-steps, kind="stable")[:FILLED_GAPS_LISTED]])
+    return {"filled_gaps": [[float(times[i]), float(times[i + 1])] for i in kept]}
 
 
 def input_range(path: Path, keys: ReaderKeys, signal: Signal) -> dict[str, Any]:

@@ -93,6 +93,15 @@ def nyquist_shortfall(
     return (rate, resampled, f_max) if rate / 2.0 < f_max else None
 
 
+def _quarter_period(params: QuarterCarParams | StateSpace | None) -> float:
+    """A quarter period (s) of the model's fastest mode (:func:`highest_natural_frequency`):
+    the longest pause in the time stamps the compared window may hold (25 ms, a 10 Hz wheel
+    hop's, without a model)."""
+    if params is None:
+        return 0.025
+    return 0.25 / highest_natural_frequency(params)
+
+
 def undeclared_flat_tops(raw: Signal) -> dict[str, dict[str, Any]]:
     """The channels (or the axes they were projected from) with flat tops at the record's
     largest magnitude, by name, where the file declares no input range (``saturation`` in the
@@ -183,6 +192,10 @@ def record_limits(
     - a flat top at the record's largest magnitude (``saturation``, of the channel or of the
       axes it was projected from) inside the window, or at a place the metadata does not give
       (a record stored before flat tops were located): its peak is cut;
+    - a pause in irregular time stamps that the resampling filled in (``filled_gaps``), inside
+      the window and longer than a quarter period of the model's fastest mode: its peak is
+      not measured (was: a 0.3 s dropout over the peak was interpolated, the model's own
+      record failed at +183 %, with a warning on the step statistics only);
     - its quantity (from its unit) is not that of the compared model output (``compared``:
       the output's name and quantity, the quarter car's sprung acceleration by default; a
       bond graph's from :meth:`~validate.bondgraph.BondGraph.output_quantity`, not checked
@@ -215,6 +228,15 @@ def record_limits(
                 f"{name!r} saturates at {float(found['level']):.4g} m/s^2 {where}: the "
                 "measured peak is cut"
             )
+    longest = _quarter_period(params)
+    for a, b in raw.meta.get("filled_gaps") or ():
+        if b - a > longest and a <= end and b >= start:
+            limits.append(
+                f"a pause of {b - a:.3f} s in the time stamps at {a:.3f} s, inside the "
+                f"compared window, filled in by the resampling (longer than a quarter period "
+                f"of the model's fastest mode, {longest:.3f} s): its peak is not measured"
+            )
+            break
     output, quantity = compared
     channel = to_si(raw.unit).quantity if raw.unit else "unknown"
     if quantity is not None and channel != quantity:

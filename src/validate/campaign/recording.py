@@ -409,6 +409,8 @@ def _from_table(
             signal = window(c, sampled(values))
             extra = derived.extras(derived.saturation({c.name: values}, times), speed)
             extra |= derived.input_range(path, keys, signal)
+            if keys.resample is not None:
+                extra |= derived.filled_gaps(times)
             signals.append(replace(signal, meta={**signal.meta, **extra}))
     if VERTICAL in wanted and keys.axes is not None:
         axes = [window(columns[a], columns[a].data[rows]) for a in keys.axes]  # the window

@@ -41,7 +41,7 @@ NAME = "csv"
 VERSION = "1.1"
 """1.1: a run's ``unit`` that no column takes and none is in is refused (was: dropped for
 the header's); a speed of 0 between moving readings is a dropout (:func:`validate.
-speed_track.zero_dropouts`)."""
+speed_track.zero_dropouts`); the pauses that resampling fills in are kept (``filled_gaps``)."""
 OPTIONS: frozenset[str] = frozenset({"unit"})
 """Keyword options :func:`validate.io.read` passes (``unit`` of channels whose header names
 none) and refuses others; the other reader keys (``units``, ``time_column``,

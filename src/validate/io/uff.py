@@ -52,7 +52,8 @@ VERSION = f"1.3+pyuff{metadata.version('pyuff')}"
 """1.1: a negative response direction turns the data to the positive axis (was stored as
 written: an accelerometer declared -Z read the bump upside down). 1.2: a run's start and end
 count from the file's first sample on every dataset (was: from each dataset's own). 1.3: a
-speed of 0 between moving readings is a dropout (:func:`validate.speed_track.zero_dropouts`)."""
+speed of 0 between moving readings is a dropout (:func:`validate.speed_track.zero_dropouts`);
+the pauses of an uneven abscissa that resampling fills in are kept (``filled_gaps``)."""
 OPTIONS: frozenset[str] = frozenset()
 """Keyword options of :func:`read` (none: the file gives its units);
 :func:`validate.io.read` refuses others."""
