@@ -21,6 +21,8 @@ from collections import Counter
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from _report_fixture import HOSTILE, make_comparison
 from validate.campaign.results import (
@@ -35,6 +37,8 @@ from validate.report.figures import COLORS
 from validate.report.format import (
     anchor_ids,
     css_string,
+    format_beside,
+    format_limit,
     format_percent,
     merge_texts,
     shorten,
@@ -123,6 +127,47 @@ def test_campaign_metrics(comparison: CampaignComparison, anchors: dict[str, str
     assert f"{format_percent(errors.mean(), signed=False)} %" in html
     assert f"({iso['grade']})" in html
     assert "≤ 15 %" in html and "≥ 0.58" in html  # the criteria, the peak error's in %
+
+
+def test_the_verdict_box_shows_every_criterion_the_manifest_sets(
+    comparison: CampaignComparison, anchors: dict[str, str]
+) -> None:
+    """Was: the summary metrics only, so a campaign judged on Russell RC and a mode's error
+    showed three rows, two of them "none", and not the criteria that failed its runs."""
+    judged = dataclasses.replace(
+        comparison,
+        acceptance={**comparison.acceptance, "russell_max": 0.05, "correlation_min": 0.99},
+    )
+    metrics = {m["col"]: m for m in verdict_box(judged, anchors)["metrics"]}
+    assert list(metrics) == [
+        "peak_error_rel",
+        "correlation",
+        "iso18571",
+        "sprague_geers_c",
+        "russell_c",
+    ]
+    assert metrics["russell_c"]["limit"] == 0.05 and metrics["correlation"]["op"] == ">="
+    html = render_verdict(judged, anchors)
+    assert "≤ 0.05" in html and "≥ 0.99" in html
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.floats(1e-4, 2.0),
+    st.floats(1e-12, 1e-6).flatmap(lambda e: st.sampled_from([e, -e])),
+    st.booleans(),
+    st.sampled_from([None, 1]),
+)
+def test_a_number_beside_its_limit_is_on_its_side(limit, excess, negative, decimals):
+    """The summary's, the verdict box's and the terminal's digits: a value printed where it
+    is, never as its limit (was: |peak error| 0.050225 printed "+5.0" and failed at 5 %;
+    0.050556 printed "+5.056" beside a limit printed "5.056")."""
+    value = limit * (1 + excess) * (-1 if negative else 1)
+    text = format_beside(value, limit, percent=True, signed=True, absolute=True, decimals=decimals)
+    shown = abs(float(text)) / 100
+    assert (shown > limit) == (abs(value) > limit) and shown != limit
+    assert format_limit(limit, percent=True) == format(100 * limit, ".12g")
+    assert format_beside(value, None, percent=True, signed=True) == format_percent(value)
 
 
 def test_warnings_of_most_runs_stated_once(

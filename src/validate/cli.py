@@ -678,6 +678,9 @@ def _write_report(
 
 
 def _summary(comparison: Any) -> None:
+    from validate.report.format import format_beside
+
+    limit = comparison.acceptance.get("peak_error_max")
     rows = []
     for row in comparison.table.itertuples():
 
@@ -692,7 +695,12 @@ def _summary(comparison: Any) -> None:
                 num(row.speed_measured_kmh, ".1f"),
                 num(row.measured_peak, ".3f"),
                 num(row.simulated_peak, ".3f"),
-                num(None if row.peak_error_rel is None else 100 * row.peak_error_rel, "+.1f"),
+                # one decimal, or as many as tell it from the limit (was: +5.0 FAIL at 5 %)
+                "-"
+                if row.peak_error_rel is None or row.peak_error_rel != row.peak_error_rel
+                else format_beside(
+                    row.peak_error_rel, limit, percent=True, signed=True, absolute=True, decimals=1
+                ),
                 num(row.iso18571, ".3f"),
                 grade if isinstance(grade := row.iso18571_grade, str) and grade else "-",
                 verdict,

@@ -24,6 +24,8 @@ __all__ = [
     "css_string",
     "display_unit",
     "format_at",
+    "format_beside",
+    "format_limit",
     "format_number",
     "format_percent",
     "format_uncertain",
@@ -134,6 +136,55 @@ def format_percent(value: Any, *, signed: bool = True) -> str:
         return MISSING
     text = format_number(100 * float(value))
     return f"+{text}" if signed and float(value) > 0 and text[0].isdigit() else text
+
+
+def format_beside(
+    value: Any,
+    limit: Any = None,
+    *,
+    percent: bool = False,
+    signed: bool = False,
+    absolute: bool = False,
+    decimals: int | None = None,
+) -> str:
+    """:func:`format_number` of ``value`` (:func:`format_percent` with ``percent``; with
+    ``decimals``, that many decimals instead of significant digits: the terminal's table),
+    with as many more digits as it takes to show it on its own side of ``limit`` (of
+    ``|value|`` with ``absolute``), or at it only when it is at it: ``0.050225`` against
+    ``0.05`` prints ``+5.023`` in percent, not ``+5.0``, and ``0.0505562`` against
+    ``0.0505558`` ``+5.05562``, not ``+5.056`` beside a limit of ``5.056``. Was: a failing
+    value printed as its limit. :data:`MISSING` for a missing value; as
+    :func:`format_number` without a limit."""
+    scale = 100.0 if percent else 1.0
+    if decimals is not None and not is_missing(value):
+        base = format(scale * float(value), f"{'+' if signed else ''}.{decimals}f")
+    else:
+        base = format_percent(value, signed=signed) if percent else format_number(value)
+    if is_missing(value) or is_missing(limit) or not math.isfinite(float(value)):
+        return base
+    x, bound = float(value), float(limit)
+
+    def side(v: float) -> int:
+        t = abs(v) if absolute else v
+        return (t > bound) - (t < bound)
+
+    wanted = side(x)
+    first = SIGNIFICANT_DIGITS if decimals is None else decimals
+    text = base
+    for digits in range(first, first + 14):
+        text = format(scale * x, f".{digits}{'g' if decimals is None else 'f'}")
+        if side(float(text) / scale) == wanted:
+            break
+    return f"+{text}" if signed and x > 0 and text[0].isdigit() else text
+
+
+def format_limit(limit: Any, *, percent: bool = False) -> str:
+    """A criterion's limit as the manifest gives it, every digit (``0.0505558`` in percent:
+    ``5.05558``; :data:`MISSING` for none): a limit is a number a reviewer checks, not a
+    measured one to round."""
+    if is_missing(limit):
+        return MISSING
+    return format(float(limit) * (100.0 if percent else 1.0), ".12g")
 
 
 def _gum_place(uncertainty: Any, digits: int) -> tuple[int, float] | None:

@@ -42,6 +42,8 @@ from validate.report.format import (
     css_string,
     display_unit,
     format_at,
+    format_beside,
+    format_limit,
     format_number,
     format_percent,
     format_uncertain,
@@ -70,6 +72,8 @@ def environment() -> jinja2.Environment:
     env.filters.update(
         num=format_number,
         percent=format_percent,
+        beside=format_beside,
+        limit=format_limit,
         css_string=css_string,
         uncertain=format_uncertain,
         uncertainty=format_uncertainty,

@@ -104,9 +104,18 @@ def summary_columns(comparison: CampaignComparison) -> list[dict[str, Any]]:
             "text": c.text,
             "percent": in_percent(c),
             "extra": split and c.optional,
+            # its criterion's limit: a value printed with the digits that tell it from it
+            "limit": _limit(comparison, c),
+            "absolute": isinstance(c, Metric) and c.criterion is not None and c.criterion.absolute,
         }
         for c in shown
     ]
+
+
+def _limit(comparison: CampaignComparison, column: Column) -> float | None:
+    """The manifest's limit of ``column``'s criterion (None: none, or not a metric)."""
+    criterion = column.criterion if isinstance(column, Metric) else None
+    return None if criterion is None else comparison.acceptance.get(criterion.key)
 
 
 def metric_rows(metrics: MetricResults, unit: str = "m/s^2") -> list[dict[str, Any]]:
@@ -118,8 +127,9 @@ def metric_rows(metrics: MetricResults, unit: str = "m/s^2") -> list[dict[str, A
     return [
         {
             "col": m.column,
-            "header": header(m, compared_unit=unit),
+            "header": header(m, percent=in_percent(m), compared_unit=unit),
             "value": metrics[m.column],
+            "percent": in_percent(m),
             "text": m.text,
             "note": metrics.notes.get(m.column, "") if metrics[m.column] is None else "",
         }
@@ -266,8 +276,10 @@ def _reasons(run: RunComparison) -> tuple[str, ...]:
 def campaign_metrics(
     comparison: CampaignComparison, anchors: Mapping[str, str]
 ) -> list[dict[str, Any]]:
-    """The campaign-level metrics of the verdict box: one per summary metric with an acceptance
-    criterion, in the metric table's order.
+    """The campaign-level metrics of the verdict box: one per metric with an acceptance
+    criterion that is a summary metric or whose criterion the manifest sets (was: the summary
+    ones only, so a campaign judged on Russell or a mode's error showed three rows marked
+    "none"), in the metric table's order.
 
     Each: ``label``, ``mean`` (of ``|value|`` when the criterion is on ``|value|``) over the
     ``n`` runs with a value that enter the aggregates (:attr:`~validate.campaign.results.
@@ -280,7 +292,8 @@ def campaign_metrics(
     aggregated = {run.run_id for run in comparison.runs if run.aggregated}
     for m in METRICS:
         crit = m.criterion
-        if crit is None or not m.summary or m.column not in comparison.table:
+        shown = crit is not None and (m.summary or crit.key in comparison.acceptance)
+        if crit is None or not shown or m.column not in comparison.table:
             continue
         table = comparison.table
         values = [
