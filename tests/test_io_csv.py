@@ -247,3 +247,20 @@ def test_a_unicode_minus_is_named_as_written(tmp_path):
         match="line 3, column 2 \\('acc'\\): '\u22120,062667' is not a number \\(a Unicode",
     ):
         validate.read(path)
+
+
+def test_two_swapped_rows_are_named_by_distinct_times(tmp_path, rows):
+    """Stamps 0.1 ms apart, swapped. Was: "the time goes back from 1.465 s to 1.465 s"."""
+    import re
+
+    t = np.arange(200) / 10240.0
+    swapped = np.column_stack([t, rows[:, 1]])
+    swapped[[150, 151], 0] = swapped[[151, 150], 0]
+    path = _csv(tmp_path / "r.csv", "time [s],acc [m/s2]", swapped)
+    with pytest.raises(FormatError) as caught:
+        validate.read(path)
+    found = re.search(
+        r"goes back from ([\d.]+) s from the first sample to ([\d.]+) s", str(caught.value)
+    )
+    assert found is not None, caught.value
+    assert float(found.group(1)) > float(found.group(2))

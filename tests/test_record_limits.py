@@ -339,3 +339,25 @@ def test_a_pause_the_resampling_fills_inside_the_window_is_outside_validity(
         (limit,) = limits
         assert re.search(r"a pause of 0\.30\d s in the time stamps at 1\.35\d s, inside", limit)
         assert "filled in by the resampling" in limit
+
+
+def test_a_bump_too_early_in_the_record_says_so(tmp_path):
+    """Was: "align: onset_index must be a sample index in [0, 6144), found -340"."""
+    data = model_record(
+        30.0, bump_time=0.1, duration=3.0, rng=np.random.default_rng(2), height=LOW_BUMP_HEIGHT
+    )
+    root = write_campaign(
+        tmp_path / "c", [{"id": "v30", "nominal": 30, "data": data}], height=LOW_BUMP_HEIGHT
+    )
+    ingest(root)
+    (run,) = compare(root).runs
+    assert run.verdict == "not_compared"
+    assert any(
+        re.fullmatch(
+            r"not compared: the compared window would start 0\.\d\d s before the record: the "
+            r"event leaves less than window_pre = 0\.25 s of record before it \(lower "
+            r"window_pre, or record longer before the bump\)",
+            w,
+        )
+        for w in run.warnings
+    ), run.warnings

@@ -249,8 +249,15 @@ class _Aligner:
             k = round(rear.delay_s * sim.fs)
             template = plain.copy()
             template[k:] += rear.rear_gain / rear.front_gain * plain[: plain.size - k]
-        if self.triggered and not 0 <= self.onset_index < self.conditioned.npts:
+        if not 0 <= self.onset_index < self.conditioned.npts:
             msg = "the given bump_time puts the window outside the record"
+            if not self.triggered and self.onset_index < 0:  # was: align's own index words
+                early = -self.onset_index / self.conditioned.fs
+                msg = (
+                    f"the compared window would start {early:.2f} s before the record: the "
+                    f"event leaves less than window_pre = {self.pre:g} s of record before it "
+                    "(lower window_pre, or record longer before the bump)"
+                )
             raise ProcessingError(msg)
         alignment = align(
             self.conditioned.data,

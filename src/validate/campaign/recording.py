@@ -332,8 +332,8 @@ def _from_table(
     if back.size:
         k = int(back[0])
         msg = (
-            f"{path}: {table.place(k + 1)}: the time goes back from {table.stamp(k)} to "
-            f"{table.stamp(k + 1)} (two recordings in one file, or a clock reset: cut the "
+            f"{path}: {table.place(k + 1)}: the time goes back from {table.stamp(k, k + 1)} to "
+            f"{table.stamp(k + 1, k)} (two recordings in one file, or a clock reset: cut the "
             "file where it does)"
         )
         raise FormatError(msg)

@@ -88,10 +88,17 @@ class TimedTable:
         """Row ``row`` for messages: ``"line 12"``, ``"point 11"``."""
         return f"{self.row_name} {self.line(row)}"
 
-    def stamp(self, row: int) -> str:
-        """Row ``row``'s time for messages: s from the first sample, and the clock or date."""
+    def stamp(self, row: int, other: int | None = None) -> str:
+        """Row ``row``'s time for messages: s from the first sample (three decimals, or as
+        many more as tell it from row ``other``'s: was "from 1.465 s to 1.465 s"), and the
+        clock or date."""
         relative = float(self.time[row] - self.time[0])
-        text = f"{relative:.3f} s from the first sample"
+        decimals = 3
+        if other is not None:
+            there = float(self.time[other] - self.time[0])
+            while decimals < 12 and f"{relative:.{decimals}f}" == f"{there:.{decimals}f}":
+                decimals += 1
+        text = f"{relative:.{decimals}f} s from the first sample"
         if self.time_format.kind in ("unix", "pattern"):
             text += f" ({describe_stamp(self.origin, self.time_format, relative)})"
         return text
