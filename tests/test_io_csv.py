@@ -264,3 +264,12 @@ def test_two_swapped_rows_are_named_by_distinct_times(tmp_path, rows):
     )
     assert found is not None, caught.value
     assert float(found.group(1)) > float(found.group(2))
+
+
+def test_a_quoted_header_cell_may_hold_the_separator(tmp_path, rows):
+    """Was: split inside the quotes, "line 2: expected 3 values, found 2"."""
+    path = _csv(tmp_path / "r.csv", '"time [s]","acc, z [g]","acc; x (m/s^2)"', rows)
+    z, x = validate.read(path)
+    assert (z.name, x.name) == ("acc, z", "acc; x")
+    np.testing.assert_allclose(z.data, rows[:, 1] * G, atol=1e-8)
+    np.testing.assert_allclose(x.data, rows[:, 2], atol=1e-9)

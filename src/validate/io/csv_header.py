@@ -8,6 +8,7 @@ as the file's separator; the separator is then the one that line names.
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import os
 import re
@@ -93,10 +94,15 @@ def unit_in_time_name(name: str) -> str:
 
 def separator(line: str) -> str | None:
     """The separator of a header line: ``;``, tab or ``,`` (the first of them found)."""
+    outside = _QUOTED.sub("", line)  # a separator inside a quoted cell does not count
     for sep in SEPARATORS:
-        if sep in line:
+        if sep in outside:
             return sep
     return None
+
+
+_QUOTED = re.compile(r'"[^"]*"')
+"""A quoted cell (``"acc, z [g]"``), whose separators are text."""
 
 
 def separator_line(line: str) -> str | None:
@@ -123,7 +129,9 @@ def _decoded(path: Path, raw: bytes, number: int) -> str:
 def _names_and_units(
     path: Path, header: str, sep: str, number: int
 ) -> tuple[list[str], list[str], list[str]]:
-    cells = [c.strip().strip('"') for c in header.split(sep)]
+    # quoted cells may hold the separator (was: split there, "expected 3 values, found 2")
+    split = next(csv.reader([header], delimiter=sep)) if '"' in header else header.split(sep)
+    cells = [c.strip().strip('"') for c in split]
     if len(cells) < 2:
         msg = f"{path}: line {number}: expected a time column and at least one channel"
         raise FormatError(msg)
