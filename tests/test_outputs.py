@@ -449,3 +449,30 @@ def test_a_demo_that_cannot_be_copied_leaves_nothing(tmp_path):
     (line,) = done.stderr.decode().splitlines()
     assert "cannot copy the example campaign" in line and "nothing was left" in line
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_output_that_cannot_be_written_is_refused_before_any_work(
+    tmp_path, root, monkeypatch, capsys
+):
+    """Was: a read-only --out refused after the whole ingest and comparison, and calibrate
+    --write refused a user's calibrated.toml after the whole fit."""
+    from validate.campaign import calibrate as calibrate_module
+    from validate.campaign import outputs
+
+    out = tmp_path / "ro"
+    real = os.access
+    monkeypatch.setattr(outputs.os, "access", lambda p, m: Path(p) != tmp_path and real(p, m))
+    assert main(["report", "--quiet", "--out", str(out), str(root)]) == 2
+    _one_line_error(capsys, f"{out}: cannot be written ({tmp_path} is read-only")
+    assert not (root / ".validate").exists()  # nothing ingested
+    monkeypatch.undo()
+
+    (root / "calibrated.toml").write_text("# my own notes\n")
+
+    def no_fit(*_args, **_kwargs):
+        raise AssertionError("fitted before the output was checked")
+
+    monkeypatch.setattr(calibrate_module, "calibrate", no_fit)
+    assert main(["calibrate", "--write", str(root)]) == 2
+    _one_line_error(capsys, "calibrated.toml")
+    assert (root / "calibrated.toml").read_text() == "# my own notes\n"

@@ -919,12 +919,15 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         summary_lines,
         write_calibrated_toml,
     )
+    from validate.campaign.calibrate_result import check_calibrated_writable
 
     if args.params is None:
         names = DEFAULT_PARAMS
     else:
         names = tuple(n.strip() for n in args.params.split(",") if n.strip())
     show = not args.quiet and sys.stderr.isatty()
+    if args.write:  # before the fit, not after it
+        check_calibrated_writable(args.campaign)
 
     def progress(iteration: int, cost: float) -> None:
         if show:

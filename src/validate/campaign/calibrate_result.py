@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 
 from validate.campaign.manifest import MANIFEST_NAME
-from validate.campaign.outputs import calibration_file, check_output_file, write_file
-from validate.errors import CampaignError
+from validate.campaign.outputs import calibration_file, check_output_file, write_files
+from validate.errors import CampaignError, OutputError
 from validate.model import QuarterCarParams
 
 __all__ = [
@@ -391,11 +391,9 @@ def write_calibrated_toml(
         When ``calibrated.toml`` is a symbolic link or a folder, or cannot be written (it is
         written atomically: the old file stays whole until the new one replaces it).
     """
-    given = Path(manifest_path) if manifest_path is not None else result.manifest_path
-    folder = given.parent if given.name == MANIFEST_NAME or given.is_file() else given
-    if not folder.is_dir():
-        msg = f"{folder}: no such campaign folder to write {CALIBRATED_NAME} into"
-        raise CampaignError(msg)
+    folder = _calibrated_folder(
+        Path(manifest_path) if manifest_path is not None else result.manifest_path
+    )
     now = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
     lines = [
         f"# {CALIBRATED_NAME}: model parameters fitted by `validate calibrate` on {now}",
@@ -428,15 +426,48 @@ def write_calibrated_toml(
     return _replace_calibrated(folder, "\n".join(lines) + "\n")
 
 
+def _calibrated_folder(given: Path) -> Path:
+    """The campaign folder of a manifest or folder path, where calibrated.toml goes."""
+    folder = given.parent if given.name == MANIFEST_NAME or given.is_file() else given
+    if not folder.is_dir():
+        msg = f"{folder}: no such campaign folder to write {CALIBRATED_NAME} into"
+        raise CampaignError(msg)
+    return folder
+
+
+def check_calibrated_writable(manifest_path: str | os.PathLike[str]) -> None:
+    """Refuse, before a fit, a ``calibrated.toml`` that :func:`write_calibrated_toml` could not
+    write: a user's file under its name or :data:`PREVIOUS_NAME`, a symbolic link, a folder
+    this process cannot write (was: refused after the whole fit).
+
+    Raises
+    ------
+    CampaignError, OutputError
+        As :func:`write_calibrated_toml` would.
+    """
+    folder = _calibrated_folder(Path(manifest_path))
+    _targets(folder)
+    if not os.access(folder, os.W_OK | os.X_OK):
+        msg = f"{folder}: cannot be written ({CALIBRATED_NAME} goes there)"
+        raise OutputError(msg)
+
+
+def _targets(folder: Path) -> tuple[Path, Path]:
+    """``calibrated.toml`` and :data:`PREVIOUS_NAME` in ``folder``, checked as outputs."""
+    path = check_output_file(folder / CALIBRATED_NAME, campaigns=[folder], own=calibration_file)
+    previous = check_output_file(folder / PREVIOUS_NAME, campaigns=[folder], own=calibration_file)
+    return path, previous
+
+
 def _replace_calibrated(folder: Path, text: str) -> Path:
     """Write ``text`` to ``folder/calibrated.toml``; the file it replaces is kept as
     :data:`PREVIOUS_NAME` (a manifest may depend on it: ``[uncertainty] from =
-    "calibrated"`` with its ``[vehicle]`` pasted)."""
-    path = check_output_file(folder / CALIBRATED_NAME, campaigns=[folder], own=calibration_file)
+    "calibrated"`` with its ``[vehicle]`` pasted), both together (:func:`~validate.campaign.
+    outputs.write_files`)."""
+    path, previous = _targets(folder)
+    files: dict[str, bytes | str] = {}
     if path.exists():
-        previous = check_output_file(
-            folder / PREVIOUS_NAME, campaigns=[folder], own=calibration_file
-        )
-        write_file(previous, path.read_bytes())
-    write_file(path, text)
+        files[previous.name] = path.read_bytes()
+    files[path.name] = text
+    write_files(folder, files)
     return path

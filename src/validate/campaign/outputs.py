@@ -287,7 +287,19 @@ def check_report_dir(
                 raise OutputError(msg)
             check(target)
         _check_owner(out, _marker_owners(resolved / REPORT_MARKER), owner, overview_of)
+    _check_writable(out, resolved)
     return resolved
+
+
+def _check_writable(out: Path, resolved: Path) -> None:
+    """Refuse a folder this process could not write (or create) before anything is ingested
+    or computed: was refused only at the end, after the whole comparison."""
+    existing = resolved
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not os.access(existing, os.W_OK | os.X_OK):
+        msg = f"{out}: cannot be written ({existing} is read-only for this process)"
+        raise OutputError(msg)
 
 
 def _check_owner(
