@@ -67,7 +67,7 @@ def test_the_builtin_quarter_car_graph_compares_like_the_quarter_car(tmp_path):
             assert rb.compared.metrics[key] == pytest.approx(ra.compared.metrics[key], rel=1e-6)
     html = render(b)
     assert 'data-model="bond-graph"' in html and "d(p_I3) = SE2" in html
-    assert "bond graph quarter-car (m/s²)" in html  # the trend table names the model
+    assert "bond graph quarter-car at the driven speeds, mean (m/s²)" in html  # the trend table
 
 
 @pytest.mark.parametrize("name", ["quarter-car", "quarter-car-unilateral"])
