@@ -101,6 +101,16 @@ def test_pair_quantity_is_the_channels_unless_the_model_says_otherwise():
     assert pair_quantity(("x", "displacement"), "m/s^2") != "acceleration"
 
 
+def test_a_quantity_with_its_article():
+    from validate.units import a_quantity
+
+    assert [a_quantity(q) for q in ("acceleration", "displacement", "angular acceleration")] == [
+        "an acceleration",
+        "a displacement",
+        "an angular acceleration",
+    ]
+
+
 def test_units_of_the_labels():
     assert [si_unit(q) for q in ("acceleration", "displacement", "force", "unknown")] == [
         "m/s^2",

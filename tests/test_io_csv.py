@@ -273,3 +273,21 @@ def test_a_quoted_header_cell_may_hold_the_separator(tmp_path, rows):
     assert (z.name, x.name) == ("acc, z", "acc; x")
     np.testing.assert_allclose(z.data, rows[:, 1] * G, atol=1e-8)
     np.testing.assert_allclose(x.data, rows[:, 2], atol=1e-9)
+
+
+def test_the_vertical_built_from_axes_keeps_the_pauses_it_fills_in(tmp_path):
+    """Was: kept on each column's signal, not on the vertical the axes build, so a pause over
+    a phone log's bump went unnoticed and the run failed instead of being outside_validity."""
+    rng = np.random.default_rng(1)
+    t = np.cumsum(rng.uniform(0.004, 0.006, 2000))
+    t = t[(t < 4.0) | (t > 4.3)]  # a 0.3 s pause
+    z = 1.0 + 0.01 * rng.standard_normal(t.size)
+    rows = np.column_stack(
+        [t, 0.01 * rng.standard_normal(t.size), 0.01 * rng.standard_normal(t.size), z]
+    )
+    path = _csv(tmp_path / "p.csv", "time [s],ax [g],ay [g],az [g]", rows)
+    (vertical,) = validate.read(
+        path, axes=["ax", "ay", "az"], resample=200.0, channel="vertical", max_gap=1.0
+    )
+    gaps = vertical.meta["filled_gaps"]
+    assert any(b - a > 0.29 and 3.9 < a < 4.1 for a, b in gaps), gaps

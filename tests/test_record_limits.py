@@ -312,16 +312,20 @@ def test_an_input_range_is_checked(tmp_path, record, keys, error):
         _clipped_csv(tmp_path / "c", record, 1.7, keys)
 
 
-@pytest.mark.parametrize(("where", "verdict"), [(1.5, "outside_validity"), (0.4, "pass")])
-def test_a_pause_the_resampling_fills_inside_the_window_is_outside_validity(
-    tmp_path, record, where, verdict
+@pytest.mark.parametrize(
+    ("where", "gap", "verdict"),
+    [(1.5, 0.3, "outside_validity"), (0.4, 0.3, "pass"), (3.2, 0.06, "pass")],
+)
+def test_a_pause_the_resampling_fills_inside_the_event_is_outside_validity(
+    tmp_path, record, where, gap, verdict
 ):
     """0.3 s of samples missing in a logger's irregular stamps (under max_gap, so accepted),
     resampled: over the bump the record does not hold its peak. Was: interpolated across,
     the model's own record failed at +183 %, with a warning on the step statistics only.
-    Far from the compared window the pause changes nothing."""
+    Before the compared window, or a 60 ms stall in its quiet end (1.7 s after the bump),
+    the pause changes nothing (was: any stall in the window refused a good run)."""
     t = np.arange(record.size) / FS
-    keep = np.abs(t - where) > 0.15
+    keep = np.abs(t - where) > gap / 2
     rows = "".join(f"{ti:.7f},{v:.6f}\n" for ti, v in zip(t[keep], record[keep], strict=True))
     root = tmp_path / "c"
     (root / "raw").mkdir(parents=True)

@@ -106,3 +106,12 @@ def test_zero_dropouts_against_the_stopping_bound():
     ]
     t = np.array([0.0, 0.5, 1.1])
     assert not zero_dropouts(t, np.array([0.0, 0.0, 10.0]), np.ones(3, bool)).any()
+
+
+def test_a_real_stop_between_held_fixes_is_kept():
+    """1 Hz fixes held at 200 Hz: 7.85 m/s at 0 s, 0 at 1 s, 3.92 m/s at 2 s (braking at
+    0.8 g, pulling away at 0.4 g). Was: the zeros dropped, the time taken from the last
+    sample holding the fix before them (0.995 s) instead of the fix (0 s)."""
+    t = np.arange(0.0, 3.0, 1 / 200)
+    v = np.select([t < 1.0, t < 2.0], [7.85, 0.0], 3.92)
+    assert not zero_dropouts(t, v, v >= 0).any()

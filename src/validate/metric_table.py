@@ -40,6 +40,7 @@ from validate.errors import ProcessingError, ValidateError
 from validate.iso18571 import iso18571
 from validate.metrics import error_metrics, peak_error, russell, sprague_geers
 from validate.modes import Mode, free_decay_modes
+from validate.units import a_quantity
 
 __all__ = [
     "ACCEPTANCE_KEYS",
@@ -145,7 +146,7 @@ class ComfortPair:
 
 def _comfort(pair: MetricInput) -> ComfortPair:
     if pair.quantity != "acceleration":
-        msg = f"ISO 2631-1 weights accelerations, and this run compares a {pair.quantity}"
+        msg = f"ISO 2631-1 weights accelerations, and this run compares {a_quantity(pair.quantity)}"
         raise ProcessingError(msg)
     if pair.location and pair.location not in ISO_LOCATIONS:
         msg = (

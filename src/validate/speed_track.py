@@ -158,8 +158,9 @@ logger's "no fix" written as 0 (:func:`zero_dropouts`)."""
 
 def zero_dropouts(times: np.ndarray, speeds: np.ndarray, valid: np.ndarray) -> np.ndarray:
     r"""The samples of ``speeds`` (m/s) that read 0 where the car cannot have stopped: each run
-    of zeros whose valid readings just before (``v_b``, at ``t_b``) and just after (``v_a``,
-    at ``t_a``) are too far apart in time for a stop,
+    of zeros whose valid readings just before (``v_b``, at ``t_b``: when that value was first
+    read, a logger holding a fix until the next) and just after (``v_a``, at ``t_a``) are
+    too close in time for a stop,
 
     .. math:: t_a - t_b < (v_b + v_a) / a_{max}, \quad a_{max} = 1\,g
 
@@ -176,7 +177,11 @@ def zero_dropouts(times: np.ndarray, speeds: np.ndarray, valid: np.ndarray) -> n
     after = np.minimum(stops, n - 1)
     v_b = np.where((starts > 0) & valid[before], speeds[before], 0.0)
     v_a = np.where((stops < n) & valid[after], speeds[after], 0.0)
-    t_b = np.where(starts > 0, times[before], times[starts])
+    # the reading before counts from its fix: the first sample of the value a logger holds
+    # between fixes (was: its last, so a real stop between 1 Hz fixes was dropped)
+    firsts = np.concatenate([[0], np.flatnonzero(np.diff(speeds) != 0) + 1])
+    fix = firsts[np.searchsorted(firsts, before, side="right") - 1]
+    t_b = np.where(starts > 0, times[fix], times[starts])
     t_a = np.where(stops < n, times[after], times[stops - 1])
     dropped = (t_a - t_b) < (v_b + v_a) / STOP_DECELERATION
     out = np.zeros(n, dtype=bool)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 __all__ = [
     "STANDARD_GRAVITY",
     "UnitConversion",
+    "a_quantity",
     "normalise_unit",
     "quantity_of",
     "si_unit",
@@ -107,6 +108,12 @@ def quantity_of(unit: str) -> str:
 
 
 _SI_OF_QUANTITY = {quantity: si for si, _, quantity in _UNITS.values() if quantity != "unknown"}
+
+
+def a_quantity(quantity: str) -> str:
+    """A quantity's word with its article, for messages: ``an acceleration``, ``a
+    displacement``, ``an angular acceleration``."""
+    return f"{'an' if quantity[:1] in tuple('aeiou') else 'a'} {quantity}"
 
 
 def si_unit(quantity: str) -> str:

@@ -614,6 +614,7 @@ def compare_run(
         start,
         start + (m.npts - 1) / m.fs,
         compared=compared_quantity(manifest),
+        event=(event.onset, event.end),
     )
     return result(
         compared=ComparedRun(windows=windows, metrics=metrics, extras=extras, record_limits=limits),

@@ -19,7 +19,7 @@ from validate.irregular import find_gaps
 from validate.orientation import gravity_direction, project, remove_gravity
 from validate.signal import Signal, Step
 from validate.speed_track import SpeedTrack, speed_track
-from validate.units import to_si
+from validate.units import a_quantity, to_si
 
 __all__ = [
     "FILLED_GAPS_LISTED",
@@ -85,9 +85,8 @@ def input_range(path: Path, keys: ReaderKeys, signal: Signal) -> dict[str, Any]:
         return {}
     value, quantity = declared
     if signal.quantity != quantity:
-        article = "an" if quantity[0] in "aeiou" else "a"
         msg = (
-            f"{path}: input_range {keys.input_range!r} is {article} {quantity}, and channel "
+            f"{path}: input_range {keys.input_range!r} is {a_quantity(quantity)}, and channel "
             f"{signal.name[:40]!r} is in {signal.unit!r}"
         )
         raise FormatError(msg)

@@ -18,7 +18,7 @@ from validate.campaign.sections import DEFAULT_OUTPUT
 from validate.model import QuarterCarParams, StateSpace, state_space
 from validate.signal import Signal
 from validate.speed_track import SpeedTrack
-from validate.units import to_si
+from validate.units import a_quantity, to_si
 
 __all__ = [
     "QUARTER_CAR_COMPARED",
@@ -181,6 +181,7 @@ def record_limits(
     end: float,
     *,
     compared: tuple[str, str | None] = QUARTER_CAR_COMPARED,
+    event: tuple[float, float] | None = None,
 ) -> tuple[str, ...]:
     """Why the record cannot give the compared quantity over the compared window ``[start,
     end]`` (s, the record's time), in words; empty when it can. A run with any is
@@ -193,9 +194,11 @@ def record_limits(
       axes it was projected from) inside the window, or at a place the metadata does not give
       (a record stored before flat tops were located): its peak is cut;
     - a pause in irregular time stamps that the resampling filled in (``filled_gaps``), inside
-      the window and longer than a quarter period of the model's fastest mode: its peak is
-      not measured (was: a 0.3 s dropout over the peak was interpolated, the model's own
-      record failed at +183 %, with a warning on the step statistics only);
+      the bump ``event`` (its onset and end, s in the record's time; the window without
+      one) and longer than a quarter period of the model's fastest mode: the record may not
+      hold its peak (was: a 0.3 s dropout over the peak was interpolated, the model's own
+      record failed at +183 %, with a warning on the step statistics only; a stall in the
+      quiet part of the window does not count);
     - its quantity (from its unit) is not that of the compared model output (``compared``:
       the output's name and quantity, the quarter car's sprung acceleration by default; a
       bond graph's from :meth:`~validate.bondgraph.BondGraph.output_quantity`, not checked
@@ -217,8 +220,8 @@ def record_limits(
         inside = int(np.count_nonzero(np.abs(raw.data[i0:i1]) >= float(level)))
         if inside:
             limits.append(
-                f"{inside} samples at the input range inside the compared window: the "
-                "measured peak is cut"
+                f"{inside} sample{'s' if inside > 1 else ''} at the input range inside the "
+                "compared window: the measured peak is cut"
             )
     for name, found in undeclared_flat_tops(raw).items():
         times = found.get("times")
@@ -229,20 +232,20 @@ def record_limits(
                 "measured peak is cut"
             )
     longest = _quarter_period(params)
+    first, last = event if event is not None else (start, end)
     for a, b in raw.meta.get("filled_gaps") or ():
-        if b - a > longest and a <= end and b >= start:
+        if b - a > longest and a <= last and b >= first:
             limits.append(
-                f"a pause of {b - a:.3f} s in the time stamps at {a:.3f} s, inside the "
-                f"compared window, filled in by the resampling (longer than a quarter period "
-                f"of the model's fastest mode, {longest:.3f} s): its peak is not measured"
+                f"a pause of {b - a:.3f} s in the time stamps at {a:.3f} s, inside the bump "
+                f"event, filled in by the resampling (longer than a quarter period of the "
+                f"model's fastest mode, {longest:.3f} s): the record may not hold its peak"
             )
             break
     output, quantity = compared
     channel = to_si(raw.unit).quantity if raw.unit else "unknown"
     if quantity is not None and channel != quantity:
-        article = "an" if quantity[0] in "aeiou" else "a"
         limits.append(
-            f"the channel is in {raw.unit!r} ({channel}), not {article} {quantity} as the "
+            f"the channel is in {raw.unit!r} ({channel}), not {a_quantity(quantity)} as the "
             f"model's output {output!r} is"
         )
     return tuple(limits)

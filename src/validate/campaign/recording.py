@@ -414,9 +414,10 @@ def _from_table(
             signals.append(replace(signal, meta={**signal.meta, **extra}))
     if VERTICAL in wanted and keys.axes is not None:
         axes = [window(columns[a], columns[a].data[rows]) for a in keys.axes]  # the window
-        signals.append(
-            derived.vertical(path, axes, times, sampled, speed, origin=float(table.time[0]))
-        )
+        vertical = derived.vertical(path, axes, times, sampled, speed, origin=float(table.time[0]))
+        if keys.resample is not None:  # the axes' stamps, filled in alike
+            vertical = replace(vertical, meta={**vertical.meta, **derived.filled_gaps(times)})
+        signals.append(vertical)
     return Recording(
         path=path,
         format=fmt,
