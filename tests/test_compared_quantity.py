@@ -182,3 +182,27 @@ def test_an_output_table_is_checked(outputs, error):
 def test_a_declared_unit_decides_the_quantity():
     spec = _spec('a = { value = "acceleration:I1", unit = "rad/s2" }')
     assert spec.outputs[0].unit == "rad/s^2"
+
+
+def test_a_run_of_another_quantity_says_both_units(tmp_path):
+    """A campaign of suspension travel with one accelerometer channel by mistake: that run is
+    outside_validity, and its values say which unit is whose. Was: the model's metres
+    labelled with the channel's m/s^2 (reviewer)."""
+    from _campaigns import model_record
+
+    root = _travel_campaign(tmp_path / "c")
+    acc = model_record(
+        30.0, bump_time=1.5, duration=4.0, rng=np.random.default_rng(5), height=LOW_BUMP_HEIGHT
+    )
+    write_text(root / "raw" / "v30b.txt", nvgate_text([acc], fs=FS, units=["m/s^2"]))
+    text = (root / "campaign.toml").read_text()
+    text += '\n[[runs]]\nid = "v30b"\nspeed_kmh = 30\nfile = "raw/v30b.txt"\nbump_time = 1.5\n'
+    (root / "campaign.toml").write_text(text)
+    ingest(root)
+    comparison = compare(root)
+    good, wrong = comparison.runs
+    assert (good.unit, wrong.unit) == ("m", "m/s^2 measured, m simulated")
+    assert wrong.verdict == "outside_validity" and comparison.compared_unit == "m"
+    page = re.sub(r"<[^>]+>", " ", render(comparison))
+    assert "simulated peak (m/s² measured, m simulated)" in page  # the run's own table
+    assert "1.925  (m/s² measured, m simulated)" in page  # its summary cells

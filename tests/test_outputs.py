@@ -476,3 +476,41 @@ def test_an_output_that_cannot_be_written_is_refused_before_any_work(
     assert main(["calibrate", "--write", str(root)]) == 2
     _one_line_error(capsys, "calibrated.toml")
     assert (root / "calibrated.toml").read_text() == "# my own notes\n"
+
+
+def test_a_rename_refused_midway_names_what_was_replaced(tmp_path, monkeypatch):
+    """A file held open on Windows refuses its replace after others were replaced. Was:
+    "nothing was changed" all the same (reviewer)."""
+    from validate.campaign import outputs
+
+    write_files(tmp_path, {"a": b"old", "b": b"old", "c": b"old"})
+    replace = os.replace
+
+    def refusing(src, dst):
+        if Path(dst).name == "b":
+            raise PermissionError(13, "Permission denied")
+        replace(src, dst)
+
+    monkeypatch.setattr(outputs.os, "replace", refusing)
+    with pytest.raises(OutputError) as caught:
+        write_files(tmp_path, {"a": b"new", "b": b"new", "c": b"new"})
+    assert str(caught.value) == (
+        f"{tmp_path / 'b'}: cannot replace (Permission denied); a replaced already"
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "b", "c"]  # no temporary left
+
+
+def test_an_interrupt_without_signal_masks_waits_for_the_block_end():
+    """Windows has no signal masks: the block notes Ctrl-C and raises it once it is done."""
+    import signal
+
+    from validate.workers import _noted_interrupts
+
+    done = []
+    before = signal.getsignal(signal.SIGINT)
+    with pytest.raises(KeyboardInterrupt):
+        for _ in _noted_interrupts():
+            signal.raise_signal(signal.SIGINT)
+            done.append("the whole block")
+    assert done == ["the whole block"]
+    assert signal.getsignal(signal.SIGINT) is before

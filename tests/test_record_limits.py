@@ -314,7 +314,12 @@ def test_an_input_range_is_checked(tmp_path, record, keys, error):
 
 @pytest.mark.parametrize(
     ("where", "gap", "verdict"),
-    [(1.5, 0.3, "outside_validity"), (0.4, 0.3, "pass"), (3.2, 0.06, "pass")],
+    [
+        (1.5, 0.3, "outside_validity"),
+        ("peak", 0.03, "outside_validity"),  # under half a wheel-hop period, on the peak
+        (0.4, 0.3, "pass"),
+        (3.2, 0.06, "pass"),
+    ],
 )
 def test_a_pause_the_resampling_fills_inside_the_event_is_outside_validity(
     tmp_path, record, where, gap, verdict
@@ -325,6 +330,8 @@ def test_a_pause_the_resampling_fills_inside_the_event_is_outside_validity(
     Before the compared window, or a 60 ms stall in its quiet end (1.7 s after the bump),
     the pause changes nothing (was: any stall in the window refused a good run)."""
     t = np.arange(record.size) / FS
+    if where == "peak":
+        where = float(t[np.argmax(np.abs(record))])
     keep = np.abs(t - where) > gap / 2
     rows = "".join(f"{ti:.7f},{v:.6f}\n" for ti, v in zip(t[keep], record[keep], strict=True))
     root = tmp_path / "c"
@@ -341,7 +348,7 @@ def test_a_pause_the_resampling_fills_inside_the_event_is_outside_validity(
         assert limits == ()
     else:
         (limit,) = limits
-        assert re.search(r"a pause of 0\.30\d s in the time stamps at 1\.35\d s, inside", limit)
+        assert re.search(rf"a pause of {gap:.2f}\d s in the time stamps at [\d.]+ s, inside", limit)
         assert "filled in by the resampling" in limit
 
 

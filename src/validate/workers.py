@@ -160,6 +160,24 @@ def freeze_imported() -> None:
     gc.freeze()
 
 
+def _noted_interrupts() -> Iterator[None]:
+    """:func:`interrupts_held` without signal masks: SIGINT only noted inside the block (the
+    main thread's handler), KeyboardInterrupt raised at its end when one came; elsewhere than
+    in the main thread the block runs as it is."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    came: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, _frame: came.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if came:
+        _INTERRUPTED.set()
+        raise KeyboardInterrupt
+
+
 @contextlib.contextmanager
 def single_threaded_children() -> Iterator[None]:
     """Set the BLAS/OpenMP thread counts to 1 for processes started inside the block (one
@@ -220,8 +238,8 @@ def interrupts_held() -> Iterator[None]:
     a Ctrl-C while the server's interpreter imported :mod:`multiprocessing`, before its first
     module, printed that import's traceback (seen in CI). An interrupt that arrives here meanwhile
     is delivered to this process at the block's end."""
-    if not hasattr(signal, "pthread_sigmask"):  # Windows
-        yield
+    if not hasattr(signal, "pthread_sigmask"):  # Windows: Ctrl-C noted, raised at the end
+        yield from _noted_interrupts()
         return
     held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:

@@ -535,14 +535,16 @@ def write_files(folder: Path, files: Mapping[str, bytes | str]) -> None:
     temporary file beside its target and synced (:func:`write_file`'s way), then all are
     renamed into place with Ctrl-C held until the last. An error while writing (a full disk,
     a file size limit) or an interrupt leaves every target as it was; only a kill among the
-    renames, which write nothing, can leave old and new side by side. Was: a report's files
-    were written one after the other, so a full disk at ``results.json`` left a new
-    ``index.html`` beside old results, and said "nothing was changed".
+    renames, which write nothing, or a rename refused midway (a file held open on Windows)
+    can leave old and new side by side, and the error then names the files replaced. Was: a
+    report's files were written one after the other, so a full disk at ``results.json``
+    left a new ``index.html`` beside old results, and said "nothing was changed".
 
     Raises
     ------
     OutputError
-        When a file cannot be written (every target is then unchanged).
+        When a file cannot be written (every target then unchanged, unless the message
+        names those replaced).
     """
     staged: list[tuple[Path, Path]] = []
     path = folder
@@ -550,9 +552,6 @@ def write_files(folder: Path, files: Mapping[str, bytes | str]) -> None:
         for name, data in files.items():
             path = folder / name
             staged.append((_staged(path, data), path))
-        with interrupts_held():
-            for temp, path in staged:
-                os.replace(temp, path)
     except OSError as exc:
         _unstage(staged)
         msg = f"{path}: cannot write ({exc.strerror or exc}); nothing was changed"
@@ -560,6 +559,17 @@ def write_files(folder: Path, files: Mapping[str, bytes | str]) -> None:
     except BaseException:
         _unstage(staged)
         raise
+    done: list[str] = []
+    with interrupts_held():
+        for temp, path in staged:
+            try:
+                os.replace(temp, path)
+            except OSError as exc:
+                _unstage(staged)
+                changed = f"{', '.join(done)} replaced already" if done else "nothing was changed"
+                msg = f"{path}: cannot replace ({exc.strerror or exc}); {changed}"
+                raise OutputError(msg) from None
+            done.append(path.name)
 
 
 def _staged(path: Path, data: bytes | str) -> Path:

@@ -93,13 +93,39 @@ def nyquist_shortfall(
     return (rate, resampled, f_max) if rate / 2.0 < f_max else None
 
 
-def _quarter_period(params: QuarterCarParams | StateSpace | None) -> float:
-    """A quarter period (s) of the model's fastest mode (:func:`highest_natural_frequency`):
-    the longest pause in the time stamps the compared window may hold (25 ms, a 10 Hz wheel
-    hop's, without a model)."""
-    if params is None:
-        return 0.025
-    return 0.25 / highest_natural_frequency(params)
+def _hiding_pause(
+    raw: Signal, params: QuarterCarParams | StateSpace | None, event: tuple[float, float]
+) -> str | None:
+    """Why a pause the resampling filled in (``filled_gaps``) inside ``event`` may hide the
+    record's peak, or None: longer than half a period ``T`` of the model's fastest mode
+    (:func:`highest_natural_frequency`; 10 Hz without a model), a whole peak fits in it;
+    longer than ``T/4`` where the record at either end of it is at half the event's largest
+    excursion or more, the peak it is on may be cut (its interpolation across a quarter
+    period loses up to 30 %). Shorter pauses, and ``T/4`` to ``T/2`` ones where the record
+    is quiet, cannot hide it."""
+    gaps = raw.meta.get("filled_gaps") or ()
+    if not gaps:
+        return None
+    period = 1.0 / (highest_natural_frequency(params) if params is not None else 10.0)
+    first, last = event
+    inside = [(a, b) for a, b in gaps if b - a > period / 4 and a <= last and b >= first]
+    if not inside:
+        return None
+    data = np.asarray(raw.data)
+    lo = max(0, int(np.floor((first - raw.t0) * raw.fs)))
+    hi = min(data.size, int(np.ceil((last - raw.t0) * raw.fs)) + 1)
+    level = float(np.median(data[lo:hi])) if hi > lo else 0.0
+    largest = float(np.max(np.abs(data[lo:hi] - level))) if hi > lo else 0.0
+    for a, b in inside:
+        ends = [min(data.size - 1, max(0, round((t - raw.t0) * raw.fs))) for t in (a, b)]
+        near = max(abs(float(data[i]) - level) for i in ends)
+        if b - a > period / 2 or near >= 0.5 * largest:
+            return (
+                f"a pause of {b - a:.3f} s in the time stamps at {a:.3f} s, inside the bump "
+                f"event, filled in by the resampling (the model's fastest mode has a period "
+                f"of {period:.3f} s): the record may not hold its peak"
+            )
+    return None
 
 
 def undeclared_flat_tops(raw: Signal) -> dict[str, dict[str, Any]]:
@@ -195,10 +221,9 @@ def record_limits(
       (a record stored before flat tops were located): its peak is cut;
     - a pause in irregular time stamps that the resampling filled in (``filled_gaps``), inside
       the bump ``event`` (its onset and end, s in the record's time; the window without
-      one) and longer than a quarter period of the model's fastest mode: the record may not
-      hold its peak (was: a 0.3 s dropout over the peak was interpolated, the model's own
-      record failed at +183 %, with a warning on the step statistics only; a stall in the
-      quiet part of the window does not count);
+      one), that may hide its peak (:func:`_hiding_pause`; was: a 0.3 s dropout over the
+      peak was interpolated, the model's own record failed at +183 %, with a warning on the
+      step statistics only; a stall in the quiet part of the window does not count);
     - its quantity (from its unit) is not that of the compared model output (``compared``:
       the output's name and quantity, the quarter car's sprung acceleration by default; a
       bond graph's from :meth:`~validate.bondgraph.BondGraph.output_quantity`, not checked
@@ -231,16 +256,9 @@ def record_limits(
                 f"{name!r} saturates at {float(found['level']):.4g} m/s^2 {where}: the "
                 "measured peak is cut"
             )
-    longest = _quarter_period(params)
-    first, last = event if event is not None else (start, end)
-    for a, b in raw.meta.get("filled_gaps") or ():
-        if b - a > longest and a <= last and b >= first:
-            limits.append(
-                f"a pause of {b - a:.3f} s in the time stamps at {a:.3f} s, inside the bump "
-                f"event, filled in by the resampling (longer than a quarter period of the "
-                f"model's fastest mode, {longest:.3f} s): the record may not hold its peak"
-            )
-            break
+    pause = _hiding_pause(raw, params, event if event is not None else (start, end))
+    if pause is not None:
+        limits.append(pause)
     output, quantity = compared
     channel = to_si(raw.unit).quantity if raw.unit else "unknown"
     if quantity is not None and channel != quantity:

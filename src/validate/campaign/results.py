@@ -323,10 +323,15 @@ class RunComparison:
     @property
     def unit(self) -> str:
         """The SI unit of the run's compared values (its peaks, errors, histories): its
-        channel's, which the compared model output is in (or the run is ``outside_validity``:
-        :func:`~validate.campaign.record_checks.record_limits`); m/s^2 for a channel stored
-        without a unit."""
-        return self.raw.unit or "m/s^2"
+        channel's (m/s^2 for one stored without a unit), which the compared model output is
+        in; for a run whose output is of another quantity (``outside_validity``:
+        :func:`~validate.campaign.record_checks.record_limits`) both, ``"m/s^2 measured, m
+        simulated"`` (was: the channel's alone, on the model's metres too)."""
+        measured = self.raw.unit or "m/s^2"
+        simulated = self.compared.simulated.unit if self.compared is not None else ""
+        if not simulated or simulated == measured:
+            return measured
+        return f"{measured} measured, {simulated} simulated"
 
     @property
     def verdict(self) -> str:

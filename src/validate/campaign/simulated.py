@@ -24,6 +24,7 @@ from validate.model.simulation import Track
 from validate.processing import resample
 from validate.sensor import SensorSpec, sensor_design, sensor_filter
 from validate.signal import Signal, Step
+from validate.units import quantity_of, si_unit
 
 __all__ = [
     "ANALYSIS_FS_MIN",
@@ -68,9 +69,11 @@ def simulated_record(
     speed_kmh: float,
     duration: float,
     sensor: SensorSpec | None = None,
+    unit: str = "m/s^2",
 ) -> Signal:
     """The sensor acceleration of a simulation (from the bump instant on) as a Signal that
-    starts ``round(pre * fs)`` samples earlier, at rest.
+    starts ``round(pre * fs)`` samples earlier, at rest (``unit``: a bond graph's output of
+    another quantity is in its own SI unit; ``""`` where the graph does not tell it).
 
     Parameters
     ----------
@@ -94,8 +97,8 @@ def simulated_record(
         fs=fs,
         t0=-n_pre / fs,
         name=f"simulated ({model})",
-        unit="m/s^2",
-        quantity="acceleration",
+        unit=unit,
+        quantity=quantity_of(unit) if unit else "unknown",
         source="simulation",
         meta={"model": model, "speed_kmh": speed_kmh},
     )
@@ -157,8 +160,19 @@ def simulated_signal(
         speed_kmh=speed_kmh,
         duration=duration,
         sensor=manifest.sensor,
+        unit=_output_unit(params, output),
     )
     return signal, frame
+
+
+def _output_unit(params: Any, output: str) -> str:
+    """The SI unit of a model's ``output``: a bond graph's from its quantity (``""`` when the
+    graph does not tell it), the vehicle models' m/s^2 (their sensor accelerations)."""
+    quantity_of_output = getattr(params, "output_quantity", None)
+    if quantity_of_output is None:
+        return "m/s^2"
+    quantity = quantity_of_output(output)
+    return "" if quantity is None else si_unit(quantity)
 
 
 def analysis_rate(signal: Signal) -> Signal:

@@ -107,6 +107,7 @@ def summary_columns(comparison: CampaignComparison) -> list[dict[str, Any]]:
             # its criterion's limit: a value printed with the digits that tell it from it
             "limit": _limit(comparison, c),
             "absolute": isinstance(c, Metric) and c.criterion is not None and c.criterion.absolute,
+            "compared": c.compared,
         }
         for c in shown
     ]
@@ -215,6 +216,10 @@ def summary_rows(
                 "cells": {c.column: _cell(record, c.column) for c in SUMMARY_COLUMNS},
                 "warnings": warnings,
                 "short": [shorten(w) for w in warnings],
+                # a run in other units than the campaign's: its own, beside its values
+                "unit": None
+                if run is None or run.unit == comparison.compared_unit
+                else display_unit(run.unit),
             }
         )
     return rows
