@@ -16,6 +16,20 @@ import pytest
 
 from _files import nvgate_text, uff58_dict, write_text, write_uff
 
+
+@pytest.fixture(autouse=True)
+def _no_interrupt_left_behind():
+    """No test leaves this process marked interrupted (:func:`validate.workers.interrupted`):
+    every later comparison in it would stop with KeyboardInterrupt (seen: a CI worker lost,
+    and the tests it had not run yet, to a flag a test had set)."""
+    yield
+    from validate import workers
+
+    if workers.interrupted():
+        workers._INTERRUPTED.clear()
+        pytest.fail("the test left the process marked interrupted")
+
+
 MANIFEST_HEAD = """\
 [campaign]
 name = "test-campaign"

@@ -504,13 +504,17 @@ def test_an_interrupt_without_signal_masks_waits_for_the_block_end():
     """Windows has no signal masks: the block notes Ctrl-C and raises it once it is done."""
     import signal
 
-    from validate.workers import _noted_interrupts
+    from validate import workers
 
     done = []
     before = signal.getsignal(signal.SIGINT)
-    with pytest.raises(KeyboardInterrupt):
-        for _ in _noted_interrupts():
-            signal.raise_signal(signal.SIGINT)
-            done.append("the whole block")
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            for _ in workers._noted_interrupts():
+                signal.raise_signal(signal.SIGINT)
+                done.append("the whole block")
+        assert workers.interrupted()  # as the command's own handler says it
+    finally:
+        workers._INTERRUPTED.clear()  # else this test process's later comparisons stop
     assert done == ["the whole block"]
     assert signal.getsignal(signal.SIGINT) is before
