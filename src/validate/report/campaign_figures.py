@@ -9,20 +9,17 @@ figure: the legend says ``ref. 1``, ``ref. 2`` ... and the trend table beside it
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 from markupsafe import Markup
-from matplotlib.axes import Axes
-from matplotlib.figure import Figure
 
 from validate.campaign.results import CampaignComparison, Reference, SpeedGroup
 from validate.propagation import INPUT_COVERAGE_FACTOR
 from validate.report import figure_text
 from validate.report.axis_frame import frame
-from validate.report.canvas import Canvases, Setup, canvas_for
+from validate.report.canvas import Canvases, canvas_for, single_axes
 from validate.report.figures import COLORS, model_legend, new_figure, report_style, thin, to_svg
 from validate.report.format import display_unit, is_missing, quantity_label
 
@@ -215,20 +212,6 @@ def trend_figure(comparison: CampaignComparison, key: str, *, fast: bool = True)
         return to_svg(fig, key, title=text["title"], description=text["description"])
 
 
-@functools.cache
-def _group_axes(unit: str) -> Setup:
-    """A speed group's axes, for histories in ``unit``."""
-
-    def setup() -> tuple[Figure, list[Axes]]:
-        fig = new_figure(7.6, 3.0, bottom=0.75)
-        ax = fig.add_subplot()
-        ax.set_xlabel("time from the bump (s)")
-        ax.set_ylabel(quantity_label(unit))
-        return fig, [ax]
-
-    return setup
-
-
 def group_figure(
     group: SpeedGroup,
     measured: Mapping[str, np.ndarray],
@@ -268,7 +251,7 @@ def group_figure(
     )
     idx = thin(t, band.mean, band.upper, band.lower)
     styles = ("-", "--", ":", "-.")
-    canvas = canvas_for(figures, _group_axes(unit))
+    canvas = canvas_for(figures, single_axes(3.0, "time from the bump (s)", quantity_label(unit)))
     with canvas.drawing() as (ax,):
         ax.fill_between(
             t[idx],

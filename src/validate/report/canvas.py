@@ -11,6 +11,7 @@ each distinct legend once into SVG that later figures reuse as it is.
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import re
 from collections.abc import Callable, Iterator
@@ -23,9 +24,9 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from validate.report.axis_frame import frame
-from validate.report.figures import report_style, svg_text, to_svg
+from validate.report.figures import new_figure, report_style, svg_text, to_svg
 
-__all__ = ["Canvas", "Canvases", "canvas_for"]
+__all__ = ["Canvas", "Canvases", "canvas_for", "single_axes"]
 
 _GROUP_TAG = re.compile(r"<g\b[^>]*>|</g>")
 _LEGEND = '<g id="legend_1">'
@@ -158,6 +159,22 @@ class Canvases:
         if setup not in self._canvases:
             self._canvases[setup] = Canvas(setup)
         return self._canvases[setup]
+
+
+@functools.cache
+def single_axes(height: float, xlabel: str, ylabel: str, *, bottom: float = 0.75) -> Setup:
+    """The figure kind of one axes, 7.6 in wide and ``height`` high, with these labels: one
+    setup per set of arguments (a :class:`Canvases` key), so that a report's runs in other
+    units draw on a canvas of their own."""
+
+    def setup() -> tuple[Figure, list[Axes]]:
+        fig = new_figure(7.6, height, bottom=bottom)
+        ax = fig.add_subplot()
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        return fig, [ax]
+
+    return setup
 
 
 def canvas_for(canvases: Canvases | None, setup: Setup) -> Canvas:

@@ -25,7 +25,7 @@ from validate.campaign.results import RunComparison
 from validate.events import EventPeaks
 from validate.model import QuarterCarParams
 from validate.report import figure_text
-from validate.report.canvas import Canvases, Setup, canvas_for
+from validate.report.canvas import Canvases, Setup, canvas_for, single_axes
 from validate.report.figures import COLORS, model_legend, new_figure, thin
 from validate.report.format import display_unit, quantity_label, spectrum_unit
 from validate.spectra import fourier_magnitude
@@ -44,26 +44,12 @@ def model_label(simulated: Any) -> str:
     return model_legend(meta.get("model", quarter_car) != quarter_car)
 
 
-@functools.cache
-def _raw_axes(unit: str) -> Setup:
-    """The raw record's axes, for values in ``unit`` (one figure kind per unit)."""
-
-    def setup() -> tuple[Figure, list[Axes]]:
-        fig = new_figure(7.6, 2.7, bottom=0.75)
-        ax = fig.add_subplot()
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel(quantity_label(unit))
-        return fig, [ax]
-
-    return setup
-
-
 def raw_figure(run: RunComparison, key: str, figures: Canvases | None = None) -> Markup:
     """The stored record with the detected event(s), axle hits and aligned start marked."""
     raw = run.raw
     t = raw.time
     idx = thin(t, raw.data)
-    canvas = canvas_for(figures, _raw_axes(run.unit))
+    canvas = canvas_for(figures, single_axes(2.7, "time (s)", quantity_label(run.unit)))
     with canvas.drawing() as (ax,):
         ax.plot(t[idx], raw.data[idx], color=COLORS["raw"], lw=0.6, label="raw record")
         events = run.detected.detection.events if run.detected is not None else ()
@@ -164,20 +150,6 @@ def overlay_figure(run: RunComparison, key: str, figures: Canvases | None = None
         return canvas.encode(key, **figure_text.overlay(run))
 
 
-@functools.cache
-def _iso_axes(unit: str) -> Setup:
-    """The ISO 18571 figure's axes, for values in ``unit``."""
-
-    def setup() -> tuple[Figure, list[Axes]]:
-        fig = new_figure(7.6, 2.9, bottom=0.75)
-        ax = fig.add_subplot()
-        ax.set_xlabel("time (s), resampled to 10 kHz")
-        ax.set_ylabel(quantity_label(unit))
-        return fig, [ax]
-
-    return setup
-
-
 def iso_figure(run: RunComparison, key: str, figures: Canvases | None = None) -> Markup | None:
     """ISO/TS 18571 corridors around the measured (reference) signal, 10 kHz arrays."""
     if run.compared is None:
@@ -190,7 +162,9 @@ def iso_figure(run: RunComparison, key: str, figures: Canvases | None = None) ->
     # the corridors are smooth offsets of the reference: fewer vertices (filled paths
     # are not simplified by matplotlib's SVG backend)
     b = thin(iso.time, iso.reference, max_points=BAND_POINTS)
-    canvas = canvas_for(figures, _iso_axes(run.unit))
+    canvas = canvas_for(
+        figures, single_axes(2.9, "time (s), resampled to 10 kHz", quantity_label(run.unit))
+    )
     with canvas.drawing() as (ax,):
         ax.fill_between(
             iso.time[b],
@@ -233,20 +207,6 @@ def _fmax(freq: np.ndarray, *amps: np.ndarray, share: float = 0.01) -> float:
     return float(min(freq[-1], max(f, 10.0)))
 
 
-@functools.cache
-def _spectrum_axes(unit: str) -> Setup:
-    """The spectra's axes, for windows in ``unit`` (|X(f)| in ``unit`` times a second)."""
-
-    def setup() -> tuple[Figure, list[Axes]]:
-        fig = new_figure(7.6, 2.4, bottom=0.45)
-        ax = fig.add_subplot()
-        ax.set_xlabel("frequency (Hz)")
-        ax.set_ylabel(f"|X(f)| ({spectrum_unit(unit)})")
-        return fig, [ax]
-
-    return setup
-
-
 def spectrum_figure(run: RunComparison, key: str, figures: Canvases | None = None) -> Markup | None:
     """Fourier-transform magnitudes |X(f)| (m/s for windows in m/s^2) of the aligned measured
     and simulated windows: the whole event with a rectangular window, as a transient asks (a
@@ -266,7 +226,10 @@ def spectrum_figure(run: RunComparison, key: str, figures: Canvases | None = Non
     keep = f <= _fmax(f, am, asim)
     f, am, asim = f[keep], am[keep], asim[keep]
     idx = thin(f, am, asim)
-    canvas = canvas_for(figures, _spectrum_axes(run.unit))
+    canvas = canvas_for(
+        figures,
+        single_axes(2.4, "frequency (Hz)", f"|X(f)| ({spectrum_unit(run.unit)})", bottom=0.45),
+    )
     with canvas.drawing() as (ax,):
         ax.plot(f[idx], am[idx], color=COLORS["measured"], lw=1.2, label="measured")
         ax.plot(f[idx], asim[idx], color=COLORS["quarter"], lw=1.2, ls="--", label=model_label(s))
