@@ -59,9 +59,8 @@ def filled_gaps(times: np.ndarray) -> dict[str, Any]:
     """``{"filled_gaps": [[t_a, t_b], ...]}``: the pauses of irregular time stamps that the
     resampling fills in (steps over :data:`~validate.irregular.GAP_OVER_MEDIAN` times the
     median, the longest :data:`FILLED_GAPS_LISTED`, in time order), at ``times`` (s in the
-    record's time); empty when none. A pause inside the compared window longer than the
-    model's fastest mode allows makes the run ``outside_validity``
-    (:func:`validate.campaign.record_checks.record_limits`)."""
+    record's time); empty when none. One inside the bump event that may hide its peak makes
+    the run ``outside_validity`` (:func:`validate.campaign.record_checks.record_limits`)."""
     found = find_gaps(times, 0.0)
     if found.size == 0:
         return {}
