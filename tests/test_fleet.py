@@ -227,8 +227,11 @@ def test_duplicate_names_are_refused(tmp_path, record, capsys):
 
 def test_jobs_with_a_scheduler_and_an_unreachable_scheduler(tmp_path, record, capsys):
     root = _campaign(tmp_path / "c", "c", record)
-    assert main(["report", "--quiet", "--jobs", "2", "--scheduler", "tcp://x:1", str(root)]) == 2
-    assert "give one of the two" in capsys.readouterr().err
+    for jobs in ("2", "1"):  # an explicit 1 too (was: taken as no --jobs at all)
+        assert (
+            main(["report", "--quiet", "--jobs", jobs, "--scheduler", "tcp://x:1", str(root)]) == 2
+        )
+        assert "give one of the two" in capsys.readouterr().err
     import dask
     import distributed  # noqa: F401  (its config defaults first: leaving a dask.config.set made
     # before them would drop the whole "distributed" section, and a later LocalCluster with it)

@@ -750,7 +750,7 @@ def _verdict_line(comparison: Any) -> str:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    if args.scheduler is not None and args.jobs != 1:
+    if args.scheduler is not None and args.jobs_given:  # even 1 (was: taken as not given)
         from validate.errors import ClusterError
 
         msg = (
@@ -974,8 +974,19 @@ def _cmd_uncertainty(args: argparse.Namespace) -> int:
 
 
 def _jobs_argument(p: argparse.ArgumentParser, *, help: str, default: int = 1) -> None:
-    """``--jobs/-j N``: how many runs are compared at once (this process and N - 1 workers)."""
-    p.add_argument("--jobs", "-j", type=_positive_int, default=default, metavar="N", help=help)
+    """``--jobs/-j N``: how many runs are compared at once (this process and N - 1 workers).
+    Parsed as None when not given (:func:`_given_jobs` sets the default and ``jobs_given``:
+    an explicit ``--jobs 1`` beside ``--scheduler`` is refused as any other)."""
+    p.add_argument("--jobs", "-j", type=_positive_int, default=None, metavar="N", help=help)
+    p.set_defaults(jobs_default=default)
+
+
+def _given_jobs(args: argparse.Namespace) -> None:
+    """``args.jobs`` its default where not given, and ``args.jobs_given``."""
+    if hasattr(args, "jobs_default"):
+        args.jobs_given = args.jobs is not None
+        if args.jobs is None:
+            args.jobs = args.jobs_default
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -1223,6 +1234,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = _parser().parse_args(argv)
     args.argv = argv
+    _given_jobs(args)
     if getattr(args, "jobs", 1) > 1 and getattr(args, "scheduler", None) is None:
         from validate.workers import start_early, workers_draw
 
