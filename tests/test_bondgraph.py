@@ -6,6 +6,8 @@ static deflections ``M g / k`` by hand, and the existing hand-written quarter ca
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -375,8 +377,17 @@ def test_refusals_of_names_sections_and_outputs():
 
 def test_file_errors_name_the_file(tmp_path):
     missing = tmp_path / "nope.toml"
-    with pytest.raises(ModelError, match=r"nope\.toml: cannot read the bond-graph file"):
+    with pytest.raises(ModelError, match=r"nope\.toml: no such bond-graph file"):
         load_bond_graph(missing)
+    # not read at all (was: a FIFO blocked for ever, /dev/zero filled the memory)
+    os.mkfifo(tmp_path / "fifo.toml")
+    with pytest.raises(ModelError, match=r"fifo\.toml: the bond-graph file is a FIFO, not a file"):
+        load_bond_graph(tmp_path / "fifo.toml")
+    with pytest.raises(ModelError, match=r"the bond-graph file is a device, not a file"):
+        load_bond_graph("/dev/zero")
+    (tmp_path / "big.toml").write_bytes(b"#" * (2 << 20))
+    with pytest.raises(ModelError, match=r"above the limit of 1048576 for a bond-graph file"):
+        load_bond_graph(tmp_path / "big.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("[elements\n", encoding="utf-8")
     with pytest.raises(ModelError, match=r"bad\.toml: not valid TOML"):

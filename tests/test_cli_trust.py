@@ -132,3 +132,66 @@ def test_readers_refuse_options_they_do_not_take(campaign, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "nvgate reader takes no option 'unit'" in err
     assert not (campaign / ".validate" / "catalog.sqlite").exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "line"),
+    [
+        (
+            ["inspect", "x.csv", "--bogus"],
+            "validate inspect: error: unrecognized arguments: --bogus",
+        ),
+        (["report", "--jobs", "0", "c"], "validate report: error: argument --jobs/-j: expected"),
+        (["model", "check", "builtin:quarter-car", "--zz"], "validate model check: error: unrec"),
+        (["frob"], "validate: error: argument COMMAND: invalid choice: 'frob'"),
+    ],
+)
+def test_a_usage_error_is_one_line_naming_the_command(argv, line):
+    """Was: argparse's usage block first (2-4 lines), and an unknown flag of a command blamed
+    on validate's own usage."""
+    done = subprocess.run(
+        [sys.executable, "-m", "validate", *argv], capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 2
+    (only,) = done.stderr.splitlines()
+    assert only.startswith(line), only
+
+
+def test_debug_and_quiet_go_before_the_command_too(tmp_path, capsys):
+    assert cli.main(["--quiet", "status", str(tmp_path)]) == 2
+    assert "no campaign manifest here" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="/dev/full")
+def test_an_output_that_cannot_be_written_is_one_line(tmp_path):
+    """A full disk behind stdout, and a closed stdout. Was: a traceback, exit 1."""
+    path = tmp_path / "r.txt"
+    write_text(path, nvgate_text([np.zeros(64)], fs=2048.0))
+    command = [sys.executable, "-m", "validate", "inspect", str(path)]
+    with open("/dev/full", "w") as full:
+        done = subprocess.run(command, stdout=full, stderr=subprocess.PIPE, text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr.splitlines() == [
+        "validate inspect: error: cannot write the output (No space left on device)"
+    ]
+    done = subprocess.run(
+        [*command], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=60,
+        preexec_fn=lambda: __import__("os").close(1),
+    )  # fmt: skip
+    assert done.returncode == 2
+    assert done.stderr.splitlines() == ["validate inspect: error: standard output is closed"]
+
+
+def test_a_fifo_is_no_file_to_read_or_write(tmp_path, capsys):
+    """Was: read as "no such file" (a folder, a FIFO, a device), and a FIFO at an output path
+    opened to be read, which blocked for ever."""
+    import os
+
+    os.mkfifo(tmp_path / "f.csv")
+    assert cli.main(["inspect", str(tmp_path / "f.csv")]) == 2
+    assert "f.csv: is a FIFO, not a file" in capsys.readouterr().err
+    assert cli.main(["inspect", str(tmp_path)]) == 2
+    assert "is a directory, not a file" in capsys.readouterr().err
+    out = tmp_path / "f.csv"
+    assert cli.main(["simulate", "--speed", "20", "--out", str(out)]) == 2
+    assert "the output file is a FIFO, not a file" in capsys.readouterr().err

@@ -350,6 +350,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     params: QuarterCarParams | FullCarParams
     if args.model not in ("quarter", "full"):
         return _simulate_graph(args)
+    target = _simulate_target(args, (".csv", ".parquet"))
     if args.params:
         from validate.campaign import load_manifest
 
@@ -404,17 +405,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             "warning: the tire would leave the road (dynamic tire force > static load): the "
             "linear model is outside its assumptions at the speeds marked 'yes'"
         )
-    if args.out:
+    if target is not None:
         import io
 
-        from validate.campaign.outputs import check_output_file, simulated_histories, write_file
+        from validate.campaign.outputs import write_file
 
-        suffix = args.out.suffix.lower()
-        if suffix not in (".csv", ".parquet"):
-            msg = f"{args.out}: --out must end in .csv or .parquet"
-            raise CampaignError(msg)
-        campaigns = [manifest.root] if args.params else []
-        target = check_output_file(args.out, campaigns=campaigns, own=simulated_histories)
+        suffix = target.suffix.lower()
         frames = []
         for speed in args.speed:
             frame = simulate(params, road, speed, **options)
@@ -448,17 +444,33 @@ def _same_graph(given: str, source: str, root: Path) -> bool:
     return Path(given).resolve() == (root / source).resolve()
 
 
+def _simulate_target(
+    args: argparse.Namespace, suffixes: tuple[str, ...], model: str = ""
+) -> Path | None:
+    """``simulate --out``, checked before anything is simulated or printed (was: after the
+    whole simulation and its table): its suffix, and the file as an output (not in a
+    campaign's raw/ or store, nor another file of the user's); None without --out."""
+    if not args.out:
+        return None
+    from validate.campaign import load_manifest
+    from validate.campaign.outputs import check_output_file, simulated_histories
+    from validate.errors import CampaignError
+
+    if args.out.suffix.lower() not in suffixes:
+        msg = f"{args.out}: --out must end in {' or '.join(suffixes)}{model}"
+        raise CampaignError(msg)
+    campaigns = [load_manifest(args.params).root] if args.params else []
+    return check_output_file(args.out, campaigns=campaigns, own=simulated_histories)
+
+
 def _simulate_graph(args: argparse.Namespace) -> int:
     """``validate simulate --model FILE.toml``: the graph's declared outputs at each speed."""
     import numpy as np
     import pandas as pd
 
-    from validate.errors import CampaignError
     from validate.model import HalfSineBump, simulate
 
-    if args.out and args.out.suffix.lower() != ".csv":  # before anything is simulated
-        msg = f"{args.out}: --out must end in .csv for a bond graph"
-        raise CampaignError(msg)
+    target = _simulate_target(args, (".csv",), " for a bond graph")
     graph = _load_graph(args.model)
     if args.params:
         from validate.campaign import load_manifest
@@ -492,14 +504,13 @@ def _simulate_graph(args: argparse.Namespace) -> int:
         f"bond graph {graph.name!r}, {frames[args.speed[0]].attrs.get('solver', '')}: peak |output|"
     )
     _table(rows, ["speed [km/h]", *graph.outputs], sys.stdout)
-    if args.out:
-        from validate.campaign.outputs import check_output_file, simulated_histories, write_file
+    if target is not None:
+        from validate.campaign.outputs import write_file
 
         history = pd.concat(
             [f.reset_index().assign(speed_kmh=v) for v, f in frames.items()], ignore_index=True
         )
         history = history[["speed_kmh", "time", *graph.outputs]]
-        target = check_output_file(args.out, own=simulated_histories)
         write_file(target, history.to_csv(index=False).encode("utf-8"))
         print(f"time histories of {len(frames)} speed(s) written to {args.out}")
     return EXIT_OK
@@ -989,15 +1000,29 @@ def _given_jobs(args: argparse.Namespace) -> None:
             args.jobs = args.jobs_default
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line, ``validate CMD: error: ...``, exit 2
+    (was: argparse's usage block first, and an unknown flag of a command blamed on
+    ``validate``'s own usage); ``validate CMD --help`` still prints the usage."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_ERROR, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="validate", description="Check a suspension model against road measurements."
     )
     parser.add_argument("--version", action="version", version=f"validate {__version__}")
-    common = argparse.ArgumentParser(add_help=False)
+    # before the command as well as after it (`validate --debug status C`)
+    parser.add_argument("--debug", dest="debug_first", action="store_true", help="show tracebacks")
+    parser.add_argument("--quiet", "-q", dest="quiet_first", action="store_true", help="quiet")
+    common = _Parser(add_help=False)
     common.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     common.add_argument("--quiet", "-q", action="store_true", help="no progress output")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = parser.add_subparsers(
+        dest="command", required=True, metavar="COMMAND", parser_class=_Parser
+    )
 
     p = sub.add_parser(
         "ingest", parents=[common], help="read a campaign's raw files into its store"
@@ -1055,7 +1080,9 @@ def _parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser("model", parents=[common], help="check or draw a bond-graph model file")
-    model_sub = p.add_subparsers(dest="model_command", required=True, metavar="ACTION")
+    model_sub = p.add_subparsers(
+        dest="model_command", required=True, metavar="ACTION", parser_class=_Parser
+    )
     q = model_sub.add_parser(
         "check",
         parents=[common],
@@ -1156,9 +1183,9 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _reader_flags() -> argparse.ArgumentParser:
+def _reader_flags() -> _Parser:
     """The reader keys of ``[[runs]]`` as flags (``inspect``, ``events``)."""
-    parser = argparse.ArgumentParser(add_help=False)
+    parser = _Parser(add_help=False)
     g = parser.add_argument_group("reader keys (as in [[runs]])")
     g.add_argument("--format", choices=sorted(_formats()), help="skip format sniffing")
     g.add_argument("--unit", help="unit of CSV channels whose header gives none")
@@ -1223,7 +1250,7 @@ def run() -> NoReturn:
     except KeyboardInterrupt:  # Ctrl-C while the work is ending is an interrupt all the same
         code = 130
     for stream in (sys.stdout, sys.stderr):
-        with contextlib.suppress(OSError, ValueError):  # closed early (`| head`): code chosen
+        with contextlib.suppress(OSError, ValueError, AttributeError):  # closed, or None
             stream.flush()
     os._exit(code)
 
@@ -1232,8 +1259,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code (0 ok, 1 a run failed or was not compared,
     2 bad input, 130 interrupted, 141 standard output closed early)."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # the command's own, not validate's: "validate inspect: error: ..."
+        prog = f"validate {args.command}"
+        if getattr(args, "model_command", None):
+            prog += f" {args.model_command}"
+        parser.exit(
+            EXIT_ERROR,
+            f"{prog}: error: unrecognized arguments: {' '.join(extra)} (see {prog} --help)\n",
+        )
     args.argv = argv
+    args.debug = args.debug or args.debug_first
+    if hasattr(args, "quiet"):
+        args.quiet = args.quiet or args.quiet_first
     _given_jobs(args)
     if getattr(args, "jobs", 1) > 1 and getattr(args, "scheduler", None) is None:
         from validate.workers import start_early, workers_draw
@@ -1248,9 +1287,54 @@ def main(argv: Sequence[str] | None = None) -> int:
         # commands (a notebook, the tests) frees what each left in cycles
 
 
+class _WatchedOutput:
+    """Standard output that remembers whether a write to it failed (:func:`_command` then
+    says so in one line; any other OSError is a defect, shown whole)."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.failed = False
+
+    def write(self, text: str) -> int:
+        try:
+            return self.stream.write(text)
+        except OSError:
+            self.failed = True
+            raise
+
+    def flush(self) -> None:
+        try:
+            self.stream.flush()
+        except OSError:
+            self.failed = True
+            raise
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.stream, name)
+
+
+def _stdout_fails() -> bool:
+    """Whether a write to standard output failed (:class:`_WatchedOutput`)."""
+    return isinstance(sys.stdout, _WatchedOutput) and sys.stdout.failed
+
+
+def _discard_stdout() -> None:
+    """Standard output to the null device, so that Python's exit-time flush does not raise
+    again."""
+    with contextlib.suppress(OSError, ValueError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+
+
 def _command(args: argparse.Namespace) -> int:
     """:func:`main` once the arguments are parsed."""
     from validate.workers import check_interrupt, interrupted
+
+    if sys.stdout is None:  # `validate ... >&-` (was: a traceback at the first table row)
+        print(f"validate {args.command}: error: standard output is closed", file=sys.stderr)
+        return EXIT_ERROR
+    if not isinstance(sys.stdout, _WatchedOutput):
+        sys.stdout = _WatchedOutput(sys.stdout)
 
     try:
         if args.debug:
@@ -1281,10 +1365,18 @@ def _command(args: argparse.Namespace) -> int:
     except BrokenPipeError:
         # the reader went away (`| head`): stop quietly, and keep Python's exit-time flush of
         # stdout from raising again
-        with contextlib.suppress(OSError):
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, sys.stdout.fileno())
+        _discard_stdout()
         return EXIT_PIPE
+    except OSError as exc:
+        if not _stdout_fails():  # another file's error: a defect, shown whole
+            raise
+        # was: a traceback (a full disk, `> /dev/full`)
+        reason = exc.strerror or exc
+        print(
+            f"validate {args.command}: error: cannot write the output ({reason})", file=sys.stderr
+        )
+        _discard_stdout()
+        return EXIT_ERROR
     except Exception:
         if not interrupted():  # else an interrupt that an import made an ImportError
             raise

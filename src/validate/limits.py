@@ -32,6 +32,7 @@ __all__ = [
     "MASS_KG",
     "MAX_ABS_START_S",
     "MAX_DURATION_S",
+    "MAX_MODEL_BYTES",
     "MAX_NAME_LENGTH",
     "MAX_RESAMPLE_TERM",
     "MAX_SAMPLES",
@@ -91,6 +92,10 @@ solver's working memory is a few times that). A comparison simulates its window 
 at the recording's rate: over the default 3.15 s at 1 MHz that is 1.6e7 values for the
 quarter car's 5 outputs; over the longest window (60.5 s) at 102.4 kHz 3.1e7, or 1.3e8 for
 the full car's 21 outputs."""
+
+MAX_MODEL_BYTES = 1 << 20
+"""Largest bond-graph file read (1 MiB): the thesis' full car is 6 kB; a larger file is not a
+model someone wrote (a device or a log named by mistake)."""
 
 MIN_BYTES_PER_VALUE = 2
 """Fewest bytes one value takes in a text export: one digit and a separator or line end. A

@@ -20,6 +20,8 @@ from typing import Any
 from validate.bondgraph.graph import BondGraph, compile_graph
 from validate.bondgraph.parse import parse_document, parse_text
 from validate.errors import ModelError
+from validate.io.raw_bytes import file_kind
+from validate.limits import MAX_MODEL_BYTES
 
 __all__ = [
     "BUILTIN_MODELS",
@@ -118,6 +120,19 @@ def load_bond_graph(path: str | Path, parameters: Mapping[str, Any] | None = Non
     if isinstance(path, str) and path.startswith(BUILTIN_PREFIX):
         return builtin_bond_graph(path.removeprefix(BUILTIN_PREFIX), parameters)
     file = Path(path)
+    kind = file_kind(file)
+    if kind != "file":  # a FIFO blocked the read for ever, a device filled the memory
+        what = "no such bond-graph file"
+        if kind != "missing":
+            what = f"the bond-graph file is a {kind}, not a file"
+        msg = f"{file}: {what}"
+        raise ModelError(msg)
+    if file.stat().st_size > MAX_MODEL_BYTES:
+        msg = (
+            f"{file}: {file.stat().st_size} bytes, above the limit of {MAX_MODEL_BYTES} for a "
+            "bond-graph file"
+        )
+        raise ModelError(msg)
     try:
         text = file.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:

@@ -21,7 +21,6 @@ import hashlib
 import json
 import os
 import sqlite3
-import stat
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,7 +37,7 @@ from validate.campaign.store import (
 )
 from validate.errors import CampaignError, FormatError, IngestError, StoreError, ValidateError
 from validate.io import FORMATS, read, sniff
-from validate.io.raw_bytes import MAX_SNAPSHOT_BYTES, snapshot
+from validate.io.raw_bytes import MAX_SNAPSHOT_BYTES, file_kind, snapshot
 from validate.signal import Signal
 
 __all__ = [
@@ -158,18 +157,8 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
 
 def raw_file_kind(path: Path) -> str:
     """``"file"`` for a regular file (or a link to one), ``"missing"``, or what it is instead
-    (``"directory"``, ``"FIFO"``, ``"socket"``, ``"device"``); never opens it."""
-    try:
-        mode = os.stat(path).st_mode
-    except (FileNotFoundError, NotADirectoryError):
-        return "missing"
-    if stat.S_ISREG(mode):
-        return "file"
-    if stat.S_ISDIR(mode):
-        return "directory"
-    if stat.S_ISFIFO(mode):
-        return "FIFO"
-    return "socket" if stat.S_ISSOCK(mode) else "device"
+    (:func:`validate.io.raw_bytes.file_kind`); never opens it."""
+    return file_kind(path)
 
 
 def reader_options(run: RunSpec) -> dict[str, object]:

@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from validate.errors import OutputError
+from validate.io.raw_bytes import file_kind
 from validate.workers import interrupts_held
 
 __all__ = [
@@ -435,6 +436,10 @@ def check_output_file(
         msg = f"{path}: the folder {resolved.parent} does not exist"
         raise OutputError(msg)
     _guard(_campaigns(resolved.parent, campaigns), what)(resolved)
+    kind = file_kind(resolved)
+    if kind not in ("file", "missing"):  # was: opened to be read, a FIFO blocked for ever
+        msg = f"{path}: {what} is a {kind}, not a file"
+        raise OutputError(msg)
     if resolved.exists() and own is not None and not own(resolved):
         msg = (
             f"{path}: exists and was not written by validate ({own.__doc__ or 'another file'}"

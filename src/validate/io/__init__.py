@@ -16,7 +16,7 @@ from types import ModuleType
 from typing import TYPE_CHECKING
 
 from validate.errors import FormatError
-from validate.io.raw_bytes import open_binary
+from validate.io.raw_bytes import file_kind, open_binary
 from validate.signal import Signal
 
 __all__ = ["FORMATS", "FORMAT_NAMES", "SNIFF_BYTES", "formats", "read", "sniff"]
@@ -112,8 +112,9 @@ def read(
         format's reader takes; the message names the file and, where known, the line or record.
     """
     path = Path(path)
-    if not path.is_file():
-        msg = f"{path}: no such file"
+    kind = file_kind(path)
+    if kind != "file":  # was "no such file" for a folder, a FIFO or a device too
+        msg = f"{path}: no such file" if kind == "missing" else f"{path}: is a {kind}, not a file"
         raise FormatError(msg)
     if format is None:
         format = sniff(path)

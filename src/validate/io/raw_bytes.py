@@ -20,6 +20,7 @@ import contextvars
 import hashlib
 import io
 import os
+import stat
 from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
@@ -28,6 +29,7 @@ from typing import BinaryIO, TextIO
 __all__ = [
     "MAX_SNAPSHOT_BYTES",
     "Snapshot",
+    "file_kind",
     "open_binary",
     "open_text",
     "read_otherwise",
@@ -151,3 +153,20 @@ def read_otherwise(path: str | os.PathLike[str]) -> None:
     active = _ACTIVE.get()
     if active is not None and active.key == _key(path):
         active.otherwise = True
+
+
+def file_kind(path: str | os.PathLike[str]) -> str:
+    """``"file"`` for a regular file (or a link to one), ``"missing"``, or what it is instead
+    (``"directory"``, ``"FIFO"``, ``"socket"``, ``"device"``); never opens it (a FIFO would
+    block the read, a device never end it)."""
+    try:
+        mode = os.stat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return "missing"
+    if stat.S_ISREG(mode):
+        return "file"
+    if stat.S_ISDIR(mode):
+        return "directory"
+    if stat.S_ISFIFO(mode):
+        return "FIFO"
+    return "socket" if stat.S_ISSOCK(mode) else "device"
