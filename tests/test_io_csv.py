@@ -291,3 +291,18 @@ def test_the_vertical_built_from_axes_keeps_the_pauses_it_fills_in(tmp_path):
     )
     gaps = vertical.meta["filled_gaps"]
     assert any(b - a > 0.29 and 3.9 < a < 4.1 for a, b in gaps), gaps
+
+
+def test_a_resample_rate_is_checked_against_the_stamps_it_fills(tmp_path):
+    """30 s of uneven stamps. Was: resample = 1e7 Hz passed the 2^31 check and its
+    intermediates took 23 GiB until the kernel killed the process; resample = 0.001 Hz left
+    one sample, refused later without the file's name."""
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.004, 0.006, 6000))
+    path = _csv(tmp_path / "r.csv", "time [s],a [g]", np.column_stack([t, np.sin(t)]))
+    with pytest.raises(FormatError, match=r"r\.csv: resample to 1e\+07 Hz .* above the limit"):
+        validate.read(path, resample=1e7)
+    with pytest.raises(FormatError, match=r"r\.csv: resample = 0\.001 Hz leaves 1 sample\(s\)"):
+        validate.read(path, resample=0.001)
+    (signal,) = validate.read(path, resample=200.0)
+    assert signal.fs == 200.0

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from validate.errors import ProcessingError
-from validate.limits import check_samples
+from validate.limits import MAX_RESAMPLED_VALUES, check_samples
 from validate.processing import check_array, check_fs
 from validate.threads import compiled, in_threads, ranges
 
@@ -374,7 +374,12 @@ def resample_irregular(
         values = np.bincount(index, weights=values) / np.bincount(index)
     n = grid_size(times, fs)
     factor = oversampling(stats, fs)
-    check_samples(n * factor, f"resample to {fs:g} Hz: the grid", error=ProcessingError)
+    check_samples(
+        n * factor,
+        f"resample to {fs:g} Hz: the grid",
+        error=ProcessingError,
+        limit=MAX_RESAMPLED_VALUES,
+    )
     origin = float(times[0])
     offset = float(values.mean())
     if factor == 1 or n < 2:

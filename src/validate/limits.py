@@ -86,6 +86,13 @@ table (rows x columns), a resampled signal. 2^31 float64 values are 16 GiB; a 60
 recording at 102.4 kHz (NVGate's top rate) holds 3.7e8 samples, a sixth of it, and at
 65 536 Hz 2.4e8. Beyond 2^31, 32-bit offsets (Parquet pages, some scipy paths) overflow."""
 
+MAX_RESAMPLED_VALUES = 2**26
+"""Most values of the fine grid a resampling of irregular time stamps builds (rate x span x
+oversampling): its intermediates hold about ten arrays of it (measured: 78 bytes per value,
+23 GiB for 3e8), 5 GiB at this limit. A 60-minute phone log resampled to 1 kHz with the
+largest oversampling (4) is 1.4e7 values. Was: :data:`MAX_SAMPLES`, and a 30 s log resampled
+to 10 MHz took the machine's memory until the kernel killed the process."""
+
 MAX_SIMULATION_VALUES = 2**28
 """Most values one simulation may produce, outputs x speeds x samples: 2 GiB of float64 (the
 solver's working memory is a few times that). A comparison simulates its window plus 0.5 s

@@ -46,7 +46,7 @@ from validate.irregular import (
     resample_irregular,
     step_statistics,
 )
-from validate.limits import check_samples
+from validate.limits import MAX_RESAMPLED_VALUES, check_samples
 from validate.signal import Signal, Step
 from validate.speed_track import SpeedTrack
 from validate.units import to_si
@@ -317,6 +317,10 @@ def _window_step(keys: ReaderKeys, rel: np.ndarray, i0: int, i1: int) -> list[St
     return [Step(name="window", params=params)]
 
 
+MIN_RESAMPLED = 4
+"""Fewest samples a ``resample`` may leave (a detection and a spectrum need more)."""
+
+
 def _from_table(
     table: TimedTable, keys: ReaderKeys, select: str | None, *, fmt: str = "csv"
 ) -> Recording:
@@ -360,13 +364,21 @@ def _from_table(
         stats = step_statistics(times)
         factor = oversampling(stats, fs)
         span = float(times[-1] - times[0])
+        points = grid_size(times, fs)
         check_samples(  # here, naming the file (was: the resampler's words alone)
-            grid_size(times, fs) * factor,
+            points * factor,
             f"resample to {fs:g} Hz over the {span:.6g} s the time stamps span (time_format "
             f"{table.time_format.text!r}: right for them?): the grid",
             str(path),
             error=FormatError,
+            limit=MAX_RESAMPLED_VALUES,
         )
+        if points < MIN_RESAMPLED:  # was: one sample, refused later without the file's name
+            msg = (
+                f"{path}: resample = {fs:g} Hz leaves {points} sample(s) over the {span:.6g} s "
+                f"the time stamps span; give a rate of at least {MIN_RESAMPLED / span:.3g} Hz"
+            )
+            raise FormatError(msg)
         params = {
             "fs": fs,
             "method": "linear interpolant, cell means, Kaiser FIR decimation",
