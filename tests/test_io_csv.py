@@ -306,3 +306,14 @@ def test_a_resample_rate_is_checked_against_the_stamps_it_fills(tmp_path):
         validate.read(path, resample=0.001)
     (signal,) = validate.read(path, resample=200.0)
     assert signal.fs == 200.0
+
+
+def test_a_channel_name_two_columns_share_is_refused(tmp_path, rows):
+    """Was: the first of the two taken, silently (the second, with the bump, never seen)."""
+    from validate.cli import main
+
+    path = _csv(tmp_path / "d.csv", "time [s],a [g],a [g]", rows)
+    with pytest.raises(FormatError, match=r"d\.csv: channel name 'a' appears 2 times"):
+        validate.read(path, channel="a")
+    assert len(validate.read(path)) == 2  # each in its place when none is chosen
+    assert main(["events", "--quiet", str(path), "--channel", "a"]) == 2  # was: 0, the first

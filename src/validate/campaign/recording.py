@@ -92,10 +92,24 @@ class Recording:
         return self.channels.index(name)
 
     def signal(self, name: str) -> Signal:
-        """The built signal named ``name``."""
-        for signal in self.signals:
-            if signal.name == name:
-                return signal
+        """The built signal named ``name``.
+
+        Raises
+        ------
+        FormatError
+            When two channels of the file have that name (was: the first taken, silently, by
+            ``validate events`` and ``inspect``: a CSV header ``time,a [g],a [g]`` showed its
+            second column never).
+        """
+        found = [signal for signal in self.signals if signal.name == name]
+        if len(found) > 1:
+            msg = (  # as _wanted says it for a read that selects the channel
+                f"{self.path}: channel name {name!r} appears {len(found)} times; a run picks "
+                "channels by name: give each its own in the file"
+            )
+            raise FormatError(msg)
+        if found:
+            return found[0]
         msg = f"{self.path}: channel {name!r} was not built"  # pragma: no cover
         raise FormatError(msg)
 
