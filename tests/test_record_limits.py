@@ -372,3 +372,28 @@ def test_a_bump_too_early_in_the_record_says_so(tmp_path):
         )
         for w in run.warnings
     ), run.warnings
+
+
+@pytest.mark.parametrize(
+    ("ratio", "slip"), [(1 / G, "1/9.807 of"), (1000.0, "1000 times"), (1.02, None), (0.5, None)]
+)
+def test_a_conversion_off_by_a_unit_slip_is_outside_validity(ratio, slip):
+    """An NVGate Coef_A of 1 on a track in g (the data in g read as m/s^2). Was: a warning,
+    and the run, 9.8x off, failed as if the model were wrong. A coefficient a few % off (a
+    sensor's calibration) stays a warning."""
+    ok = Signal(data=np.zeros(400), fs=200.0, unit="m/s^2", meta={"conversion_ratio": ratio})
+    limits = record_limits(ok, None, 0.5, 1.5)
+    if slip is None:
+        assert limits == ()
+    else:
+        (limit,) = limits
+        assert f"the file's conversion coefficient is {slip} the one its unit implies" in limit
+
+
+def test_the_nvgate_reader_keeps_the_ratio_of_a_coefficient_off_its_unit(tmp_path):
+    import validate
+
+    path = tmp_path / "r.txt"
+    write_text(path, nvgate_text([np.zeros(64)], fs=2048.0, coef_a=[1.0]))  # a g track
+    (signal,) = validate.read(path)
+    assert signal.meta["conversion_ratio"] == pytest.approx(G)

@@ -18,7 +18,7 @@ from validate.campaign.sections import DEFAULT_OUTPUT
 from validate.model import QuarterCarParams, StateSpace, state_space
 from validate.signal import Signal
 from validate.speed_track import SpeedTrack
-from validate.units import a_quantity, to_si
+from validate.units import STANDARD_GRAVITY, a_quantity, to_si
 
 __all__ = [
     "QUARTER_CAR_COMPARED",
@@ -91,6 +91,25 @@ def nyquist_shortfall(
     rate, resampled = content_rate(raw)
     f_max = highest_natural_frequency(params)
     return (rate, resampled, f_max) if rate / 2.0 < f_max else None
+
+
+UNIT_SLIPS = (STANDARD_GRAVITY, 1000.0)
+"""Factors by which a conversion coefficient off its unit is a slip, not a calibration (a
+channel in g written as m/s^2, mm as m): within 1 % of one, or of its inverse."""
+
+
+def _unit_slip(ratio: Any) -> str | None:
+    """``"9.807 times"`` or ``"1/1000 of"`` when ``ratio`` (the file's coefficient over the
+    one its unit implies) is a unit slip (:data:`UNIT_SLIPS`); None else (a coefficient a few
+    % off can be the sensor's calibration: a warning only)."""
+    if not isinstance(ratio, int | float) or not math.isfinite(ratio) or ratio <= 0:
+        return None
+    for factor in UNIT_SLIPS:
+        if abs(ratio / factor - 1) < 0.01:
+            return f"{factor:.4g} times"
+        if abs(ratio * factor - 1) < 0.01:
+            return f"1/{factor:.4g} of"
+    return None
 
 
 def _hiding_pause(
@@ -224,6 +243,9 @@ def record_limits(
       one), that may hide its peak (:func:`_hiding_pause`; was: a 0.3 s dropout over the
       peak was interpolated, the model's own record failed at +183 %, with a warning on the
       step statistics only; a stall in the quiet part of the window does not count);
+    - a conversion coefficient off its unit by a unit slip (``conversion_ratio``, an NVGate
+      ``Coef_A`` 9.81 or 1000 times, or 1/that, the one its unit implies): its scale is not
+      known (was: a warning, and a run 9.8x off failed as if the model were wrong);
     - its quantity (from its unit) is not that of the compared model output (``compared``:
       the output's name and quantity, the quarter car's sprung acceleration by default; a
       bond graph's from :meth:`~validate.bondgraph.BondGraph.output_quantity`, not checked
@@ -256,6 +278,12 @@ def record_limits(
                 f"{name!r} saturates at {float(found['level']):.4g} m/s^2 {where}: the "
                 "measured peak is cut"
             )
+    slip = _unit_slip(raw.meta.get("conversion_ratio"))
+    if slip is not None:
+        limits.append(
+            f"the file's conversion coefficient is {slip} the one its unit implies (a unit "
+            "slip): the record's scale, and so its peak, is not known"
+        )
     pause = _hiding_pause(raw, params, event if event is not None else (start, end))
     if pause is not None:
         limits.append(pause)

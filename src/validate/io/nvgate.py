@@ -423,6 +423,7 @@ def _make_signal(
                 f"Coef_A {coef_a:g} differs from 1/{conversion.scale:g} expected for unit "
                 f"{unit!r}; the file's own coefficient was used"
             )
+            meta["conversion_ratio"] = coef_a / expected
     if range_peak is not None:
         meta["range_peak"] = float(range_peak)
         meta.update(clipping_meta(data, float(range_peak)))
