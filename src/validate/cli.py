@@ -1285,6 +1285,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         gc.unfreeze()  # what the command froze (freeze_imported): a process running several
         # commands (a notebook, the tests) frees what each left in cycles
+        if isinstance(sys.stdout, _WatchedOutput):  # its own stdout back, for the next one
+            sys.stdout = sys.stdout.stream
 
 
 class _WatchedOutput:
