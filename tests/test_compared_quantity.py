@@ -77,6 +77,22 @@ def test_a_displacement_is_compared_in_metres_without_iso_2631(travel):
     assert not any("channel unit" in w for w in run.warnings)
 
 
+def test_the_files_and_the_uncertainty_summary_say_metres(travel):
+    import json
+
+    from validate.campaign.results import results_files
+
+    doc = json.loads(results_files(travel)["results.json"])
+    assert doc["compared"] == {
+        "output": "suspension_deflection",
+        "quantity": "displacement",
+        "unit": "m",
+    }
+    from validate.campaign.results import summary_html
+
+    assert "measured peak (m)" in summary_html(travel)
+
+
 def test_every_label_of_a_displacement_report_says_metres(travel):
     page = render(travel)
     text = re.sub(r"<[^>]+>", " ", page)

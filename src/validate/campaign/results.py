@@ -625,10 +625,11 @@ def inputs_record(inputs: InputUncertainty | None) -> dict[str, Any] | None:
 def results_files(comparison: CampaignComparison) -> dict[str, bytes]:
     """The contents of ``results.csv`` and ``results.json``, by file name.
 
-    ``results.json`` is ``{"campaign", "title", "software_version", "created_at", "runs":
-    [row, ...], "groups": [:func:`group_record`, ...], "calibrated": null | {"source",
-    "vehicle", "runs"}, "input_uncertainty": null | {"inputs", "correlated", "seed",
-    "samples", "not_assessed", "runs": {RUN: :func:`input_record`}}}``; everything but
+    ``results.json`` is ``{"campaign", "title", "software_version", "created_at", "compared":
+    {"output", "quantity", "unit"}, "runs": [row, ...], "groups": [:func:`group_record`,
+    ...], "calibrated": null | {"source", "vehicle", "runs"}, "input_uncertainty": null |
+    {"inputs", "correlated", "seed", "samples", "not_assessed", "runs": {RUN:
+    :func:`input_record`}}}``; everything but
     ``created_at`` is the same for the same inputs.
     """
     csv_text = comparison.table.to_csv(index=False)  # every float to the last bit (repr)
@@ -644,6 +645,12 @@ def results_files(comparison: CampaignComparison) -> dict[str, bytes]:
         "title": comparison.title,
         "software_version": comparison.software_version,
         "created_at": comparison.created_at,
+        # what the runs' peaks and errors are of, and in (a bond graph's may be metres)
+        "compared": {
+            "output": comparison.model_output,
+            "quantity": comparison.compared_quantity,
+            "unit": comparison.compared_unit,
+        },
         "runs": _records(comparison.table),
         "groups": [group_record(g) for g in comparison.groups],
         "calibrated": calibrated,
@@ -660,7 +667,9 @@ def summary_html(comparison: CampaignComparison) -> str:
     the summary columns of :data:`RESULT_TABLE` (the full report is ``validate.render``)."""
     counts = {v: sum(r.verdict == v for r in comparison.runs) for v in VERDICTS}
     columns = [c for c in RESULT_TABLE if c.summary]
-    head = "".join(f"<th>{html.escape(c.header)}</th>" for c in columns)
+    unit = comparison.compared_unit
+    heads = [f"{c.label} ({c.unit_for(unit)})" if c.unit_for(unit) else c.label for c in columns]
+    head = "".join(f"<th>{html.escape(text)}</th>" for text in heads)
     body = []
     for run in comparison.runs:
         row = run.row

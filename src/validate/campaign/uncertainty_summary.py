@@ -70,6 +70,7 @@ def uncertainty_lines(comparison: CampaignComparison) -> list[str]:
         "first order in brackets"
     ]
     header = ["input", "value", "u(x)", "dist", "dS/dx", "|c|u(x)", "share", "Sobol"]
+    unit = comparison.compared_unit  # of S and u_input (was: m/s^2 for a graph's metres too)
     warnings: list[str] = []
     for g in comparison.groups:
         p = g.input_uncertainty
@@ -79,8 +80,8 @@ def uncertainty_lines(comparison: CampaignComparison) -> list[str]:
         if g.uncertainty is not None:
             check = f"; V&V 20: E = {g.uncertainty.error:+.3g}, {g.uncertainty.verdict}"
         lines.append(
-            f"S at {g.speed_kmh:g} km/h = {p.nominal:.4g} m/s^2: u_input {p.u_input:.2g} "
-            f"({p.u_first_order:.2g}) m/s^2{check}"
+            f"S at {g.speed_kmh:g} km/h = {p.nominal:.4g} {unit}: u_input {p.u_input:.2g} "
+            f"({p.u_first_order:.2g}) {unit}{check}"
         )
         rows = [
             [
@@ -100,8 +101,8 @@ def uncertainty_lines(comparison: CampaignComparison) -> list[str]:
         warnings += p.warnings
     for run_id, p in inputs.runs.items():
         lines.append(
-            f"run {run_id}: simulated peak {p.nominal:.4g} m/s^2, u_input {p.u_input:.2g} "
-            f"({p.u_first_order:.2g}) m/s^2"
+            f"run {run_id}: simulated peak {p.nominal:.4g} {unit}, u_input {p.u_input:.2g} "
+            f"({p.u_first_order:.2g}) {unit}"
         )
     lines += [f"not assessed: {text}" for text in inputs.not_assessed]
     lines += [f"warning: {w}" for w in dict.fromkeys(warnings)]
