@@ -195,3 +195,48 @@ def test_a_fifo_is_no_file_to_read_or_write(tmp_path, capsys):
     out = tmp_path / "f.csv"
     assert cli.main(["simulate", "--speed", "20", "--out", str(out)]) == 2
     assert "the output file is a FIFO, not a file" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="FIFOs and SIGALRM")
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["inspect", "{fifo}"],
+        ["events", "{fifo}"],
+        ["model", "check", "{fifo}"],
+        ["simulate", "--speed", "20", "--model", "{fifo}"],
+        ["simulate", "--speed", "20", "--out", "{fifo}.csv"],
+        ["status", "{campaign}"],
+    ],
+)
+def test_no_command_opens_a_path_that_is_not_a_regular_file(tmp_path, capsys, argv):
+    """The class of the CLI tester's hangs: a FIFO (or a device) wherever a command reads or
+    writes a file is refused in one line, never opened (a FIFO blocks the open for ever, a
+    device never ends the read). Watched by an alarm: a hang fails the test."""
+    import os
+    import signal
+
+    fifo = tmp_path / "f"
+    os.mkfifo(fifo)
+    os.mkfifo(tmp_path / "f.csv")
+    campaign = tmp_path / "c"
+    campaign.mkdir()
+    os.mkfifo(campaign / "campaign.toml")
+    args = [a.format(fifo=fifo, campaign=campaign) for a in argv]
+
+    class Hung(BaseException):  # not an OSError, which a reader would turn into its error
+        pass
+
+    def hang(*_):
+        raise Hung(f"validate {' '.join(argv)} blocked on a FIFO")
+
+    previous = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(20)
+    try:
+        code = cli.main(args)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    assert code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(tmp_path) in err, err

@@ -443,9 +443,12 @@ def measure(
     *,
     record: Signal | None = None,
     decay_start: float | None = None,
+    compared: tuple[str, str | None] = QUARTER_CAR_COMPARED,
 ) -> MetricResults:
-    """Stage 4: every metric of :data:`~validate.metric_table.METRICS` on the aligned pair
-    (the whole-exposure comfort on the conditioned ``record``, the modes from the free decay
+    """Stage 4: every metric of :data:`~validate.metric_table.METRICS` on the aligned pair of
+    the ``compared`` output (:func:`compared_quantity`; its quantity decides whether ISO
+    2631-1 applies) (the whole-exposure comfort on the conditioned ``record``, the modes from
+    the free decay
     after ``decay_start``, s from the bump, against the quarter car's eigenvalues).
 
     Raises
@@ -467,7 +470,7 @@ def measure(
         model_modes=() if (eigen := eigen_model(manifest)) is None else model_modes(eigen),
         record=None if record is None else record.data,
         exposure_s=run.exposure_s,
-        quantity=pair_quantity(compared_quantity(manifest), windows.measured.unit),
+        quantity=pair_quantity(compared, windows.measured.unit),
     )
     try:
         metrics, notes = evaluate_metrics(pair)
@@ -566,7 +569,8 @@ def compare_run(
     the result then holds the stages it passed and a warning that says why.
     """
     rate_model = _rate_model(manifest)  # once: a graph's state space is built for it
-    warnings = _record_warnings(raw, rate_model, compared_quantity(manifest))
+    compared = compared_quantity(manifest)  # once: the warnings, the metrics, the limits
+    warnings = _record_warnings(raw, rate_model, compared)
     detected: Detected | None = None
     speed: SpeedEstimate | None = None
 
@@ -602,6 +606,7 @@ def compare_run(
             warnings,
             record=detected.conditioned,
             decay_start=free_decay_start(manifest, speed, frame, m.t0 + m.npts / m.fs),
+            compared=compared,
         )
     except _NotCompared as stop:
         return result(warnings=(*warnings, stop.why))
@@ -613,7 +618,7 @@ def compare_run(
         rate_model,
         start,
         start + (m.npts - 1) / m.fs,
-        compared=compared_quantity(manifest),
+        compared=compared,
         event=(event.onset, event.end),
     )
     return result(

@@ -103,15 +103,19 @@ class Recording:
         """
         found = [signal for signal in self.signals if signal.name == name]
         if len(found) > 1:
-            msg = (  # as _wanted says it for a read that selects the channel
-                f"{self.path}: channel name {name!r} appears {len(found)} times; a run picks "
-                "channels by name: give each its own in the file"
-            )
-            raise FormatError(msg)
+            raise _shared_name(self.path, name, len(found))
         if found:
             return found[0]
         msg = f"{self.path}: channel {name!r} was not built"  # pragma: no cover
         raise FormatError(msg)
+
+
+def _shared_name(path: Path, name: str, count: int) -> FormatError:
+    """The refusal of a channel picked by a name ``count`` channels of the file share."""
+    return FormatError(
+        f"{path}: channel name {name!r} appears {count} times; a run picks channels by name: "
+        "give each its own in the file"
+    )
 
 
 def read_recording(
@@ -292,11 +296,7 @@ def _wanted(
     used = [*picked, *(keys.axes or ()), *([keys.speed_channel] if keys.speed_channel else [])]
     for name in dict.fromkeys(used):
         if names.count(name) > 1:
-            msg = (
-                f"{path}: channel name {name!r} appears {names.count(name)} times; a run picks "
-                "channels by name: give each its own in the file"
-            )
-            raise FormatError(msg)
+            raise _shared_name(path, name, names.count(name))
     return channels, wanted
 
 
@@ -428,22 +428,20 @@ def _from_table(
             history=tuple(steps),
         )
 
+    # the pauses the resampling fills in: the time stamps', shared by every channel
+    filled = derived.filled_gaps(times) if keys.resample is not None else {}
     signals = []
     for c in table.columns:  # each in its place (two of one name are two channels)
         if c.name in wanted:
             values = c.data[rows]
             signal = window(c, sampled(values))
             extra = derived.extras(derived.saturation({c.name: values}, times), speed)
-            extra |= derived.input_range(path, keys, signal)
-            if keys.resample is not None:
-                extra |= derived.filled_gaps(times)
+            extra |= derived.input_range(path, keys, signal) | filled
             signals.append(replace(signal, meta={**signal.meta, **extra}))
     if VERTICAL in wanted and keys.axes is not None:
         axes = [window(columns[a], columns[a].data[rows]) for a in keys.axes]  # the window
         vertical = derived.vertical(path, axes, times, sampled, speed, origin=float(table.time[0]))
-        if keys.resample is not None:  # the axes' stamps, filled in alike
-            vertical = replace(vertical, meta={**vertical.meta, **derived.filled_gaps(times)})
-        signals.append(vertical)
+        signals.append(replace(vertical, meta={**vertical.meta, **filled}))  # the axes' stamps
     return Recording(
         path=path,
         format=fmt,
