@@ -350,11 +350,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     params: QuarterCarParams | FullCarParams
     if args.model not in ("quarter", "full"):
         return _simulate_graph(args)
-    target = _simulate_target(args, (".csv", ".parquet"))
-    if args.params:
-        from validate.campaign import load_manifest
-
-        manifest = load_manifest(args.params)
+    manifest = _simulate_manifest(args)
+    target = _simulate_target(args, manifest, (".csv", ".parquet"))
+    if manifest is not None:
         road = manifest.road_model
         if args.model == "full":
             if manifest.full_car is None:
@@ -444,22 +442,31 @@ def _same_graph(given: str, source: str, root: Path) -> bool:
     return Path(given).resolve() == (root / source).resolve()
 
 
-def _simulate_target(
-    args: argparse.Namespace, suffixes: tuple[str, ...], model: str = ""
-) -> Path | None:
-    """``simulate --out``, checked before anything is simulated or printed (was: after the
-    whole simulation and its table): its suffix, and the file as an output (not in a
-    campaign's raw/ or store, nor another file of the user's); None without --out."""
-    if not args.out:
+def _simulate_manifest(args: argparse.Namespace) -> Any:
+    """The manifest of ``simulate --params`` (None without it)."""
+    if not args.params:
         return None
     from validate.campaign import load_manifest
+
+    return load_manifest(args.params)
+
+
+def _simulate_target(
+    args: argparse.Namespace, manifest: Any, suffixes: tuple[str, ...], model: str = ""
+) -> Path | None:
+    """``simulate --out``, checked before anything is simulated or printed (was: after the
+    whole simulation and its table): its suffix, and the file as an output (not in the
+    ``--params`` campaign's raw/ or store, nor another file of the user's); None without
+    --out."""
+    if not args.out:
+        return None
     from validate.campaign.outputs import check_output_file, simulated_histories
     from validate.errors import CampaignError
 
     if args.out.suffix.lower() not in suffixes:
         msg = f"{args.out}: --out must end in {' or '.join(suffixes)}{model}"
         raise CampaignError(msg)
-    campaigns = [load_manifest(args.params).root] if args.params else []
+    campaigns = [manifest.root] if manifest is not None else []
     return check_output_file(args.out, campaigns=campaigns, own=simulated_histories)
 
 
@@ -470,12 +477,10 @@ def _simulate_graph(args: argparse.Namespace) -> int:
 
     from validate.model import HalfSineBump, simulate
 
-    target = _simulate_target(args, (".csv",), " for a bond graph")
+    manifest = _simulate_manifest(args)
+    target = _simulate_target(args, manifest, (".csv",), " for a bond graph")
     graph = _load_graph(args.model)
-    if args.params:
-        from validate.campaign import load_manifest
-
-        manifest = load_manifest(args.params)
+    if manifest is not None:
         road = manifest.road_model
         own = manifest.model.graph
         if own is not None and _same_graph(args.model, manifest.model.bond_graph, manifest.root):
